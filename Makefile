@@ -1,0 +1,37 @@
+# Two commands do all set-up: `make demo` (the main job on the default drive) and
+# `make test` (the test suite). Both create .venv and install the package into it.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+OUT ?= out
+
+.PHONY: demo test test-slow bench docs lint clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	touch $@
+
+demo: $(BIN)/.installed
+	@mkdir -p $(OUT)
+	@for m in threads supports 3dof; do \
+	  $(BIN)/leadscrew info --model $$m || exit 1; echo; \
+	  $(BIN)/leadscrew export --model $$m -o $(OUT)/$$m.mat || exit 1; \
+	  $(BIN)/leadscrew export --model $$m -o $(OUT)/$$m.json || exit 1; \
+	done
+
+test: $(BIN)/.installed
+	$(BIN)/python -m pytest -n 2 -q
+
+test-slow: $(BIN)/.installed
+	$(BIN)/python -m pytest -n 2 -q -m slow
+
+bench: $(BIN)/.installed
+	$(BIN)/python -m benchmarks
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check src tests studies benchmarks
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache .hypothesis

@@ -1,0 +1,135 @@
+"""Commands ``info``, ``eig`` and ``export``: the linear model of one drive."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from .. import criteria
+from ..linear import LinearModel, ModalAnalysis
+from ..models import LeadScrewModel
+from ..params import DESCRIPTIONS, UNITS
+from ._common import add_drive_options, model_from_args, print_json
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("info", help="parameters, derived quantities and the stability verdict")
+    add_drive_options(p)
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("eig", help="eigenvalues, frequencies, damping ratios and verdict")
+    add_drive_options(p)
+    p.set_defaults(func=cmd_eig)
+
+    p = sub.add_parser("export", help="write the linear model (A, B, C, D, names) to .mat or JSON")
+    add_drive_options(p)
+    p.add_argument("--format", choices=["mat", "json"], help="file format (default: from the suffix)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file")
+    p.set_defaults(func=cmd_export)
+
+
+def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> dict:
+    """The stable JSON of ``leadscrew eig``."""
+    return {
+        "model": model.name,
+        "parameters": {k: float(v) for k, v in model.drive.as_dict().items()},
+        "eigenvalues": [[float(z.real), float(z.imag)] for z in an.eigenvalues],
+        "spectral_abscissa": an.spectral_abscissa,
+        "verdict": an.verdict,
+        "frequencies_hz": an.frequencies_hz.tolist(),
+        "damping_ratios": an.damping_ratios.tolist(),
+    }
+
+
+def _eig_table(an: ModalAnalysis) -> str:
+    lines = [f"  {'Re [1/s]':>12} {'Im [1/s]':>12} {'f_d [Hz]':>10} {'f_n [Hz]':>10} {'zeta':>9}"]
+    for z, fd, fn, zeta in zip(an.eigenvalues, an.frequencies_hz, an.natural_frequencies_hz,
+                               an.damping_ratios, strict=True):
+        lines.append(f"  {z.real:12.5g} {z.imag:12.5g} {fd:10.4g} {fn:10.4g} {zeta:9.4f}")
+    return "\n".join(lines)
+
+
+def _verdict_line(model: LeadScrewModel, an: ModalAnalysis) -> str:
+    return (f"{model.title}: steady sliding is {an.verdict.upper()} "
+            f"(spectral abscissa {an.spectral_abscissa:.4g} 1/s)")
+
+
+def cmd_eig(args: argparse.Namespace) -> int:
+    model = model_from_args(args)
+    lin = model.linearize()
+    an = lin.analyze()
+    if args.json:
+        print_json(eig_summary(model, lin, an))
+    else:
+        print(_verdict_line(model, an))
+        print(_eig_table(an))
+    return 0
+
+
+def info_summary(model: LeadScrewModel) -> dict:
+    """Parameters, derived quantities, analysis and the chapter's criteria."""
+    d = model.drive
+    lin = model.linearize()
+    an = lin.analyze()
+    out = eig_summary(model, lin, an)
+    out["units"] = {k: UNITS[k] for k in model.parameters}
+    out["parameters"] = {k: float(getattr(d, k)) for k in model.parameters}
+    out["derived"] = {k: (bool(v) if k == "self_locking" else float(v)) for k, v in d.derived().items()}
+    out["natural_frequencies_hz"] = an.natural_frequencies_hz.tolist()
+    if model.name == "threads":
+        rh = criteria.routh_hurwitz_threads(d)
+        und = criteria.undamped_threads(d)
+        lo, hi = criteria.flutter_kc(d)
+        out["criteria"] = {
+            **{f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)},
+            "undamped_a2": float(und.a2),
+            "undamped_discriminant": float(und.discriminant),
+            "undamped_flutter_kc": [float(lo), float(hi)],
+        }
+    elif model.name == "supports":
+        rh = criteria.routh_hurwitz_supports(d)
+        out["criteria"] = {f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)}
+    return out
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    model = model_from_args(args)
+    info = info_summary(model)
+    if args.json:
+        print_json(info)
+        return 0
+    d = model.drive
+    print(f"Model: {model.title}")
+    print("Parameters:")
+    for k in model.parameters:
+        print(f"  {k:8s} = {getattr(d, k):<12.6g} [{UNITS[k]}]  {DESCRIPTIONS[k]}")
+    der = info["derived"]
+    print("Derived:")
+    lock = "yes" if der["self_locking"] else "no"
+    print(f"  self-locking (mu > tan lam = {d.tan_lam:.4g}): {lock}")
+    direction = "load opposes the motion (R Omega > 0)" if d.s > 0 else "load aids the motion (R Omega < 0)"
+    print(f"  s = sgn(R Omega) = {der['s']:+.0f}: {direction}")
+    for k in ("xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0", "u10", "u20", "N0", "delta0"):
+        print(f"  {k:8s} = {der[k]:.6g}")
+    an = model.linearize().analyze()
+    print(_verdict_line(model, an))
+    print(_eig_table(an))
+    if "criteria" in info:
+        print("Routh-Hurwitz and undamped criteria:")
+        for k, v in info["criteria"].items():
+            print(f"  {k:22s} = {np.asarray(v)}")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    model = model_from_args(args)
+    path = model.linearize().save(Path(args.output), format=args.format)
+    if args.json:
+        print_json({"model": model.name, "file": str(path)})
+    else:
+        print(f"wrote {path}")
+    return 0

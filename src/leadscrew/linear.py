@@ -1,0 +1,204 @@
+"""Linear models about steady sliding, their eigen-structure and stability verdict."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import polynomials
+
+if TYPE_CHECKING:  # pragma: no cover
+    import control
+
+    from .params import Drive
+
+__all__ = ["LinearModel", "ModalAnalysis"]
+
+
+@dataclass(frozen=True)
+class ModalAnalysis:
+    """Eigen-structure and stability verdict of a linear model.
+
+    Attributes
+    ----------
+    eigenvalues : ndarray of complex, shape (2n,)
+        Eigenvalues [1/s], sorted by ascending natural frequency, then by
+        descending imaginary part.
+    frequencies_hz : ndarray, shape (2n,)
+        Damped natural frequencies |Im lambda| / (2 pi) [Hz].
+    natural_frequencies_hz : ndarray, shape (2n,)
+        Undamped natural frequencies |lambda| / (2 pi) [Hz].
+    damping_ratios : ndarray, shape (2n,)
+        -Re lambda / |lambda| [-]; negative for a growing mode.
+    spectral_abscissa : float
+        Largest real part [1/s].
+    verdict : str
+        "stable", "marginal" or "unstable", from the exact polynomial test
+        (:func:`leadscrew.polynomials.classify`), not from the sign of a rounded
+        real part.
+    characteristic_polynomial : ndarray, shape (2n + 1,)
+        Coefficients of det(s^2 M + s C + K), highest power first.
+    """
+
+    eigenvalues: NDArray[np.complex128]
+    frequencies_hz: NDArray[np.float64]
+    natural_frequencies_hz: NDArray[np.float64]
+    damping_ratios: NDArray[np.float64]
+    spectral_abscissa: float
+    verdict: str
+    characteristic_polynomial: NDArray[np.float64]
+
+    @property
+    def stable(self) -> bool:
+        """True when the verdict is "stable" (asymptotically)."""
+        return self.verdict == "stable"
+
+
+@dataclass(frozen=True, eq=False)
+class LinearModel:
+    """A linearized lead screw model: x' = A x + B u, y = C x + D u.
+
+    States are the chapter's deviation coordinates about steady sliding, inputs and
+    outputs physical deviations (SI units, see the ``*_units`` attributes).
+
+    Attributes
+    ----------
+    model : str
+        Name of the model ("threads", "supports" or "3dof").
+    drive : Drive
+        The drive it was linearized for.
+    A, B, C, D : ndarray
+        State-space matrices, shapes (ns, ns), (ns, 3), (p, ns), (p, 3).
+    state_names, input_names, output_names : tuple of str
+    state_units, input_units, output_units : tuple of str
+    second_order : tuple of ndarray or None
+        (M, C, K) in the chapter's coordinates, when built in closed form.
+    """
+
+    model: str
+    drive: Drive
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    input_names: tuple[str, ...]
+    input_units: tuple[str, ...]
+    output_names: tuple[str, ...]
+    output_units: tuple[str, ...]
+    second_order: tuple[NDArray, NDArray, NDArray] | None = field(default=None, repr=False)
+
+    @property
+    def eigenvalues(self) -> NDArray[np.complex128]:
+        """Eigenvalues of A [1/s], sorted as in :class:`ModalAnalysis`."""
+        ev = np.linalg.eigvals(self.A)
+        return ev[np.lexsort((-ev.imag, np.abs(ev)))]
+
+    def characteristic_polynomial(self) -> NDArray[np.float64]:
+        """Coefficients of the characteristic polynomial, highest power first.
+
+        From (M, C, K) by exact polynomial arithmetic when available, so that
+        structural zeros (no damping) are exact; otherwise from A.
+        """
+        if self.second_order is not None:
+            return polynomials.characteristic_polynomial(*self.second_order)
+        return np.real(np.poly(self.A))
+
+    def analyze(self) -> ModalAnalysis:
+        """Eigenvalues, frequencies, damping ratios and the stability verdict."""
+        ev = self.eigenvalues
+        mag = np.abs(ev)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            zeta = np.where(mag > 0, -ev.real / mag, 0.0)
+        poly = self.characteristic_polynomial()
+        verdict = polynomials.VERDICTS[int(polynomials.classify(poly))]
+        return ModalAnalysis(
+            eigenvalues=ev,
+            frequencies_hz=np.abs(ev.imag) / (2 * np.pi),
+            natural_frequencies_hz=mag / (2 * np.pi),
+            damping_ratios=zeta,
+            spectral_abscissa=float(ev.real.max()),
+            verdict=verdict,
+            characteristic_polynomial=poly,
+        )
+
+    # ------------------------------------------------------------ exports
+    def to_statespace(self) -> control.StateSpace:
+        """The model as a named :class:`control.StateSpace`.
+
+        States, inputs and outputs carry the names of this object, so the result
+        works directly with ``control.interconnect``, ``poles``, ``nyquist_plot``
+        and ``stability_margins``.
+
+        Examples
+        --------
+        >>> import leadscrew
+        >>> sys = leadscrew.CompliantThreads().linearize().to_statespace()
+        >>> sys.input_labels
+        ['theta_i', 'R', 'T_d']
+        """
+        import control
+
+        return control.ss(
+            self.A, self.B, self.C, self.D,
+            states=list(self.state_names), inputs=list(self.input_names),
+            outputs=list(self.output_names), name=f"leadscrew_{self.model}",
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form: matrices as nested lists, names, units and the drive."""
+        return {
+            "model": self.model,
+            "parameters": {k: float(v) for k, v in self.drive.as_dict().items()},
+            "A": self.A.tolist(),
+            "B": self.B.tolist(),
+            "C": self.C.tolist(),
+            "D": self.D.tolist(),
+            "state_names": list(self.state_names),
+            "state_units": list(self.state_units),
+            "input_names": list(self.input_names),
+            "input_units": list(self.input_units),
+            "output_names": list(self.output_names),
+            "output_units": list(self.output_units),
+        }
+
+    def save(self, path: str | Path, *, format: str | None = None) -> Path:
+        """Write A, B, C, D and the names to ``.mat`` (for MATLAB's ``ss``) or JSON.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file.
+        format : {"mat", "json"}, optional
+            Taken from the file suffix when omitted.
+
+        Notes
+        -----
+        In MATLAB: ``s = load('f.mat'); sys = ss(s.A, s.B, s.C, s.D, 'StateName',
+        cellstr(s.state_names), 'InputName', cellstr(s.input_names), 'OutputName',
+        cellstr(s.output_names))``.
+        """
+        from .errors import ParameterError
+
+        path = Path(path)
+        fmt = format or path.suffix.lstrip(".").lower()
+        data = self.to_dict()
+        if fmt == "json":
+            path.write_text(json.dumps(data, indent=2) + "\n")
+        elif fmt == "mat":
+            from scipy.io import savemat
+
+            mat = {k: (np.asarray(v, dtype=float) if k in "ABCD" else v) for k, v in data.items()
+                   if k != "parameters"}
+            mat = {k: (np.array(v, dtype=object) if isinstance(v, list) else v) for k, v in mat.items()}
+            mat["parameters"] = data["parameters"]
+            savemat(path, mat)
+        else:
+            raise ParameterError("format", f"must be 'mat' or 'json', got {fmt!r}")
+        return path

@@ -1,0 +1,553 @@
+"""The chapter's three lead screw models.
+
+Each model holds a :class:`~leadscrew.params.Drive` and gives
+
+* its nonlinear equations of motion (spec section 2) as a CasADi residual, linear
+  in the accelerations and the normal force, for the simulator and the optimizer;
+* its linearization about steady sliding in closed form (spec section 3): the
+  second-order matrices in the chapter's coordinates and the first-order
+  state-space model, batched over array-valued drives;
+* the same linearization by automatic differentiation of the nonlinear equations,
+  the independent check of the closed forms.
+
+Inputs of the linear models are small deviations about steady sliding of the motor
+angle ``theta_i`` [rad], the axial load ``R`` [N] and a disturbance torque on the
+screw ``T_d`` [N m]. Outputs are the screw angle ``theta`` [rad], the nut
+displacement ``x`` [m], the contact force ``N`` [N] and, where the model has it, the
+axial screw displacement ``x1`` [m], all as deviations from steady sliding.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import ParameterError
+from .linear import LinearModel
+from .params import Drive
+
+__all__ = [
+    "LeadScrewModel",
+    "CompliantThreads",
+    "CompliantSupports",
+    "ThreeDOF",
+    "MODELS",
+    "get_model",
+]
+
+INPUT_NAMES = ("theta_i", "R", "T_d")
+INPUT_UNITS = ("rad", "N", "N m")
+
+
+def _matrix(rows: list[list[Any]]) -> NDArray:
+    """Stack nested lists of broadcastable arrays into an array (..., n, m)."""
+    flat = np.broadcast_arrays(*(np.asarray(x, dtype=float) for row in rows for x in row))
+    n, m = len(rows), len(rows[0])
+    return np.stack(flat, axis=-1).reshape(flat[0].shape + (n, m))
+
+
+class LeadScrewModel(ABC):
+    """Base class of the three models: the contract the rest of the toolkit relies on.
+
+    A subclass declares its generalized coordinates and implements the closed-form
+    linear pieces (:meth:`second_order`, :meth:`output_map`), the nonlinear residual
+    (:meth:`_residual`) and the steady-sliding trajectory (:meth:`steady_sliding`).
+    Everything else (state-space matrices, AD linearization, exports) is built here
+    from those pieces, once.
+
+    Parameters
+    ----------
+    drive : Drive, optional
+        The drive; the built-in default (Table 7.1) if omitted.
+    """
+
+    #: Short name used by the CLI and in files.
+    name: ClassVar[str]
+    #: Human-readable title.
+    title: ClassVar[str]
+    #: Physical generalized coordinates of the nonlinear equations.
+    coordinates: ClassVar[tuple[str, ...]]
+    #: Names and units of the first-order states (deviations from steady sliding).
+    state_names: ClassVar[tuple[str, ...]]
+    state_units: ClassVar[tuple[str, ...]]
+    #: Names and units of the outputs.
+    output_names: ClassVar[tuple[str, ...]]
+    output_units: ClassVar[tuple[str, ...]]
+    input_names: ClassVar[tuple[str, ...]] = INPUT_NAMES
+    input_units: ClassVar[tuple[str, ...]] = INPUT_UNITS
+    #: Parameters that enter this model (others are ignored by it).
+    parameters: ClassVar[tuple[str, ...]]
+
+    def __init__(self, drive: Drive | None = None) -> None:
+        self.drive = Drive() if drive is None else drive
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.drive!r})"
+
+    @property
+    def dof(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.coordinates)
+
+    # ----------------------------------------------------- closed-form linear
+    @abstractmethod
+    def second_order(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Closed-form linearization M q'' + C q' + K q = F u about steady sliding.
+
+        Returns
+        -------
+        M, C, K : ndarray, shape (..., n, n)
+            Mass, damping and stiffness matrices in the model's deviation
+            coordinates (the chapter's, see :attr:`state_names`).
+        F : ndarray, shape (..., n, 3)
+            Input matrix for the inputs (theta_i, R, T_d).
+        """
+
+    @abstractmethod
+    def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
+
+        Returns
+        -------
+        Cq, Cv, Ca : ndarray, shape (..., p, n)
+        Du : ndarray, shape (..., p, 3)
+        """
+
+    #: Permutation from the stacked order (q, q') to the model's state order.
+    _state_order: ClassVar[tuple[int, ...]]
+
+    def mck(self) -> tuple[NDArray, NDArray, NDArray]:
+        """Mass, damping and stiffness matrices, shape (..., n, n)."""
+        M, C, K, _ = self.second_order()
+        return M, C, K
+
+    def state_matrix(self) -> NDArray:
+        """First-order system matrix A (closed form), shape (..., 2n, 2n), batched."""
+        return self._state_space()[0]
+
+    def characteristic_polynomial(self) -> NDArray:
+        """Coefficients of det(s^2 M + s C + K), highest first, shape (..., 2n + 1)."""
+        from .polynomials import characteristic_polynomial
+
+        return characteristic_polynomial(*self.mck())
+
+    def _state_space(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        M, Cd, K, F = self.second_order()
+        Cq, Cv, Ca, Du = self.output_map()
+        n = self.dof
+        Minv = np.linalg.inv(M)
+        batch = M.shape[:-2]
+        A = np.zeros(batch + (2 * n, 2 * n))
+        A[..., :n, n:] = np.eye(n)
+        A[..., n:, :n] = -Minv @ K
+        A[..., n:, n:] = -Minv @ Cd
+        B = np.zeros(batch + (2 * n, F.shape[-1]))
+        B[..., n:, :] = Minv @ F
+        C = np.concatenate([Cq, Cv], axis=-1) + Ca @ A[..., n:, :]
+        D = Du + Ca @ B[..., n:, :]
+        p = list(self._state_order)
+        return A[..., p, :][..., :, p], B[..., p, :], C[..., :, p], D
+
+    def linearize(self, *, method: str = "closed-form") -> LinearModel:
+        """Linear model about steady sliding.
+
+        Parameters
+        ----------
+        method : {"closed-form", "ad"}, optional
+            ``"closed-form"`` uses the chapter's matrices; ``"ad"`` differentiates
+            the nonlinear CasADi equations automatically (the independent check).
+
+        Returns
+        -------
+        LinearModel
+            State-space matrices with named states, inputs and outputs; convert with
+            :meth:`LinearModel.to_statespace`.
+        """
+        if self.drive.shape != ():
+            raise ParameterError("drive", "linearize() needs a single drive, not a batch")
+        if method == "closed-form":
+            A, B, C, D = self._state_space()
+            M, Cd, K, _ = self.second_order()
+            second = (M, Cd, K)
+        elif method == "ad":
+            A, B, C, D = self._ad_state_space()
+            second = None
+        else:
+            raise ParameterError("method", f"must be 'closed-form' or 'ad', got {method!r}")
+        return LinearModel(
+            model=self.name,
+            drive=self.drive,
+            A=A,
+            B=B,
+            C=C,
+            D=D,
+            state_names=self.state_names,
+            state_units=self.state_units,
+            input_names=self.input_names,
+            input_units=self.input_units,
+            output_names=self.output_names,
+            output_units=self.output_units,
+            second_order=second,
+        )
+
+    # ------------------------------------------------------- nonlinear (CasADi)
+    @abstractmethod
+    def _residual(self, t, q, v, a, N, u, sigma) -> list:
+        """Residuals of the equations of motion; linear in (a, N)."""
+
+    @abstractmethod
+    def _outputs(self, q, v, a, N) -> list:
+        """Physical outputs (theta, x, N[, x1]) in absolute terms."""
+
+    @abstractmethod
+    def steady_sliding(self, t: float) -> tuple[NDArray, NDArray]:
+        """Coordinates and velocities of steady sliding at time t [s]."""
+
+    @abstractmethod
+    def deviation_scale(self) -> NDArray:
+        """Diagonal of T in q = q_ss(t) + T y (maps the chapter's coordinates to physical)."""
+
+    def residual(self) -> ca.Function:
+        """Nonlinear equations of motion as a CasADi residual.
+
+        Returns
+        -------
+        casadi.Function
+            ``res(t, q, v, a, N, u, sigma)`` with ``t`` [s], ``q`` the coordinates
+            :attr:`coordinates` (rad or m), ``v`` their rates, ``a`` their
+            accelerations, ``N`` the normal contact force [N], ``u`` the input
+            deviations (theta_i [rad], R [N], T_d [N m]) and ``sigma`` the slip mode
+            (friction force ``mu * sigma * N`` along the thread, sigma =
+            sgn(N * sliding velocity) = +1 or -1). Its ``n + 1`` residuals are zero
+            on a motion; they are linear in ``(a, N)``. The bearing torque T0 and
+            the guide force F0 act against sgn(theta').
+        """
+        n = self.dof
+        t, sigma, N = ca.SX.sym("t"), ca.SX.sym("sigma"), ca.SX.sym("N")
+        q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
+        u = ca.SX.sym("u", 3)
+        res = ca.vertcat(*self._residual(t, q, v, a, N, u, sigma))
+        return ca.Function(
+            "residual", [t, q, v, a, N, u, sigma], [res],
+            ["t", "q", "v", "a", "N", "u", "sigma"], ["res"],
+        )
+
+    def equations_of_motion(self) -> ca.Function:
+        """Explicit form of :meth:`residual` in a slip mode.
+
+        Returns
+        -------
+        casadi.Function
+            ``eom(t, q, v, u, sigma) -> (a, N)``: accelerations and normal force
+            [N], solved from the residual (exactly, it is linear in them).
+        """
+        n = self.dof
+        res = self.residual()
+        t, sigma = ca.SX.sym("t"), ca.SX.sym("sigma")
+        q, v, u = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("u", 3)
+        w = ca.SX.sym("w", n + 1)
+        r = res(t, q, v, w[:n], w[n], u, sigma)
+        J = ca.jacobian(r, w)
+        r0 = ca.substitute(r, w, ca.DM.zeros(n + 1))
+        sol = -ca.solve(J, r0)
+        return ca.Function(
+            "eom", [t, q, v, u, sigma], [sol[:n], sol[n]], ["t", "q", "v", "u", "sigma"], ["a", "N"]
+        )
+
+    def output_function(self) -> ca.Function:
+        """``out(q, v, a, N)``: the absolute physical outputs (see :attr:`output_names`)."""
+        n = self.dof
+        q, v, a, N = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n), ca.SX.sym("N")
+        return ca.Function("outputs", [q, v, a, N], [ca.vertcat(*self._outputs(q, v, a, N))])
+
+    def _ad_state_space(self, t0: float = 0.37) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Jacobians of the nonlinear equations at steady sliding (time t0, any)."""
+        n = self.dof
+        d = self.drive
+        eom, out = self.equations_of_motion(), self.output_function()
+        y, u = ca.SX.sym("y", 2 * n), ca.SX.sym("u", 3)
+        T = self.deviation_scale()
+        q_ss, v_ss = self.steady_sliding(t0)
+        q = q_ss + T * y[:n]
+        v = v_ss + T * y[n:]
+        sigma = float(d.s)
+        a, N = eom(t0, q, v, u, sigma)
+        ydot = ca.vertcat(y[n:], a / T)  # steady sliding has zero acceleration
+        a0, N0 = eom(t0, q_ss, v_ss, ca.DM.zeros(3), sigma)
+        z0 = out(q_ss, v_ss, a0, N0)
+        yout = out(q, v, a, N) - z0
+        f = ca.Function("lin", [y, u], [ca.jacobian(ydot, y), ca.jacobian(ydot, u),
+                                         ca.jacobian(yout, y), ca.jacobian(yout, u)])
+        A, B, C, D = (np.array(X) for X in f(np.zeros(2 * n), np.zeros(3)))
+        p = list(self._state_order)
+        return A[p, :][:, p], B[p, :], C[:, p], D
+
+    # ---------------------------------------------------------------- helpers
+    def _common(self):
+        """Frequently used drive quantities (arrays broadcast over a batch)."""
+        d = self.drive
+        return d, d.lam, np.sin(d.lam), np.cos(d.lam), d.tan_lam
+
+
+def _friction(d: Drive, N, sigma):
+    """Friction force along the thread, mu * sigma * N [N]."""
+    return d.mu * sigma * N
+
+
+def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma):
+    """Residual of the screw's rotational equation (all three models)."""
+    lam = np.radians(d.lam_deg)
+    Ff = _friction(d, N, sigma)
+    torque = (
+        d.k * (d.Omega * t + u[0] - theta)
+        - d.c * omega
+        - d.T0 * ca.sign(omega)
+        + u[2]
+        + d.rm * (N * np.sin(lam) - Ff * np.cos(lam))
+    )
+    return d.I * alpha - torque
+
+
+def _nut_equation(d: Drive, omega, ax, N, u, sigma):
+    """Residual of the nut's axial equation (all three models)."""
+    lam = np.radians(d.lam_deg)
+    Ff = _friction(d, N, sigma)
+    return d.m * ax - (d.R + u[1] - d.F0 * ca.sign(omega) - N * np.cos(lam) - Ff * np.sin(lam))
+
+
+def _support_equation(d: Drive, x1, v1, a1, N, sigma):
+    """Residual of the screw's axial equation (support and 3-DOF models)."""
+    lam = np.radians(d.lam_deg)
+    Ff = _friction(d, N, sigma)
+    return d.m1 * a1 - (-d.k1 * x1 - d.c1 * v1 + N * np.cos(lam) + Ff * np.sin(lam))
+
+
+class CompliantThreads(LeadScrewModel):
+    """2-DOF model with compliant threads (Sect. 7.1.2), the chapter's main model.
+
+    Coordinates: screw angle ``theta`` [rad] and nut position ``x`` [m]; the chapter's
+    deviation coordinates are ``y1 = theta - Omega t - u10`` and ``y2`` with
+    ``x = rm tan(lam) (y2 + Omega t) + x0``, both in radians.
+    """
+
+    name = "threads"
+    title = "2-DOF, compliant threads"
+    coordinates = ("theta", "x")
+    state_names = ("y1", "y2", "y1dot", "y2dot")
+    state_units = ("rad", "rad", "rad/s", "rad/s")
+    output_names = ("theta", "x", "N")
+    output_units = ("rad", "m", "N")
+    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "kc", "cc")
+    _state_order = (0, 1, 2, 3)
+
+    def second_order(self):
+        d, lam, sl, cl, t = self._common()
+        ms = d.mu * d.s
+        kb, cb = d.kbar_c, d.cbar_c
+        M = _matrix([[d.I, 0.0], [0.0, d.mbar]])
+
+        def coupled(k0, kb):
+            return _matrix([
+                [k0 + kb - ms / t * kb, -kb + ms / t * kb],
+                [-kb - ms * t * kb, kb + ms * t * kb],
+            ])
+
+        K = coupled(d.k, kb)
+        C = coupled(d.c, cb)
+        F = _matrix([[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]])
+        return M, C, K, F
+
+    def output_map(self):
+        d, lam, sl, cl, t = self._common()
+        z = np.zeros_like(np.asarray(d.kc * d.cc * d.rm, dtype=float))
+        Cq = _matrix([[1.0, 0.0], [0.0, d.rm * t], [-d.kc * d.rm * sl, d.kc * d.rm * sl]])
+        Cv = _matrix([[0.0, 0.0], [0.0, 0.0], [-d.cc * d.rm * sl, d.cc * d.rm * sl]])
+        Ca = _matrix([[z, z], [z, z], [z, z]])
+        Du = _matrix([[z, z, z], [z, z, z], [z, z, z]])
+        return Cq, Cv, Ca, Du
+
+    def _residual(self, t, q, v, a, N, u, sigma):
+        d = self.drive
+        lam = np.radians(d.lam_deg)
+        delta = q[1] * np.cos(lam) - d.rm * q[0] * np.sin(lam)
+        ddelta = v[1] * np.cos(lam) - d.rm * v[0] * np.sin(lam)
+        return [
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
+            _nut_equation(d, v[0], a[1], N, u, sigma),
+            N - (d.kc * delta + d.cc * ddelta),
+        ]
+
+    def _outputs(self, q, v, a, N):
+        return [q[0], q[1], N]
+
+    def steady_sliding(self, t):
+        d, lam, sl, cl, tl = self._common()
+        x0 = (d.delta0 + d.rm * sl * d.u10) / cl
+        q = np.array([d.Omega * t + d.u10, d.rm * tl * d.Omega * t + x0])
+        v = np.array([d.Omega, d.rm * tl * d.Omega])
+        return q, v
+
+    def deviation_scale(self):
+        return np.array([1.0, self.drive.rm * self.drive.tan_lam])
+
+
+class CompliantSupports(LeadScrewModel):
+    """2-DOF model with rigid threads and axially compliant supports (Sect. 7.1.1).
+
+    Coordinates: screw angle ``theta`` [rad] and axial screw displacement ``x1`` [m];
+    the nut follows the thread, ``x = x1 + rm tan(lam) theta``, and the normal force
+    is the constraint force (an algebraic unknown). Deviation coordinates:
+    ``y1 = theta - Omega t - u10`` and ``y2`` with ``x1 = rm tan(lam) y2 + u20``.
+    """
+
+    name = "supports"
+    title = "2-DOF, axially compliant supports"
+    coordinates = ("theta", "x1")
+    state_names = ("y1", "y2", "y1dot", "y2dot")
+    state_units = ("rad", "rad", "rad/s", "rad/s")
+    output_names = ("theta", "x", "N", "x1")
+    output_units = ("rad", "m", "N", "m")
+    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "m1", "k1", "c1")
+    _state_order = (0, 1, 2, 3)
+
+    def second_order(self):
+        d, lam, sl, cl, t = self._common()
+        mr2 = d.m * d.rm**2
+        M = _matrix([
+            [d.I - d.xi0 * t * mr2, -d.xi0 * t * mr2],
+            [t**2 * mr2, t**2 * (d.m + d.m1) * d.rm**2],
+        ])
+        C = _matrix([[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]])
+        K = _matrix([[d.k, 0.0], [0.0, d.k1 * d.rm**2 * t**2]])
+        F = _matrix([[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]])
+        return M, C, K, F
+
+    def output_map(self):
+        d, lam, sl, cl, t = self._common()
+        rt = d.rm * t
+        z = np.zeros_like(np.asarray(rt * d.m, dtype=float))
+        # N r20 = R - F0 s - m x'' (nut equation), x = rm tan(lam) (y1 + y2)
+        Cq = _matrix([[1.0, z], [rt, rt], [z, z], [z, rt]])
+        Cv = _matrix([[z, z], [z, z], [z, z], [z, z]])
+        Ca = _matrix([[z, z], [z, z], [-d.m * rt / d.r20, -d.m * rt / d.r20], [z, z]])
+        Du = _matrix([[z, z, z], [z, z, z], [z, 1.0 / d.r20, z], [z, z, z]])
+        return Cq, Cv, Ca, Du
+
+    def _residual(self, t, q, v, a, N, u, sigma):
+        d = self.drive
+        rt = d.rm * np.tan(np.radians(d.lam_deg))
+        ax = a[1] + rt * a[0]
+        return [
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
+            _nut_equation(d, v[0], ax, N, u, sigma),
+            _support_equation(d, q[1], v[1], a[1], N, sigma),
+        ]
+
+    def _outputs(self, q, v, a, N):
+        rt = self.drive.rm * self.drive.tan_lam
+        return [q[0], q[1] + rt * q[0], N, q[1]]
+
+    def steady_sliding(self, t):
+        d = self.drive
+        return np.array([d.Omega * t + d.u10, d.u20]), np.array([d.Omega, 0.0])
+
+    def deviation_scale(self):
+        return np.array([1.0, self.drive.rm * self.drive.tan_lam])
+
+
+class ThreeDOF(LeadScrewModel):
+    """3-DOF model with compliant threads and compliant supports (Sect. 7.5).
+
+    Coordinates: screw angle ``theta`` [rad], nut position ``x`` [m] and axial screw
+    displacement ``x1`` [m]. The states are the chapter's ``y1 .. y6``: deviations of
+    (theta, theta', x, x', x1, x1') from steady sliding, so the state matrix has
+    rows 2, 4 and 6 of Table 7.2. The chapter neglects T0 and F0 here; they enter as
+    in the 2-DOF models (and do not change the linearization).
+    """
+
+    name = "3dof"
+    title = "3-DOF, compliant threads and supports"
+    coordinates = ("theta", "x", "x1")
+    state_names = ("y1", "y2", "y3", "y4", "y5", "y6")
+    state_units = ("rad", "rad/s", "m", "m/s", "m", "m/s")
+    output_names = ("theta", "x", "N", "x1")
+    output_units = ("rad", "m", "N", "m")
+    parameters = tuple(Drive().as_dict())
+    _state_order = (0, 3, 1, 4, 2, 5)
+
+    def second_order(self):
+        d, lam, sl, cl, t = self._common()
+        M = _matrix([[d.I, 0.0, 0.0], [0.0, d.m, 0.0], [0.0, 0.0, d.m1]])
+
+        def coupled(k0, kcx, k1):
+            # N = kcx * delta, delta = cos(lam) (x - x1) - rm sin(lam) theta; torque -rm r10 N,
+            # nut force -r20 N, screw axial force +r20 N
+            g = [-d.rm * sl, cl, -cl]
+            rows = [-d.rm * d.r10, -d.r20, d.r20]
+            base = [[k0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, k1]]
+            return _matrix([[base[i][j] - rows[i] * kcx * g[j] for j in range(3)] for i in range(3)])
+
+        K = coupled(d.k, d.kc, d.k1)
+        C = coupled(d.c, d.cc, d.c1)
+        F = _matrix([[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+        return M, C, K, F
+
+    def output_map(self):
+        d, lam, sl, cl, t = self._common()
+        z = np.zeros_like(np.asarray(d.kc * d.cc * d.rm, dtype=float))
+        g = [-d.rm * sl, cl, -cl]
+        Cq = _matrix([[1.0, z, z], [z, 1.0, z], [d.kc * g[0], d.kc * g[1], d.kc * g[2]], [z, z, 1.0]])
+        Cv = _matrix([[z, z, z], [z, z, z], [d.cc * g[0], d.cc * g[1], d.cc * g[2]], [z, z, z]])
+        Ca = _matrix([[z, z, z]] * 4)
+        Du = _matrix([[z, z, z]] * 4)
+        return Cq, Cv, Ca, Du
+
+    def _residual(self, t, q, v, a, N, u, sigma):
+        d = self.drive
+        lam = np.radians(d.lam_deg)
+        delta = (q[1] - q[2]) * np.cos(lam) - d.rm * q[0] * np.sin(lam)
+        ddelta = (v[1] - v[2]) * np.cos(lam) - d.rm * v[0] * np.sin(lam)
+        return [
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
+            _nut_equation(d, v[0], a[1], N, u, sigma),
+            _support_equation(d, q[2], v[2], a[2], N, sigma),
+            N - (d.kc * delta + d.cc * ddelta),
+        ]
+
+    def _outputs(self, q, v, a, N):
+        return [q[0], q[1], N, q[2]]
+
+    def steady_sliding(self, t):
+        d, lam, sl, cl, tl = self._common()
+        x0 = d.u20 + (d.delta0 + d.rm * sl * d.u10) / cl
+        q = np.array([d.Omega * t + d.u10, d.rm * tl * d.Omega * t + x0, d.u20])
+        v = np.array([d.Omega, d.rm * tl * d.Omega, 0.0])
+        return q, v
+
+    def deviation_scale(self):
+        return np.ones(3)
+
+
+#: The three models by their CLI name.
+MODELS: dict[str, type[LeadScrewModel]] = {
+    cls.name: cls for cls in (CompliantThreads, CompliantSupports, ThreeDOF)
+}
+
+
+def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
+    """The model called ``name`` ("threads", "supports" or "3dof") for a drive.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown model name.
+    """
+    try:
+        cls = MODELS[name]
+    except KeyError:
+        raise ParameterError("model", f"unknown model {name!r}; choose one of {', '.join(MODELS)}") from None
+    return cls(drive)

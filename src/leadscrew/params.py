@@ -1,0 +1,395 @@
+"""The drive: one immutable set of physical parameters and what follows from it.
+
+A :class:`Drive` holds the parameters of spec section 1 in SI units (the lead angle
+in degrees, ``lam_deg``). Table 7.1 of the chapter is the built-in default; the
+parameters the table leaves open are set to the values of the chapter's examples
+(see :data:`DEFAULTS`). Fields may also be NumPy arrays of a common broadcast shape:
+such a *batched* drive evaluates every derived quantity and every linear model over
+a whole grid of designs at once, which is how the stability maps stay fast.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["Drive", "DEFAULTS", "UNITS", "DESCRIPTIONS", "PARAMETER_NAMES"]
+
+#: Built-in default drive: Table 7.1 plus the chapter's example values for the rest.
+#: ``m = 5`` kg is the mass of Figs. 7.1, 7.15 and 7.17; ``kc = 2e7`` N/m the contact
+#: stiffness of Fig. 7.15; ``m1 = 0.232`` kg the screw mass of Sect. 7.5. The chapter
+#: varies ``cc``, ``k1`` and ``c1``; we take ``cc = 100`` N s/m (Figs. 7.9, 7.11),
+#: ``k1 = 1e8`` N/m (a stiff support, the upper end of Fig. 7.17) and ``c1 = 100`` N s/m
+#: (the middle row of Fig. 7.18).
+DEFAULTS: dict[str, float] = {
+    "rm": 5.18e-3,
+    "lam_deg": 5.57,
+    "I": 3.12e-6,
+    "k": 1.0,
+    "c": 20e-5,
+    "T0": 0.0,
+    "R": 100.0,
+    "mu": 0.218,
+    "Omega": 40.0,
+    "F0": 0.0,
+    "m": 5.0,
+    "kc": 2e7,
+    "cc": 100.0,
+    "m1": 0.232,
+    "k1": 1e8,
+    "c1": 100.0,
+}
+
+#: Unit of every parameter (SI; the lead angle in degrees).
+UNITS: dict[str, str] = {
+    "rm": "m",
+    "lam_deg": "deg",
+    "I": "kg m^2",
+    "k": "N m/rad",
+    "c": "N m s/rad",
+    "T0": "N m",
+    "R": "N",
+    "mu": "-",
+    "Omega": "rad/s",
+    "F0": "N",
+    "m": "kg",
+    "kc": "N/m",
+    "cc": "N s/m",
+    "m1": "kg",
+    "k1": "N/m",
+    "c1": "N s/m",
+}
+
+#: One-line meaning of every parameter.
+DESCRIPTIONS: dict[str, str] = {
+    "rm": "mean thread radius",
+    "lam_deg": "lead (helix) angle",
+    "I": "screw and motor rotor inertia",
+    "k": "rotational stiffness between motor and screw",
+    "c": "rotational damping of the screw supports",
+    "T0": "Coulomb torque of the bearings",
+    "R": "axial load on the nut (sign matters)",
+    "mu": "thread friction coefficient",
+    "Omega": "motor speed, theta_i = Omega t (sign matters)",
+    "F0": "Coulomb friction of the nut guide",
+    "m": "nut and carried mass",
+    "kc": "thread contact stiffness (along the thread normal)",
+    "cc": "thread contact damping",
+    "m1": "axial mass of the screw",
+    "k1": "axial stiffness of the screw supports",
+    "c1": "axial damping of the screw supports",
+}
+
+PARAMETER_NAMES: tuple[str, ...] = tuple(DEFAULTS)
+
+_POSITIVE = ("rm", "I", "k", "m", "kc", "m1", "k1")
+_NON_NEGATIVE = ("c", "cc", "c1", "T0", "F0", "mu")
+_NONZERO = ("R", "Omega")
+
+
+def unknown_name_error(name: str, valid: tuple[str, ...], what: str = "parameter") -> ParameterError:
+    """Build the error for an unknown name, suggesting the closest valid one."""
+    close = difflib.get_close_matches(name, valid, n=1, cutoff=0.4)
+    hint = f"; did you mean {close[0]!r}?" if close else f"; valid names: {', '.join(valid)}"
+    return ParameterError(name, f"unknown {what}{hint}")
+
+
+def _describe(value: np.ndarray) -> str:
+    return repr(float(value)) if value.ndim == 0 else f"array with min {float(value.min())!r}"
+
+
+@dataclass(frozen=True, init=False, eq=False)
+class Drive:
+    """Physical parameters of a lead screw drive (spec section 1).
+
+    Every argument is keyword-only and optional; omitted ones take the built-in
+    default (:data:`DEFAULTS`, Table 7.1 of the chapter). Values may be floats or
+    arrays that broadcast together (a batched drive for vectorized analysis).
+
+    Parameters
+    ----------
+    rm : float, [m]
+        Mean thread radius.
+    lam_deg : float, [deg]
+        Lead (helix) angle, in (0, 90).
+    I : float, [kg m^2]
+        Inertia of the screw and the motor rotor.
+    k : float, [N m/rad]
+        Rotational stiffness between motor and screw.
+    c : float, [N m s/rad]
+        Rotational damping of the screw supports.
+    T0 : float, [N m]
+        Coulomb torque of the bearings (magnitude).
+    R : float, [N]
+        Axial load on the nut; its sign relative to ``Omega`` matters.
+    mu : float, [-]
+        Thread friction coefficient, ``0 <= mu < cot(lam)``.
+    Omega : float, [rad/s]
+        Motor speed; the motor angle is ``Omega * t``.
+    F0 : float, [N]
+        Coulomb friction of the nut guide (magnitude), ``F0 < |R|``.
+    m : float, [kg]
+        Mass of the nut and what it carries.
+    kc : float, [N/m]
+        Thread contact stiffness along the thread normal.
+    cc : float, [N s/m]
+        Thread contact damping.
+    m1 : float, [kg]
+        Axial mass of the screw.
+    k1 : float, [N/m]
+        Axial stiffness of the screw supports.
+    c1 : float, [N s/m]
+        Axial damping of the screw supports.
+
+    Raises
+    ------
+    ParameterError
+        If a name is unknown or a value breaks a rule of the models; the message
+        names the parameter and the rule.
+
+    Examples
+    --------
+    >>> from leadscrew import Drive
+    >>> drive = Drive(m=15.0).replace(kc=1e6)
+    >>> drive.self_locking
+    True
+    """
+
+    rm: Any
+    lam_deg: Any
+    I: Any  # noqa: E741 (the chapter's symbol)
+    k: Any
+    c: Any
+    T0: Any
+    R: Any
+    mu: Any
+    Omega: Any
+    F0: Any
+    m: Any
+    kc: Any
+    cc: Any
+    m1: Any
+    k1: Any
+    c1: Any
+
+    def __init__(self, **values: Any) -> None:
+        for name in values:
+            if name not in DEFAULTS:
+                raise unknown_name_error(name, PARAMETER_NAMES)
+        merged = {**DEFAULTS, **values}
+        for name in PARAMETER_NAMES:
+            value = merged[name]
+            if isinstance(value, (bool, str)) or value is None:
+                raise ParameterError(name, f"must be a number, got {value!r}")
+            arr = np.asarray(value, dtype=float)
+            object.__setattr__(self, name, float(arr) if arr.ndim == 0 else arr)
+        self._validate()
+
+    def _validate(self) -> None:
+        try:
+            self.shape
+        except ValueError:
+            raise ParameterError(
+                "shape", "array-valued parameters must broadcast to one shape"
+            ) from None
+        for name in PARAMETER_NAMES:
+            v = np.asarray(getattr(self, name))
+            if not np.all(np.isfinite(v)):
+                raise ParameterError(name, "must be finite (NaN and infinity are not valid)")
+        for name in _POSITIVE:
+            v = np.asarray(getattr(self, name))
+            if np.any(v <= 0):
+                raise ParameterError(name, f"must be positive, got {_describe(v)}")
+        for name in _NON_NEGATIVE:
+            v = np.asarray(getattr(self, name))
+            if np.any(v < 0):
+                raise ParameterError(name, f"must be non-negative, got {_describe(v)}")
+        lam = np.asarray(self.lam_deg)
+        if np.any((lam <= 0) | (lam >= 90)):
+            raise ParameterError("lam_deg", f"must lie in (0, 90) degrees, got {_describe(lam)}")
+        for name in _NONZERO:
+            v = np.asarray(getattr(self, name))
+            if np.any(v == 0):
+                raise ParameterError(
+                    name,
+                    "must be nonzero: the sliding direction s = sgn(R*Omega) is undefined "
+                    "at R = 0 or Omega = 0",
+                )
+        cot = 1.0 / np.tan(np.radians(lam))
+        mu = np.asarray(self.mu)
+        bad = mu >= cot
+        if np.any(bad):
+            mu_b = float(np.broadcast_to(mu, bad.shape)[bad].flat[0]) if bad.ndim else float(mu)
+            cot_b = float(np.broadcast_to(cot, bad.shape)[bad].flat[0]) if bad.ndim else float(cot)
+            raise ParameterError(
+                "mu",
+                f"mu={mu_b:g} violates mu < cot(lam) = {cot_b:.4g}; the chapter's models "
+                "assume it (det K changes sign beyond)",
+            )
+        F0, R = np.asarray(self.F0), np.asarray(self.R)
+        if np.any(F0 >= np.abs(R)):
+            raise ParameterError(
+                "F0",
+                f"must be smaller than |R| = {_describe(np.abs(R))}: otherwise the load cannot "
+                "overcome the nut-guide friction and steady sliding does not exist",
+            )
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Broadcast shape of the parameters (``()`` for a single drive)."""
+        return np.broadcast_shapes(*(np.shape(getattr(self, n)) for n in PARAMETER_NAMES))
+
+    def replace(self, **changes: Any) -> Drive:
+        """Return a copy with some parameters changed (units as in the constructor).
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name (the closest valid one is suggested) or a value that
+            breaks a rule.
+        """
+        return Drive(**{**self.as_dict(), **changes})
+
+    def as_dict(self) -> dict[str, Any]:
+        """All parameters by name, SI units (``lam_deg`` in degrees)."""
+        return {n: getattr(self, n) for n in PARAMETER_NAMES}
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Drive):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, n), getattr(other, n)) for n in PARAMETER_NAMES)
+
+    def __repr__(self) -> str:
+        body = ", ".join(f"{n}={getattr(self, n)!r}" for n in PARAMETER_NAMES)
+        return f"Drive({body})"
+
+    def __getitem__(self, index: Any) -> Drive:
+        """One design (or a sub-grid) of a batched drive, indexed over :attr:`shape`."""
+        shape = self.shape
+        return Drive(**{n: np.broadcast_to(getattr(self, n), shape)[index] for n in PARAMETER_NAMES})
+
+    # --------------------------------------------------------------- TOML files
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> Drive:
+        """Build a drive from a mapping; a ``drive`` sub-table is accepted too."""
+        if "drive" in values and isinstance(values["drive"], Mapping):
+            values = values["drive"]
+        return cls(**dict(values))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Drive:
+        """Read a design file (TOML, keys as in spec section 1, SI units).
+
+        Missing keys take the defaults. The file may hold the keys at top level or
+        in a ``[drive]`` table.
+        """
+        path = Path(path)
+        try:
+            with path.open("rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ParameterError("design", f"file {str(path)!r} does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError("design", f"{path} is not valid TOML ({exc})") from None
+        return cls.from_mapping(data)
+
+    def save(self, path: str | Path) -> None:
+        """Write the drive as a TOML design file; :meth:`load` reads it back exactly."""
+        if self.shape != ():
+            raise ParameterError("drive", "only a single drive (not a batch) can be saved")
+        lines = ["# leadscrew design file: SI units, lead angle in degrees", "[drive]"]
+        for n in PARAMETER_NAMES:
+            lines.append(f"{n} = {float(getattr(self, n))!r}  # [{UNITS[n]}] {DESCRIPTIONS[n]}")
+        Path(path).write_text("\n".join(lines) + "\n")
+
+    # ---------------------------------------------------------- derived values
+    @property
+    def lam(self) -> Any:
+        """Lead angle [rad]."""
+        return np.radians(self.lam_deg)
+
+    @property
+    def tan_lam(self) -> Any:
+        """tan(lam) [-]."""
+        return np.tan(self.lam)
+
+    @property
+    def s(self) -> Any:
+        """Sliding-direction sign s = sgn(R * Omega) [-]."""
+        return np.sign(np.multiply(self.R, self.Omega))
+
+    @property
+    def self_locking(self) -> Any:
+        """True when mu > tan(lam): the load cannot back-drive the screw."""
+        return np.asarray(self.mu) > self.tan_lam if self.shape else bool(self.mu > self.tan_lam)
+
+    @property
+    def r10(self) -> Any:
+        """r10 = -sin(lam) + mu s cos(lam) [-]."""
+        return -np.sin(self.lam) + self.mu * self.s * np.cos(self.lam)
+
+    @property
+    def r20(self) -> Any:
+        """r20 = cos(lam) + mu s sin(lam) [-]."""
+        return np.cos(self.lam) + self.mu * self.s * np.sin(self.lam)
+
+    @property
+    def xi0(self) -> Any:
+        """xi0 = (mu s - tan lam) / (1 + mu s tan lam), eq. (7.3) [-]."""
+        t = self.tan_lam
+        return (self.mu * self.s - t) / (1.0 + self.mu * self.s * t)
+
+    @property
+    def kbar_c(self) -> Any:
+        """Scaled contact stiffness rm^2 sin^2(lam) kc, eq. (7.14) [N m/rad]."""
+        return self.rm**2 * np.sin(self.lam) ** 2 * self.kc
+
+    @property
+    def cbar_c(self) -> Any:
+        """Scaled contact damping rm^2 sin^2(lam) cc, eq. (7.15) [N m s/rad]."""
+        return self.rm**2 * np.sin(self.lam) ** 2 * self.cc
+
+    @property
+    def mbar(self) -> Any:
+        """Scaled nut mass rm^2 tan^2(lam) m, eq. (7.16) [kg m^2]."""
+        return self.rm**2 * self.tan_lam**2 * self.m
+
+    @property
+    def G0(self) -> Any:
+        """G0 = I - xi0 tan(lam) m rm^2, eq. (7.23) [kg m^2]."""
+        return self.I - self.xi0 * self.tan_lam * self.m * self.rm**2
+
+    @property
+    def N0(self) -> Any:
+        """Normal contact force at steady sliding, (R - F0 s) / r20 [N]."""
+        return (self.R - self.F0 * self.s) / self.r20
+
+    @property
+    def u10(self) -> Any:
+        """Screw-angle offset at steady sliding, eq. (7.2) [rad]."""
+        return (-self.c * self.Omega - self.rm * self.xi0 * (self.R - self.F0 * self.s) - self.T0 * self.s) / self.k
+
+    @property
+    def u20(self) -> Any:
+        """Axial screw offset at steady sliding, (R - F0 s) / k1 [m] (support and 3-DOF models)."""
+        return (self.R - self.F0 * self.s) / self.k1
+
+    @property
+    def delta0(self) -> Any:
+        """Thread compression at steady sliding, N0 / kc [m] (compliant threads)."""
+        return self.N0 / self.kc
+
+    def derived(self) -> dict[str, Any]:
+        """The derived quantities by name (units in the property docstrings)."""
+        names = ("self_locking", "s", "xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0",
+                 "u10", "u20", "N0", "delta0")
+        return {n: getattr(self, n) for n in names}
