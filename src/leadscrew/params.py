@@ -195,7 +195,7 @@ class Drive:
 
     def _validate(self) -> None:
         try:
-            self.shape
+            np.broadcast_shapes(*(np.shape(getattr(self, n)) for n in PARAMETER_NAMES))
         except ValueError:
             raise ParameterError(
                 "shape", "array-valued parameters must broadcast to one shape"
@@ -376,7 +376,8 @@ class Drive:
     @property
     def u10(self) -> Any:
         """Screw-angle offset at steady sliding, eq. (7.2) [rad]."""
-        return (-self.c * self.Omega - self.rm * self.xi0 * (self.R - self.F0 * self.s) - self.T0 * self.s) / self.k
+        load = self.R - self.F0 * self.s
+        return (-self.c * self.Omega - self.rm * self.xi0 * load - self.T0 * self.s) / self.k
 
     @property
     def u20(self) -> Any:

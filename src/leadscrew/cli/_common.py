@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass
 from typing import Any, NoReturn
 
 import numpy as np
@@ -22,6 +23,9 @@ __all__ = [
     "parse_assignment",
     "to_jsonable",
     "print_json",
+    "GridSpec",
+    "parse_grid",
+    "add_figure_options",
 ]
 
 
@@ -95,3 +99,63 @@ def to_jsonable(obj: Any) -> Any:
 def print_json(data: Any) -> None:
     """Print ``data`` as one JSON document on stdout."""
     print(json.dumps(to_jsonable(data), indent=2))
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A parameter axis from ``NAME:LO:HI:N[:log]`` (or ``NAME:LO:HI[:log]`` without N)."""
+
+    name: str
+    lo: float
+    hi: float
+    n: int | None
+    log: bool
+
+    def values(self) -> np.ndarray:
+        """The grid values (``n`` points, log-spaced when ``log``)."""
+        if self.n is None:
+            raise ParameterError(self.name, "this option needs a number of points: NAME:LO:HI:N[:log]")
+        return np.geomspace(self.lo, self.hi, self.n) if self.log else np.linspace(self.lo, self.hi, self.n)
+
+
+def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
+    """Parse ``NAME:LO:HI:N[:log]`` (``with_n``) or ``NAME:LO:HI[:log]``.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``option`` for a malformed spec, an unknown parameter name, an empty
+        or inverted range (LO >= HI), N < 2, or a log axis that is not positive.
+    """
+    from ..params import PARAMETER_NAMES, unknown_name_error
+
+    parts = text.split(":")
+    log = bool(parts) and parts[-1].lower() == "log"
+    if log:
+        parts = parts[:-1]
+    form = "NAME:LO:HI:N[:log]" if with_n else "NAME:LO:HI[:log]"
+    if len(parts) != (4 if with_n else 3):
+        raise ParameterError(option, f"expects {form}, got {text!r}")
+    name = parts[0]
+    if name not in PARAMETER_NAMES:
+        raise unknown_name_error(name, PARAMETER_NAMES)
+    try:
+        lo, hi = float(parts[1]), float(parts[2])
+        n = int(parts[3]) if with_n else None
+    except ValueError:
+        raise ParameterError(option, f"expects {form} with numbers, got {text!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
+        raise ParameterError(option, f"range of {name} must satisfy LO < HI, got {lo:g} .. {hi:g}")
+    if n is not None and n < 2:
+        raise ParameterError(option, f"N must be at least 2, got {n}")
+    if log and lo <= 0:
+        raise ParameterError(option, f"a log axis of {name} needs LO > 0, got {lo:g}")
+    return GridSpec(name, lo, hi, n, log)
+
+
+def add_figure_options(parser: argparse.ArgumentParser, *, data: bool = True) -> None:
+    """Add ``-o/--output FIG.png`` and, optionally, ``--data FILE``."""
+    parser.add_argument("-o", "--output", metavar="FIG.png", help="write the figure to this file")
+    if data:
+        parser.add_argument("--data", metavar="FILE",
+                            help="write the arrays behind the figure (.npz, or .nc for netCDF)")
