@@ -94,7 +94,6 @@ class LeadScrewModel(ABC):
         return len(self.coordinates)
 
     # ----------------------------------------------------- closed-form linear
-    @abstractmethod
     def second_order(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Closed-form linearization M q'' + C q' + K q = F u about steady sliding.
 
@@ -105,9 +104,11 @@ class LeadScrewModel(ABC):
             coordinates (the chapter's, see :attr:`state_names`).
         F : ndarray, shape (..., n, 3)
             Input matrix for the inputs (theta_i, R, T_d).
-        """
 
-    @abstractmethod
+        The batch dimensions ``...`` are the drive's :attr:`~Drive.shape`.
+        """
+        return self._batched(self._second_order())
+
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
 
@@ -116,6 +117,19 @@ class LeadScrewModel(ABC):
         Cq, Cv, Ca : ndarray, shape (..., p, n)
         Du : ndarray, shape (..., p, 3)
         """
+        return self._batched(self._output_map())
+
+    def _batched(self, arrays: tuple[NDArray, ...]) -> tuple[NDArray, ...]:
+        shape = self.drive.shape
+        return tuple(np.broadcast_to(X, shape + X.shape[-2:]) for X in arrays)
+
+    @abstractmethod
+    def _second_order(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """M, C, K, F as built from the drive (entries broadcast, batch shape may be partial)."""
+
+    @abstractmethod
+    def _output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Cq, Cv, Ca, Du as built from the drive (batch shape may be partial)."""
 
     #: Permutation from the stacked order (q, q') to the model's state order.
     _state_order: ClassVar[tuple[int, ...]]
@@ -344,7 +358,7 @@ class CompliantThreads(LeadScrewModel):
     parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "kc", "cc")
     _state_order = (0, 1, 2, 3)
 
-    def second_order(self):
+    def _second_order(self):
         d, lam, sl, cl, t = self._common()
         ms = d.mu * d.s
         kb, cb = d.kbar_c, d.cbar_c
@@ -361,7 +375,7 @@ class CompliantThreads(LeadScrewModel):
         F = _matrix([[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]])
         return M, C, K, F
 
-    def output_map(self):
+    def _output_map(self):
         d, lam, sl, cl, t = self._common()
         z = np.zeros_like(np.asarray(d.kc * d.cc * d.rm, dtype=float))
         Cq = _matrix([[1.0, 0.0], [0.0, d.rm * t], [-d.kc * d.rm * sl, d.kc * d.rm * sl]])
@@ -414,7 +428,7 @@ class CompliantSupports(LeadScrewModel):
     parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "m1", "k1", "c1")
     _state_order = (0, 1, 2, 3)
 
-    def second_order(self):
+    def _second_order(self):
         d, lam, sl, cl, t = self._common()
         mr2 = d.m * d.rm**2
         M = _matrix([
@@ -426,7 +440,7 @@ class CompliantSupports(LeadScrewModel):
         F = _matrix([[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]])
         return M, C, K, F
 
-    def output_map(self):
+    def _output_map(self):
         d, lam, sl, cl, t = self._common()
         rt = d.rm * t
         z = np.zeros_like(np.asarray(rt * d.m, dtype=float))
@@ -479,7 +493,7 @@ class ThreeDOF(LeadScrewModel):
     parameters = tuple(Drive().as_dict())
     _state_order = (0, 3, 1, 4, 2, 5)
 
-    def second_order(self):
+    def _second_order(self):
         d, lam, sl, cl, t = self._common()
         M = _matrix([[d.I, 0.0, 0.0], [0.0, d.m, 0.0], [0.0, 0.0, d.m1]])
 
@@ -496,7 +510,7 @@ class ThreeDOF(LeadScrewModel):
         F = _matrix([[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
         return M, C, K, F
 
-    def output_map(self):
+    def _output_map(self):
         d, lam, sl, cl, t = self._common()
         z = np.zeros_like(np.asarray(d.kc * d.cc * d.rm, dtype=float))
         g = [-d.rm * sl, cl, -cl]
