@@ -1,0 +1,249 @@
+"""Where the points of a sweep run: this process, a local process pool, or a Dask cluster.
+
+:func:`run_sweep` is the one entry point. It looks every point up in a
+:class:`~leadscrew.store.SweepStore`, sends only the missing ones to an
+:class:`Executor`, and writes each result to the store the moment it arrives, so
+an interrupted sweep (Ctrl-C, SIGKILL, a lost node) resumes where it stopped.
+
+Executors
+---------
+* :class:`SerialExecutor`: in this process (``workers=1``).
+* :class:`LocalExecutor`: a process pool on this machine (default: all cores). Workers
+  are started with ``spawn``, never forked, so CasADi and thread state of the parent
+  are not copied mid-use; they ignore SIGINT, so Ctrl-C is handled once, by the parent.
+* :class:`DaskExecutor`: a ``distributed`` cluster (``scheduler=ADDRESS`` of a running
+  scheduler, or a :class:`distributed.Client`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from .errors import ParameterError
+from .store import PointRecord, SweepStore
+
+__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "run_sweep"]
+
+PointFunction = Callable[[dict], dict]
+
+
+def evaluate(fn: PointFunction, inputs: dict) -> tuple[dict | None, str | None, float]:
+    """Run ``fn(inputs)``; return ``(result, error, wall_s)``, the error as ``"Type: message"``.
+
+    Any exception of the point function is caught here, in the worker, so that a failing
+    point is recorded and the sweep goes on. Interrupts and infrastructure failures are
+    not caught.
+    """
+    t0 = time.perf_counter()
+    try:
+        result = fn(inputs)
+    except Exception as exc:  # noqa: BLE001 - a failing point is data, not a crash
+        return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
+    return result, None, time.perf_counter() - t0
+
+
+class Executor(ABC):
+    """Backend contract: run a picklable function over items, yield results as they finish.
+
+    Implementers provide :meth:`imap_unordered` and, if they hold resources, :meth:`close`.
+    ``imap_unordered(fn, items)`` must call ``fn(item)`` exactly once per item (``fn``
+    and the items are picklable; ``fn`` does not raise for a failing item, see
+    :func:`evaluate`) and yield ``(index, value)`` pairs in completion order. When the
+    consumer stops iterating early (an exception such as KeyboardInterrupt, or
+    ``close()`` of the generator), work not yet started must be cancelled. Results must
+    not depend on the executor: the same function and items give the same values.
+    """
+
+    #: Number of points computed at the same time.
+    workers: int
+
+    @abstractmethod
+    def imap_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """Yield ``(index, fn(items[index]))`` as each call finishes."""
+
+    def close(self) -> None:  # noqa: B027 - most executors hold nothing to release
+        """Release processes and connections."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class SerialExecutor(Executor):
+    """Run every item in this process, one after the other."""
+
+    workers = 1
+
+    def imap_unordered(self, fn, items):
+        for i, item in enumerate(items):
+            yield i, fn(item)
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class LocalExecutor(Executor):
+    """A pool of ``workers`` spawned processes on this machine.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of processes; default ``os.cpu_count()``.
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers or os.cpu_count() or 1
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_ignore_sigint,
+                                         mp_context=multiprocessing.get_context("spawn"))
+
+    def imap_unordered(self, fn, items):
+        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        pending = set(futures)
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield futures[fut], fut.result()
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """The workers of a Dask ``distributed`` cluster.
+
+    Parameters
+    ----------
+    scheduler : str or distributed.Client
+        Address of a running scheduler (``tcp://host:8786``), or a connected client
+        (left open on :meth:`close`; a client made here is closed).
+    """
+
+    def __init__(self, scheduler: Any) -> None:
+        from distributed import Client
+
+        if isinstance(scheduler, Client):
+            self._client, self._own = scheduler, False
+        else:
+            try:
+                self._client, self._own = Client(scheduler, timeout="20s"), True
+            except OSError as exc:
+                raise ParameterError("scheduler", f"cannot connect to a Dask scheduler at {scheduler!r}: "
+                                     f"{exc}") from None
+        self.workers = max(1, sum(w.get("nthreads", 1)
+                                  for w in self._client.scheduler_info()["workers"].values()))
+
+    def imap_unordered(self, fn, items):
+        from distributed import as_completed
+
+        futures = self._client.map(fn, list(items), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures):
+                yield index[fut.key], fut.result()
+        finally:
+            self._client.cancel([f for f in futures if not f.done()])
+
+    def close(self) -> None:
+        if self._own:
+            self._client.close()
+
+
+def get_executor(*, workers: int | None = None, scheduler: Any = None) -> Executor:
+    """The executor for these options.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local processes; default all cores; ``1`` runs in this process.
+    scheduler : str or distributed.Client, optional
+        A Dask cluster to use instead of local processes (``workers`` then must be None).
+    """
+    if workers is not None and workers < 1:
+        raise ParameterError("workers", f"must be at least 1, got {workers}")
+    if scheduler is not None:
+        if workers is not None:
+            raise ParameterError("workers", "give either workers (local pool) or scheduler (Dask), not both")
+        return DaskExecutor(scheduler)
+    if workers == 1:
+        return SerialExecutor()
+    return LocalExecutor(workers)
+
+
+class _Task:
+    """Picklable ``inputs -> evaluate(fn, inputs)`` (a module-level ``fn`` travels by name)."""
+
+    def __init__(self, fn: PointFunction) -> None:
+        self.fn = fn
+
+    def __call__(self, inputs: dict) -> tuple[dict | None, str | None, float]:
+        return evaluate(self.fn, inputs)
+
+
+def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, workers: int | None = None,
+              scheduler: Any = None, progress: bool = True, desc: str = "sweep") -> list[PointRecord]:
+    """Compute every point not yet in ``store``; return all records in the order of ``points``.
+
+    Parameters
+    ----------
+    fn : callable
+        Module-level function ``fn(inputs: dict) -> dict`` of JSON-able results; it
+        raises to signal a failed point (recorded with its error; the sweep goes on).
+    points : sequence of dict
+        The full, JSON-able inputs of each point (they are hashed to key the store).
+    store : SweepStore
+        Where finished points are written, each as soon as it arrives.
+    workers : int, optional
+        Local processes (default all cores; 1 = this process).
+    scheduler : str or distributed.Client, optional
+        Dask scheduler address or client, instead of local processes.
+    progress : bool, optional
+        Show a progress bar on stderr (tqdm).
+    desc : str, optional
+        Label of the progress bar.
+
+    Returns
+    -------
+    list of PointRecord
+        One per point. Points found in the store are not computed again.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, after cancelling the points not started; everything finished
+        is in the store and a re-run resumes from there.
+    """
+    from tqdm.auto import tqdm
+
+    records: list[PointRecord | None] = [store.get(p) for p in points]
+    todo = [i for i, r in enumerate(records) if r is None]
+    bar = tqdm(total=len(points), initial=len(points) - len(todo), desc=desc, unit="pt",
+               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+    try:
+        if todo:
+            with get_executor(workers=workers, scheduler=scheduler) as ex:
+                for j, (result, error, wall_s) in ex.imap_unordered(_Task(fn), [points[i] for i in todo]):
+                    i = todo[j]
+                    records[i] = store.put(points[i], result=result, error=error, wall_s=wall_s)
+                    bar.update()
+    except KeyboardInterrupt:
+        bar.write(f"interrupted: {sum(r is not None for r in records)} of {len(points)} points are stored "
+                  f"in {store.out_dir}; run again with the same output directory to resume")
+        raise
+    finally:
+        bar.close()
+    return records  # type: ignore[return-value]

@@ -1,0 +1,130 @@
+"""The sweep engine: store, resume, failures, interrupts, and equal results on every executor.
+
+The simulator is not the subject here, so the points run a cheap closed-form function
+(``_square``); the real simulator is swept in test_bifurcation.py and test_cli_sweeps.py.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import pytest
+
+from leadscrew import ParameterError
+from leadscrew.executors import LocalExecutor, SerialExecutor, get_executor, run_sweep
+from leadscrew.store import SweepStore, point_key
+
+SPEC = {"kind": "test", "fixed": {"a": 1.5}, "axis": [0.0, 1.0, 2.0]}
+
+
+def _square(inputs: dict) -> dict:
+    """x^2 + a, failing (ValueError) for negative x and for x = 13."""
+    x = inputs["x"]
+    if x < 0 or x == 13:
+        raise ValueError(f"x must be non-negative, got {x}")
+    return {"y": x * x + inputs["a"], "pid": os.getpid()}
+
+
+def _interrupt_at_three(inputs: dict) -> dict:
+    if inputs["x"] == 3:
+        raise KeyboardInterrupt
+    return _square(inputs)
+
+
+def _points(xs):
+    return [{"x": float(x), "a": 1.5} for x in xs]
+
+
+def test_point_key_is_order_independent_and_input_sensitive():
+    # canonical JSON: the same inputs in another order hash equal; a change of one ulp gives another key
+    assert point_key({"x": 1.0, "a": 2.0}) == point_key({"a": 2.0, "x": 1.0})
+    assert point_key({"x": 1.0}) != point_key({"x": 1.0 + 2**-52})
+    assert len(point_key({"x": 1.0})) == 64
+
+
+def test_store_round_trip_and_no_temporary_files(tmp_path):
+    store = SweepStore(tmp_path, SPEC)
+    rec = store.put({"x": 2.0}, result={"y": [1.0, math.pi]}, wall_s=0.25)
+    back = store.get({"x": 2.0})
+    assert back == rec and back.result == {"y": [1.0, math.pi]} and back.ok
+    assert store.get({"x": 3.0}) is None
+    assert [p.name for p in tmp_path.rglob(".*")] == []   # temp files renamed into place
+    err = store.put({"x": -1.0}, error="ValueError: negative")
+    assert not err.ok and store.records()[err.key].error == "ValueError: negative"
+
+
+def test_store_refuses_a_different_sweep_and_names_the_difference(tmp_path):
+    SweepStore(tmp_path, SPEC)
+    SweepStore(tmp_path, dict(SPEC))  # the same sweep reopens
+    with pytest.raises(ParameterError, match=r"different sweep \(differs in fixed\.a\)"):
+        SweepStore(tmp_path, {**SPEC, "fixed": {"a": 2.0}})
+    with pytest.raises(ParameterError, match="holds no sweep"):
+        SweepStore.read_spec(tmp_path / "nothing")
+
+
+def test_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path):
+    xs = [0, 1, -2, 3, 13, 4]
+    recs = run_sweep(_square, _points(xs), SweepStore(tmp_path, SPEC), workers=1, progress=False)
+    # closed form x^2 + 1.5 for the good points; the two bad ones carry their message
+    assert [r.result["y"] if r.ok else None for r in recs] == [1.5, 2.5, None, 10.5, None, 17.5]
+    assert recs[2].error == "ValueError: x must be non-negative, got -2.0"
+    assert recs[4].error == "ValueError: x must be non-negative, got 13.0"
+
+
+def test_resume_computes_only_missing_points(tmp_path):
+    first = run_sweep(_square, _points(range(3)), SweepStore(tmp_path, SPEC), workers=1, progress=False)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "points").iterdir()}
+    store = SweepStore(tmp_path, SPEC)
+    recs = run_sweep(_square, _points(range(7)), store, workers=1, progress=False)
+    # the three stored points keep the first run's id and bytes; exactly four were computed now
+    assert [r.run_id for r in recs[:3]] == [first[0].run_id] * 3
+    assert sum(r.run_id == store.run_id for r in recs) == 4
+    assert all((tmp_path / "points" / name).read_bytes() == data for name, data in before.items())
+    assert [r.result["y"] for r in recs] == [x * x + 1.5 for x in range(7)]
+
+
+def test_interrupt_keeps_finished_points(tmp_path):
+    store = SweepStore(tmp_path, SPEC)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(_interrupt_at_three, _points(range(6)), store, workers=1, progress=False)
+    # points 0, 1, 2 finished before the interrupt at x = 3 and are on disk
+    assert sorted(r.inputs["x"] for r in store.records().values()) == [0.0, 1.0, 2.0]
+    recs = run_sweep(_square, _points(range(6)), SweepStore(tmp_path, SPEC), workers=1, progress=False)
+    assert [r.result["y"] for r in recs] == [x * x + 1.5 for x in range(6)]
+
+
+def test_local_pool_uses_other_processes_and_equals_serial(tmp_path):
+    pts = _points([5, -1, 0, 2, 7, 13, 1, 3])
+    serial = run_sweep(_square, pts, SweepStore(tmp_path / "s", SPEC), workers=1, progress=False)
+    pooled = run_sweep(_square, pts, SweepStore(tmp_path / "p", SPEC), workers=2, progress=False)
+    strip = [(r.key, r.result and r.result["y"], r.error) for r in serial]
+    assert strip == [(r.key, r.result and r.result["y"], r.error) for r in pooled]
+    assert {r.result["pid"] for r in pooled if r.ok} - {os.getpid()}  # computed in worker processes
+    # the files on disk hold exactly these records
+    on_disk = {k: json.loads((tmp_path / "p" / "points" / f"{k}.json").read_text())["error"]
+               for k, _, _ in strip}
+    assert on_disk == {k: e for k, _, e in strip}
+
+
+def test_dask_local_cluster_equals_local(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    pts = _points([4, 0, -3, 2, 9, 1])
+    local = run_sweep(_square, pts, SweepStore(tmp_path / "l", SPEC), workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask = run_sweep(_square, pts, SweepStore(tmp_path / "d", SPEC), scheduler=cluster.scheduler_address,
+                         progress=False)
+    assert [(r.key, r.result and r.result["y"], r.error) for r in local] == \
+           [(r.key, r.result and r.result["y"], r.error) for r in dask]
+
+
+def test_executor_choice_and_option_errors():
+    assert isinstance(get_executor(workers=1), SerialExecutor)
+    with get_executor(workers=2) as ex:
+        assert isinstance(ex, LocalExecutor) and ex.workers == 2
+    with pytest.raises(ParameterError, match="workers: must be at least 1"):
+        get_executor(workers=0)
+    with pytest.raises(ParameterError, match="either workers"):
+        get_executor(workers=2, scheduler="tcp://127.0.0.1:1")
