@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from strategies import drives
 
 from leadscrew import MODELS, CompliantSupports, CompliantThreads, Drive, ParameterError, ThreeDOF, get_model
+from strategies import drives
 
 
 def table_7_2(d: Drive) -> np.ndarray:

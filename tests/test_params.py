@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from strategies import drives
 
 from leadscrew import DEFAULTS, Drive, ParameterError
+from strategies import drives
 
 
 def test_defaults_are_table_7_1():

@@ -194,10 +194,10 @@ class LinearModel:
         elif fmt == "mat":
             from scipy.io import savemat
 
-            mat = {k: (np.asarray(v, dtype=float) if k in "ABCD" else v) for k, v in data.items()
-                   if k != "parameters"}
-            mat = {k: (np.array(v, dtype=object) if isinstance(v, list) else v) for k, v in mat.items()}
-            mat["parameters"] = data["parameters"]
+            # matrices as doubles, names as cell arrays (object arrays), parameters as a struct
+            mat = {k: np.asarray(data[k], dtype=float) for k in ("A", "B", "C", "D")}
+            mat |= {k: np.array(v, dtype=object) for k, v in data.items() if k.endswith(("_names", "_units"))}
+            mat |= {"model": data["model"], "parameters": data["parameters"]}
             savemat(path, mat)
         else:
             raise ParameterError("format", f"must be 'mat' or 'json', got {fmt!r}")

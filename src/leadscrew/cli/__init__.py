@@ -45,7 +45,3 @@ def main(argv: list[str] | None = None) -> int:
     except LeadscrewError as exc:
         print(f"leadscrew: error: {exc}", file=sys.stderr)
         return 1
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

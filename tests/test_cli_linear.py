@@ -1,0 +1,127 @@
+"""The `info`, `eig` and `export` commands and the CLI's handling of bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from leadscrew import CompliantSupports, CompliantThreads, Drive, ThreeDOF
+from leadscrew.cli import main
+
+
+def run(capsys, *argv):
+    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_eig_json_interface(capsys):
+    code, out, err = run(capsys, "eig", "--model", "3dof", "--set", "kc=1e6", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert set(data) == {"model", "parameters", "eigenvalues", "spectral_abscissa", "verdict",
+                         "frequencies_hz", "damping_ratios"}
+    assert data["model"] == "3dof" and data["parameters"]["kc"] == 1e6
+    assert data["parameters"]["lam_deg"] == 5.57
+    ev = ThreeDOF(Drive(kc=1e6)).linearize().eigenvalues
+    np.testing.assert_allclose(np.array(data["eigenvalues"]) @ [1, 1j], ev, rtol=1e-12)
+    assert data["verdict"] == ThreeDOF(Drive(kc=1e6)).linearize().analyze().verdict
+    assert len(data["frequencies_hz"]) == len(data["damping_ratios"]) == 6
+
+
+def test_eig_undamped_marginal(capsys):
+    # spec section 5: m = 5, kc = 2e7 undamped, frequencies 147.9 and 195.0 Hz, marginal
+    code, out, _ = run(capsys, "eig", "--set", "c=0", "--set", "cc=0", "--json")
+    data = json.loads(out)
+    assert data["verdict"] == "marginal"
+    np.testing.assert_allclose(sorted(set(np.round(data["frequencies_hz"], 1))), [147.9, 195.0])
+
+
+def test_info_text_and_json(capsys):
+    code, out, _ = run(capsys, "info", "--model", "threads", "--set", "m=15", "--set", "c=0",
+                       "--set", "cc=0", "--json")
+    data = json.loads(out)
+    assert data["derived"]["self_locking"] is True
+    assert data["criteria"]["undamped_flutter_kc"][0] == pytest.approx(9.66e5, rel=5e-4)
+    code, out, _ = run(capsys, "info", "--model", "supports")
+    verdict = CompliantSupports().linearize().analyze().verdict
+    assert code == 0 and "self-locking" in out and f"is {verdict.upper()}" in out
+
+
+def test_design_file(capsys, tmp_path):
+    path = tmp_path / "d.toml"
+    Drive(m=1.0, kc=3e5, c=4e-4).save(path)
+    code, out, _ = run(capsys, "eig", "--design", str(path), "--set", "cc=100", "--json")
+    data = json.loads(out)
+    # Fig. 7.9 drive inside its unstable range 2.18e5 .. 6.64e5 (spec section 5)
+    assert data["verdict"] == "unstable" and data["parameters"]["m"] == 1.0
+
+
+@pytest.mark.parametrize("fmt", ["mat", "json"])
+def test_export(capsys, tmp_path, fmt):
+    out_file = tmp_path / f"sys.{fmt}"
+    code, out, err = run(capsys, "export", "--model", "threads", "--format", fmt, "-o", str(out_file))
+    assert code == 0, err
+    if fmt == "json":
+        data = json.loads(out_file.read_text())
+        np.testing.assert_array_equal(np.array(data["A"]), CompliantThreads().linearize().A)
+        assert data["input_names"] == ["theta_i", "R", "T_d"]
+    else:
+        from scipy.io import loadmat
+
+        np.testing.assert_array_equal(loadmat(out_file)["C"], CompliantThreads().linearize().C)
+
+
+@pytest.mark.parametrize(
+    ("setting", "name", "rule"),
+    [
+        ("m=0", "m", "positive"),
+        ("I=-3e-6", "I", "positive"),
+        ("kc=0", "kc", "positive"),
+        ("k1=-1", "k1", "positive"),
+        ("rm=0", "rm", "positive"),
+        ("k=0", "k", "positive"),
+        ("cc=-1", "cc", "non-negative"),
+        ("c1=-1", "c1", "non-negative"),
+        ("lam_deg=95", "lam_deg", "(0, 90)"),
+        ("mu=11", "mu", "cot(lam)"),
+        ("R=0", "R", "undefined"),
+        ("Omega=0", "Omega", "undefined"),
+        ("kc=nan", "kc", "finite"),
+        ("m=inf", "m", "finite"),
+        ("kcc=1", "kcc", "did you mean 'kc'"),
+        ("kc=abc", "kc", "must be a number"),
+        ("kc", "--set", "NAME=VALUE"),
+    ],
+)
+def test_invalid_input_exit_2_one_line(capsys, setting, name, rule):
+    code, out, err = run(capsys, "eig", "--set", setting)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert name in lines[0] and rule in lines[0]
+    assert "Traceback" not in err
+
+
+def test_invalid_model_and_missing_design(capsys, tmp_path):
+    code, _, err = run(capsys, "eig", "--model", "4dof")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "4dof" in err
+    code, _, err = run(capsys, "eig", "--design", str(tmp_path / "none.toml"))
+    assert code == 2 and "does not exist" in err
+
+
+def test_console_entry_point_no_traceback():
+    # the installed script, as a user runs it
+    exe = [sys.executable, "-m", "leadscrew"]
+    bad = subprocess.run([*exe, "eig", "--set", "mu=20"], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "mu" in bad.stderr
+    good = subprocess.run([*exe, "eig", "--json"], capture_output=True, text=True)
+    assert good.returncode == 0 and json.loads(good.stdout)["verdict"] == "unstable"
