@@ -1,0 +1,20 @@
+"""Design tools: robust damper sizing over an uncertainty box.
+
+:func:`optimize_damping` is the front door; :mod:`.box` holds the uncertainty box and
+the dense worst-case scans, :mod:`.nlp` the CasADi scenario problem.
+"""
+
+from .box import UncertaintyBox, WorstCase, margins, worst_case, worst_case_map
+from .damping import DAMPING_COEFFICIENTS, OBJECTIVES, DampingDesign, optimize_damping
+
+__all__ = [
+    "optimize_damping",
+    "DampingDesign",
+    "DAMPING_COEFFICIENTS",
+    "OBJECTIVES",
+    "UncertaintyBox",
+    "WorstCase",
+    "margins",
+    "worst_case",
+    "worst_case_map",
+]

@@ -1,0 +1,302 @@
+"""Uncertainty boxes and the worst-case stability margin over them, by dense eigenvalue scans.
+
+The margin of a design is its decay rate ``alpha = -max Re(lambda)`` [1/s] (every
+eigenvalue has real part ``<= -alpha``) and, optionally, its smallest modal damping
+ratio ``zeta = min(-Re(lambda) / |lambda|)``. Everything here evaluates the closed-form
+state matrices of a batched :class:`~leadscrew.params.Drive` and their eigenvalues in
+one vectorized call, so a box of thousands of points costs milliseconds.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
+
+from ..errors import ParameterError
+from ..models import LeadScrewModel
+from ..params import PARAMETER_NAMES, unknown_name_error
+
+__all__ = ["UncertaintyBox", "WorstCase", "margins", "worst_case", "worst_case_map"]
+
+#: Largest number of eigenvalue problems evaluated in one batch (memory bound).
+_CHUNK = 200_000
+
+
+@dataclass(frozen=True)
+class UncertaintyBox:
+    """A box of uncertain model parameters.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter names (spec section 1).
+    lo, hi : ndarray, shape (d,)
+        Bounds, SI units (``lam_deg`` in degrees), ``lo < hi``.
+    log : ndarray of bool, shape (d,)
+        Whether an axis is scanned and refined on a logarithmic scale.
+    """
+
+    names: tuple[str, ...]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    log: NDArray[np.bool_]
+
+    @classmethod
+    def from_mapping(cls, uncertain: Mapping[str, Any], model: LeadScrewModel,
+                     option: str = "uncertain") -> UncertaintyBox:
+        """Build a box from ``{name: (lo, hi[, log])}``, checked against the model.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name or one the model does not use, a malformed entry, an
+            empty or inverted range, a log axis that is not positive, or bounds the
+            drive refuses (for instance ``mu >= cot(lam)``).
+        """
+        if not uncertain:
+            raise ParameterError(option, "give at least one uncertain parameter, as name: (lo, hi[, log])")
+        names, lo, hi, log = [], [], [], []
+        for name, spec in uncertain.items():
+            if name not in PARAMETER_NAMES:
+                raise unknown_name_error(name, PARAMETER_NAMES)
+            if name not in model.parameters:
+                raise ParameterError(name, f"does not enter the {model.name!r} model "
+                                           f"(its parameters: {', '.join(model.parameters)})")
+            try:
+                a, b, *rest = spec
+                a, b = float(a), float(b)
+            except (TypeError, ValueError):
+                rest = [None, None]
+            if len(rest) > 1:
+                raise ParameterError(name, f"an uncertain range must be (lo, hi[, log]), got {spec!r}")
+            is_log = bool(rest[0]) if rest else False
+            if not (np.isfinite(a) and np.isfinite(b)) or a >= b:
+                raise ParameterError(name, f"uncertain range must satisfy lo < hi, got {a:g} .. {b:g}")
+            if is_log and a <= 0:
+                raise ParameterError(name, f"a log range needs lo > 0, got {a:g}")
+            names.append(name)
+            lo.append(a)
+            hi.append(b)
+            log.append(is_log)
+        box = cls(tuple(names), np.array(lo), np.array(hi), np.array(log, dtype=bool))
+        model.drive.replace(**box.corners_values())  # the drive checks every corner
+        return box
+
+    @property
+    def ndim(self) -> int:
+        """Number of uncertain parameters d."""
+        return len(self.names)
+
+    def to_physical(self, unit: ArrayLike) -> NDArray:
+        """Map unit-cube coordinates (..., d) in [0, 1] to parameter values (..., d)."""
+        unit = np.clip(np.asarray(unit, dtype=float), 0.0, 1.0)
+        lin = self.lo + (self.hi - self.lo) * unit
+        with np.errstate(divide="ignore", invalid="ignore"):
+            geo = self.lo * (self.hi / self.lo) ** unit
+        return np.where(self.log, geo, lin)
+
+    def to_unit(self, values: ArrayLike) -> NDArray:
+        """Inverse of :meth:`to_physical`."""
+        values = np.asarray(values, dtype=float)
+        lin = (values - self.lo) / (self.hi - self.lo)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            geo = np.log(values / self.lo) / np.log(self.hi / self.lo)
+        return np.where(self.log, geo, lin)
+
+    def axes(self, n: int) -> tuple[NDArray, ...]:
+        """Scan axes: ``n`` values per parameter, endpoints included (geometric on log axes)."""
+        u = np.linspace(0.0, 1.0, n)
+        return tuple(self.to_physical(np.outer(u, np.ones(self.ndim)))[:, i] for i in range(self.ndim))
+
+    def corners(self) -> NDArray:
+        """The 2**d corners and the centre, shape (2**d + 1, d), parameter values."""
+        unit = np.array(list(itertools.product([0.0, 1.0], repeat=self.ndim)) + [[0.5] * self.ndim])
+        return self.to_physical(unit)
+
+    def corners_values(self) -> dict[str, NDArray]:
+        """The corners as a dict of arrays, for a batched drive."""
+        c = self.corners()
+        return {name: c[:, i] for i, name in enumerate(self.names)}
+
+    def as_dict(self) -> dict[str, tuple[float, float, bool]]:
+        """``{name: (lo, hi, log)}``."""
+        return {n: (float(a), float(b), bool(g)) for n, a, b, g in zip(self.names, self.lo, self.hi,
+                                                                       self.log, strict=True)}
+
+
+
+def margins(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> tuple[NDArray, NDArray]:
+    """Decay margin and smallest damping ratio of the model's drive with some parameters replaced.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        Supplies the model equations and the parameters not in ``values``.
+    values : mapping of str to array_like
+        Parameter values (SI units) that broadcast to one batch shape.
+
+    Returns
+    -------
+    alpha : ndarray, shape (batch), [1/s]
+        ``-max Re(lambda)``: positive when steady sliding is stable.
+    zeta : ndarray, shape (batch), [-]
+        Smallest modal damping ratio ``min(-Re(lambda) / |lambda|)``.
+    """
+    arrays = dict(zip(values, np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values.values())),
+                      strict=True))
+    shape = next(iter(arrays.values())).shape if arrays else ()
+    size = int(np.prod(shape))
+    flat = {k: v.reshape(-1) for k, v in arrays.items()}
+    alpha, zeta = np.empty(size), np.empty(size)
+    for start in range(0, max(size, 1), _CHUNK):
+        part = {k: v[start:start + _CHUNK] for k, v in flat.items()}
+        ev = np.linalg.eigvals(type(model)(model.drive.replace(**part)).state_matrix())
+        alpha[start:start + _CHUNK] = -ev.real.max(axis=-1)
+        zeta[start:start + _CHUNK] = (-ev.real / np.abs(ev)).min(axis=-1)
+    return alpha.reshape(shape), zeta.reshape(shape)
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """The worst point of an uncertainty box for one design.
+
+    Attributes
+    ----------
+    margin : float, [1/s]
+        Worst-case decay margin ``min over the box of -max Re(lambda)``.
+    point : ndarray, shape (d,)
+        Parameter values where it is attained (SI units).
+    damping_ratio : float, [-]
+        Worst-case smallest damping ratio over the box.
+    damping_ratio_point : ndarray, shape (d,)
+        Where that is attained.
+    axes : tuple of ndarray, each shape (n,)
+        The scan axes.
+    grid_margin : ndarray, shape (n,) * d, [1/s]
+        Decay margin on the scan grid (``indexing="ij"``).
+    grid_damping_ratio : ndarray, shape (n,) * d, [-]
+        Smallest damping ratio on the scan grid.
+    """
+
+    margin: float
+    point: NDArray[np.float64]
+    damping_ratio: float
+    damping_ratio_point: NDArray[np.float64]
+    axes: tuple[NDArray[np.float64], ...]
+    grid_margin: NDArray[np.float64]
+    grid_damping_ratio: NDArray[np.float64]
+
+
+def default_scan_points(ndim: int) -> int:
+    """Points per axis of the default scan: about 2500 points in all, at least 9 per axis."""
+    return max(9, int(round(2500 ** (1.0 / ndim))))
+
+
+def _grid_values(box: UncertaintyBox, n: int, lead: int = 0) -> dict[str, NDArray]:
+    """Box grid as broadcastable arrays, after ``lead`` leading (design) dimensions."""
+    out = {}
+    for i, (name, ax) in enumerate(zip(box.names, box.axes(n), strict=True)):
+        shape = [1] * (lead + box.ndim)
+        shape[lead + i] = n
+        out[name] = ax.reshape(shape)
+    return out
+
+
+def worst_case(model: LeadScrewModel, box: UncertaintyBox, design: Mapping[str, float], *,
+               n: int | None = None, refine: int = 3) -> WorstCase:
+    """Worst-case margin of one design over a box: dense scan, then local refinement.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        Model and the fixed parameters.
+    box : UncertaintyBox
+        The uncertain parameters.
+    design : mapping of str to float
+        The design's damping coefficients (SI units), e.g. ``{"c": 2e-4, "cc": 100}``.
+    n : int, optional
+        Scan points per axis (default :func:`default_scan_points`).
+    refine : int, optional
+        Number of best scan points from which a bounded Nelder-Mead search on the
+        spectral abscissa (in unit-cube coordinates, logarithmic on log axes) looks for
+        a worse point; 0 to skip.
+
+    Returns
+    -------
+    WorstCase
+    """
+    n = default_scan_points(box.ndim) if n is None else n
+    grid = _grid_values(box, n)
+    alpha, zeta = margins(model, {**dict(design), **grid})
+    axes = box.axes(n)
+
+    def at(index):
+        return np.array([axes[i][j] for i, j in enumerate(np.unravel_index(index, alpha.shape))])
+
+    def local(values_of, starts):
+        best_val, best_pt = None, None
+        for k in starts:
+            x0 = box.to_unit(at(k))
+
+            def f(u):
+                pt = box.to_physical(u)
+                return float(values_of({**dict(design), **{nm: pt[i] for i, nm in enumerate(box.names)}}))
+
+            res = minimize(f, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * box.ndim,
+                           options={"xatol": 1e-6, "fatol": 1e-9, "maxfev": 200 * box.ndim})
+            if best_val is None or res.fun < best_val:
+                best_val, best_pt = res.fun, box.to_physical(res.x)
+        return best_val, best_pt
+
+    order_a = np.argsort(alpha, axis=None)
+    order_z = np.argsort(zeta, axis=None)
+    a_min, a_pt = float(alpha.flat[order_a[0]]), at(order_a[0])
+    z_min, z_pt = float(zeta.flat[order_z[0]]), at(order_z[0])
+    if refine:
+        val, pt = local(lambda v: margins(model, v)[0], order_a[:refine])
+        if val < a_min:
+            a_min, a_pt = val, pt
+        val, pt = local(lambda v: margins(model, v)[1], order_z[:refine])
+        if val < z_min:
+            z_min, z_pt = val, pt
+    return WorstCase(a_min, a_pt, z_min, z_pt, axes, alpha, zeta)
+
+
+def worst_case_map(model: LeadScrewModel, box: UncertaintyBox, designs: Mapping[str, ArrayLike], *,
+                   n: int = 9) -> tuple[NDArray, NDArray]:
+    """Worst-case margins over a box for a whole grid of designs (scan only, no refinement).
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+    box : UncertaintyBox
+    designs : mapping of str to array_like
+        Damping coefficients (SI units) broadcasting to the design shape D.
+    n : int, optional
+        Scan points per box axis, endpoints (the corners) included.
+
+    Returns
+    -------
+    alpha : ndarray, shape D, [1/s]
+        Worst-case decay margin of each design.
+    zeta : ndarray, shape D, [-]
+        Worst-case smallest damping ratio of each design.
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in designs.values()))
+    shape = arrays[0].shape
+    flat = [a.reshape(-1) for a in arrays]
+    per = max(1, _CHUNK // n**box.ndim)
+    out_a, out_z = np.empty(len(flat[0])), np.empty(len(flat[0]))
+    for s in range(0, len(flat[0]), per):
+        part = {k: v[s:s + per].reshape((-1,) + (1,) * box.ndim) for k, v in zip(designs, flat, strict=True)}
+        alpha, zeta = margins(model, {**part, **_grid_values(box, n, lead=1)})
+        axes = tuple(range(1, 1 + box.ndim))
+        out_a[s:s + per] = alpha.min(axis=axes)
+        out_z[s:s + per] = zeta.min(axis=axes)
+    return out_a.reshape(shape), out_z.reshape(shape)
