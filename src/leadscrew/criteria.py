@@ -78,6 +78,15 @@ def undamped_threads(drive: Drive) -> UndampedThreads:
 
     a2 = -(kbar_c D + k mbar) = -kbar_c (1 + mu s tan lam) G0 - k mbar, which is the
     form (7.23)-(7.24) in terms of G0.
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive, possibly batched (array-valued parameters broadcast).
+
+    Returns
+    -------
+    UndampedThreads
     """
     d = drive
     ms, t = d.mu * d.s, d.tan_lam
@@ -93,6 +102,11 @@ def flutter_kc(drive: Drive) -> tuple[NDArray, NDArray]:
 
     b1 kbar_c^2 + b2 k kbar_c + b3 k^2 = 0 with b1 = D^2,
     b2 = 2 mbar (mbar (1 - mu s cot lam) - I (1 + mu s tan lam)), b3 = mbar^2.
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive, possibly batched (array-valued parameters broadcast).
 
     Returns
     -------
@@ -139,11 +153,22 @@ class RouthHurwitz:
 
     @property
     def stable(self) -> NDArray:
+        """True where all of D1..D5 are positive (asymptotic stability)."""
         return (self.D1 > 0) & (self.D2 > 0) & (self.D3 > 0) & (self.D4 > 0) & (self.D5 > 0)
 
 
 def routh_hurwitz_threads(drive: Drive) -> RouthHurwitz:
-    """Quantities (7.30)-(7.34) of the damped compliant-thread model."""
+    """Quantities (7.30)-(7.34) of the damped compliant-thread model.
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive, possibly batched (array-valued parameters broadcast).
+
+    Returns
+    -------
+    RouthHurwitz
+    """
     d = drive
     ms, t = d.mu * d.s, d.tan_lam
     kb, cb, mb = d.kbar_c, d.cbar_c, d.mbar
@@ -160,7 +185,17 @@ def routh_hurwitz_threads(drive: Drive) -> RouthHurwitz:
 
 
 def routh_hurwitz_supports(drive: Drive) -> RouthHurwitz:
-    """Quantities (7.38)-(7.42) of the support model (polynomial / rm^2 tan^2 lam)."""
+    """Quantities (7.38)-(7.42) of the support model (polynomial / rm^2 tan^2 lam).
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive, possibly batched (array-valued parameters broadcast).
+
+    Returns
+    -------
+    RouthHurwitz
+    """
     d = drive
     t = d.tan_lam
     G0 = d.G0
@@ -180,6 +215,15 @@ def mtilde1(drive: Drive) -> NDArray:
 
     m~1 = (1 / (cos^2 lam (1 + mu s tan lam)) - 1) m; small and negative for a
     self-locking drive with R Omega > 0.
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive, possibly batched (array-valued parameters broadcast).
+
+    Returns
+    -------
+    ndarray, [kg]
     """
     d = drive
     return (1.0 / (np.cos(d.lam) ** 2 * (1 + d.mu * d.s * d.tan_lam)) - 1.0) * d.m

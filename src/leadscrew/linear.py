@@ -29,12 +29,12 @@ class ModalAnalysis:
     eigenvalues : ndarray of complex, shape (2n,)
         Eigenvalues [1/s], sorted by ascending natural frequency, then by
         descending imaginary part.
-    frequencies_hz : ndarray, shape (2n,)
-        Damped natural frequencies |Im lambda| / (2 pi) [Hz].
-    natural_frequencies_hz : ndarray, shape (2n,)
-        Undamped natural frequencies |lambda| / (2 pi) [Hz].
-    damping_ratios : ndarray, shape (2n,)
-        -Re lambda / |lambda| [-]; negative for a growing mode.
+    frequencies_hz : ndarray, shape (2n,), [Hz]
+        Damped natural frequencies ``abs(lambda.imag) / (2 pi)``.
+    natural_frequencies_hz : ndarray, shape (2n,), [Hz]
+        Undamped natural frequencies ``abs(lambda) / (2 pi)``.
+    damping_ratios : ndarray, shape (2n,), [-]
+        ``-lambda.real / abs(lambda)``; negative for a growing mode.
     spectral_abscissa : float
         Largest real part [1/s].
     verdict : str

@@ -219,7 +219,18 @@ class LeadScrewModel(ABC):
 
     @abstractmethod
     def steady_sliding(self, t: float) -> tuple[NDArray, NDArray]:
-        """Coordinates and velocities of steady sliding at time t [s]."""
+        """Coordinates and velocities of steady sliding at a time.
+
+        Parameters
+        ----------
+        t : float, [s]
+            Time.
+
+        Returns
+        -------
+        q, v : ndarray, shape (n,)
+            The coordinates :attr:`coordinates` (rad or m) and their rates.
+        """
 
     @abstractmethod
     def deviation_scale(self) -> NDArray:
@@ -346,6 +357,11 @@ class CompliantThreads(LeadScrewModel):
     Coordinates: screw angle ``theta`` [rad] and nut position ``x`` [m]; the chapter's
     deviation coordinates are ``y1 = theta - Omega t - u10`` and ``y2`` with
     ``x = rm tan(lam) (y2 + Omega t) + x0``, both in radians.
+
+    Parameters
+    ----------
+    drive : Drive, optional
+        The drive; the built-in default (Table 7.1) if omitted.
     """
 
     name = "threads"
@@ -416,6 +432,11 @@ class CompliantSupports(LeadScrewModel):
     the nut follows the thread, ``x = x1 + rm tan(lam) theta``, and the normal force
     is the constraint force (an algebraic unknown). Deviation coordinates:
     ``y1 = theta - Omega t - u10`` and ``y2`` with ``x1 = rm tan(lam) y2 + u20``.
+
+    Parameters
+    ----------
+    drive : Drive, optional
+        The drive; the built-in default (Table 7.1) if omitted.
     """
 
     name = "supports"
@@ -481,6 +502,11 @@ class ThreeDOF(LeadScrewModel):
     (theta, theta', x, x', x1, x1') from steady sliding, so the state matrix has
     rows 2, 4 and 6 of Table 7.2. The chapter neglects T0 and F0 here; they enter as
     in the 2-DOF models (and do not change the linearization).
+
+    Parameters
+    ----------
+    drive : Drive, optional
+        The drive; the built-in default (Table 7.1) if omitted.
     """
 
     name = "3dof"
@@ -554,6 +580,17 @@ MODELS: dict[str, type[LeadScrewModel]] = {
 
 def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
     """The model called ``name`` ("threads", "supports" or "3dof") for a drive.
+
+    Parameters
+    ----------
+    name : {"threads", "supports", "3dof"}
+        Key of :data:`MODELS`.
+    drive : Drive, optional
+        The drive; the built-in default (Table 7.1) if omitted.
+
+    Returns
+    -------
+    LeadScrewModel
 
     Raises
     ------

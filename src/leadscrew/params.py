@@ -251,6 +251,11 @@ class Drive:
     def replace(self, **changes: Any) -> Drive:
         """Return a copy with some parameters changed (units as in the constructor).
 
+        Parameters
+        ----------
+        **changes
+            New values by parameter name, e.g. ``kc=2e5`` [N/m].
+
         Raises
         ------
         ParameterError
@@ -280,7 +285,14 @@ class Drive:
     # --------------------------------------------------------------- TOML files
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> Drive:
-        """Build a drive from a mapping; a ``drive`` sub-table is accepted too."""
+        """Build a drive from a mapping; a ``drive`` sub-table is accepted too.
+
+        Parameters
+        ----------
+        values : Mapping
+            Parameter values by name (units as in the constructor), at top level or
+            under the key ``"drive"``.
+        """
         if "drive" in values and isinstance(values["drive"], Mapping):
             values = values["drive"]
         return cls(**dict(values))
@@ -291,6 +303,16 @@ class Drive:
 
         Missing keys take the defaults. The file may hold the keys at top level or
         in a ``[drive]`` table.
+
+        Parameters
+        ----------
+        path : str or Path
+            The design file.
+
+        Raises
+        ------
+        ParameterError
+            If the file does not exist, is not valid TOML or holds an invalid value.
         """
         path = Path(path)
         try:
@@ -303,7 +325,13 @@ class Drive:
         return cls.from_mapping(data)
 
     def save(self, path: str | Path) -> None:
-        """Write the drive as a TOML design file; :meth:`load` reads it back exactly."""
+        """Write the drive as a TOML design file; :meth:`load` reads it back exactly.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (each value is commented with its unit and meaning).
+        """
         if self.shape != ():
             raise ParameterError("drive", "only a single drive (not a batch) can be saved")
         lines = ["# leadscrew design file: SI units, lead angle in degrees", "[drive]"]

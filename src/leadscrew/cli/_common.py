@@ -30,7 +30,18 @@ __all__ = [
 
 
 def fail(message: str) -> int:
-    """Print one line for invalid input and return exit status 2."""
+    """Print one line for invalid input and return exit status 2.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong; printed after ``leadscrew: error:`` on stderr.
+
+    Returns
+    -------
+    int
+        The exit status 2.
+    """
     print(f"leadscrew: error: {message}", file=sys.stderr)
     return 2
 
@@ -39,11 +50,36 @@ class ArgumentParser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line on stderr, exit status 2."""
 
     def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line with a pointer to ``--help`` and exit with status 2.
+
+        Parameters
+        ----------
+        message : str
+            argparse's description of the usage error.
+        """
         sys.exit(fail(f"{message} (see '{self.prog} --help')"))
 
 
 def parse_assignment(text: str, option: str = "--set") -> tuple[str, float]:
-    """Split ``NAME=VALUE`` into a name and a float."""
+    """Split ``NAME=VALUE`` into a name and a float.
+
+    Parameters
+    ----------
+    text : str
+        The assignment as typed, e.g. ``kc=2e5``.
+    option : str, optional
+        The option it came from, named in the error message.
+
+    Returns
+    -------
+    name : str
+    value : float
+
+    Raises
+    ------
+    ParameterError
+        If there is no ``=`` or the value is not a number.
+    """
     name, sep, value = text.partition("=")
     if not sep or not name:
         raise ParameterError(option, f"expects NAME=VALUE, got {text!r}")
@@ -54,7 +90,15 @@ def parse_assignment(text: str, option: str = "--set") -> tuple[str, float]:
 
 
 def add_drive_options(parser: argparse.ArgumentParser, *, model: bool = True) -> None:
-    """Add ``--model``, ``--design``, ``--set`` and ``--json``."""
+    """Add ``--model``, ``--design``, ``--set`` and ``--json``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    model : bool, optional
+        Whether to add ``--model`` (commands that always use one model omit it).
+    """
     if model:
         parser.add_argument("--model", default="threads", choices=list(MODELS),
                             help="which of the chapter's models (default: threads)")
@@ -66,19 +110,37 @@ def add_drive_options(parser: argparse.ArgumentParser, *, model: bool = True) ->
 
 
 def drive_from_args(args: argparse.Namespace) -> Drive:
-    """The drive described by ``--design`` and ``--set``."""
+    """The drive described by ``--design`` and ``--set``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of a parser set up by :func:`add_drive_options`.
+    """
     drive = Drive.load(args.design) if args.design else Drive()
     changes = dict(parse_assignment(s) for s in args.set)
     return drive.replace(**changes) if changes else drive
 
 
 def model_from_args(args: argparse.Namespace) -> LeadScrewModel:
-    """The model chosen by ``--model`` for the drive of :func:`drive_from_args`."""
+    """The model chosen by ``--model`` for the drive of :func:`drive_from_args`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of a parser set up by :func:`add_drive_options`.
+    """
     return get_model(args.model, drive_from_args(args))
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Convert NumPy scalars and arrays (complex as [re, im]) to plain JSON data."""
+    """Convert NumPy scalars and arrays (complex as ``[re, im]``) to plain JSON data.
+
+    Parameters
+    ----------
+    obj : object
+        Nested dicts, lists and tuples of numbers, NumPy scalars and arrays.
+    """
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -97,13 +159,31 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def print_json(data: Any) -> None:
-    """Print ``data`` as one JSON document on stdout."""
+    """Print ``data`` as one JSON document on stdout.
+
+    Parameters
+    ----------
+    data : object
+        Anything :func:`to_jsonable` converts.
+    """
     print(json.dumps(to_jsonable(data), indent=2))
 
 
 @dataclass(frozen=True)
 class GridSpec:
-    """A parameter axis from ``NAME:LO:HI:N[:log]`` (or ``NAME:LO:HI[:log]`` without N)."""
+    """A parameter axis from ``NAME:LO:HI:N[:log]`` (or ``NAME:LO:HI[:log]`` without N).
+
+    Attributes
+    ----------
+    name : str
+        Drive parameter name (see :data:`leadscrew.params.PARAMETER_NAMES`).
+    lo, hi : float
+        Range of the axis, in the parameter's unit (:data:`leadscrew.params.UNITS`).
+    n : int or None
+        Number of points; None when the spec has no N.
+    log : bool
+        Whether the points are log-spaced.
+    """
 
     name: str
     lo: float
@@ -120,6 +200,19 @@ class GridSpec:
 
 def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
     """Parse ``NAME:LO:HI:N[:log]`` (``with_n``) or ``NAME:LO:HI[:log]``.
+
+    Parameters
+    ----------
+    text : str
+        The spec as typed, e.g. ``kc:1e4:1e6:50:log``.
+    option : str
+        The option it came from, named in error messages.
+    with_n : bool, optional
+        Whether the spec carries the number of points N.
+
+    Returns
+    -------
+    GridSpec
 
     Raises
     ------
@@ -154,7 +247,15 @@ def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
 
 
 def add_figure_options(parser: argparse.ArgumentParser, *, data: bool = True) -> None:
-    """Add ``-o/--output FIG.png`` and, optionally, ``--data FILE``."""
+    """Add ``-o/--output FIG.png`` and, optionally, ``--data FILE``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    data : bool, optional
+        Whether to add ``--data`` for the arrays behind the figure.
+    """
     parser.add_argument("-o", "--output", metavar="FIG.png", help="write the figure to this file")
     if data:
         parser.add_argument("--data", metavar="FILE",

@@ -17,6 +17,13 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the commands ``info``, ``eig`` and ``export``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the top-level ``leadscrew`` parser.
+    """
     p = sub.add_parser("info", help="parameters, derived quantities and the stability verdict")
     add_drive_options(p)
     p.set_defaults(func=cmd_info)

@@ -27,7 +27,15 @@ class PlotHandle:
     lines: list = field(default_factory=list)
 
     def savefig(self, path: str | Path, **kwargs: Any) -> Path:
-        """Save the figure (PNG by default at 150 dpi); returns the path."""
+        """Save the figure (PNG by default at 150 dpi); returns the path.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file; its suffix chooses the format.
+        **kwargs
+            Passed to :func:`save_figure`.
+        """
         return save_figure(self.figure, path, **kwargs)
 
 
@@ -37,6 +45,17 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
 
     Uses matplotlib's object API only (no pyplot state), so it is safe in scripts,
     servers and worker processes.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes or array of Axes, optional
+        Axes to draw into; a new figure is made when omitted.
+    nrows, ncols : int, optional
+        Grid of the new figure's axes.
+    figsize : tuple of float, optional
+        Size of the new figure in inches; scaled from the grid when omitted.
+    **subplot_kw
+        Passed to :meth:`matplotlib.figure.Figure.subplots`.
     """
     import numpy as np
     from matplotlib.figure import Figure
@@ -50,7 +69,23 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
 
 
 def save_figure(fig: Any, path: str | Path, *, dpi: int = 150, **kwargs: Any) -> Path:
-    """Save ``fig`` to ``path`` (parent folders created)."""
+    """Save ``fig`` to ``path`` (parent folders created).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        Output file; its suffix chooses the format.
+    dpi : int, optional
+        Resolution of raster formats.
+    **kwargs
+        Passed to :meth:`matplotlib.figure.Figure.savefig`.
+
+    Returns
+    -------
+    Path
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi, **kwargs)
