@@ -30,6 +30,9 @@ test-slow: $(BIN)/.installed
 bench: $(BIN)/.installed
 	$(BIN)/python -m benchmarks
 
+docs: $(BIN)/.installed
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+
 lint: $(BIN)/.installed
 	$(BIN)/ruff check src tests studies benchmarks
 
