@@ -102,10 +102,11 @@ class DampingDesign:
     history_objective : tuple of str, length iterations
         Objective of each NLP (min-damping runs max-margin first).
     sensitivity : dict of str to float
-        Derivative of the objective (margin [1/s] for max-margin, cost for
-        min-damping) with respect to each bound, keys ``"NAME.lo"`` and
+        Derivative of :attr:`sensitivity_of` with respect to each bound, keys ``"NAME.lo"`` and
         ``"NAME.hi"``, per unit of the parameter: forward differences of the scenario
         NLP with the final scenarios (those on a moved face move with it).
+    sensitivity_of : str
+        "margin" [1/s] (max-margin, or an infeasible min-damping problem) or "cost".
     scan : WorstCase
         Final dense scan of the box for the recommended design.
     nominal_scan : WorstCase
@@ -141,6 +142,7 @@ class DampingDesign:
     history_worst: NDArray[np.float64]
     history_objective: tuple[str, ...]
     sensitivity: dict[str, float]
+    sensitivity_of: str
     scan: WorstCase = field(repr=False)
     nominal_scan: WorstCase = field(repr=False)
     wall_s: float = 0.0
@@ -168,6 +170,7 @@ class DampingDesign:
             "tune_bounds": {k: list(v) for k, v in self.tune_bounds.items()},
             "uncertain": {k: list(v) for k, v in self.box.as_dict().items()},
             "sensitivity": dict(self.sensitivity),
+            "sensitivity_of": self.sensitivity_of,
         }
 
     def plot(self, ax: Any = None, **kwargs: Any):
@@ -382,7 +385,8 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
         iterations=len(history), scenarios=scenarios,
         history_damping=np.array([h[1] for h in history]), history_claimed=np.array([h[2] for h in history]),
         history_margin=np.array([h[3] for h in history]), history_worst=np.array([h[4] for h in history]),
-        history_objective=tuple(h[0] for h in history), sensitivity=sens, scan=wc, nominal_scan=nominal_scan,
+        history_objective=tuple(h[0] for h in history), sensitivity=sens,
+        sensitivity_of="margin" if alpha_fixed is None else "cost", scan=wc, nominal_scan=nominal_scan,
         wall_s=time.perf_counter() - start,
     )
 

@@ -1,0 +1,140 @@
+"""Figures of damper sizing: worst-case margin maps and the margin over the uncertainty box."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..params import UNITS
+from ._base import PlotHandle, new_axes
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..design.damping import DampingDesign
+
+__all__ = ["plot_margin_map", "plot_design"]
+
+
+def _label(name: str) -> str:
+    return f"{name} [{UNITS[name]}]"
+
+
+def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = None, xlabel: str = "",
+                    ylabel: str = "", xlog: bool = False, ylog: bool = False, title: str | None = None,
+                    marker: tuple[float, float] | None = None, marker_label: str | None = None,
+                    colorbar_label: str = "decay margin alpha [1/s]", cmap: str = "RdBu") -> PlotHandle:
+    """A margin map: stable (alpha > 0, blue) and unstable (alpha < 0, red), with the boundary alpha = 0.
+
+    Parameters
+    ----------
+    x, y : array_like, shape (nx,), (ny,)
+        Axis values.
+    margin : array_like, shape (nx, ny), [1/s]
+        Decay margin ``-max Re(lambda)`` (``indexing="ij"``).
+    ax : matplotlib.axes.Axes, optional
+    xlabel, ylabel, title : str, optional
+    xlog, ylog : bool, optional
+        Logarithmic axes.
+    marker : (float, float), optional
+        A point to mark (an optimum or a worst case), labelled ``marker_label``.
+    colorbar_label : str, optional
+    cmap : str, optional
+        Diverging colormap, centred on alpha = 0 (a map of one sign uses "Blues" for
+        stable, "Reds_r" for unstable, spread over its range).
+
+    Returns
+    -------
+    PlotHandle
+    """
+    from matplotlib.colors import Normalize, TwoSlopeNorm
+    from matplotlib.ticker import MaxNLocator
+
+    fig, axes = new_axes(ax)
+    a = axes.flat[0]
+    z = np.asarray(margin, dtype=float)
+    lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
+    span = max(abs(lo), abs(hi), 1e-12)
+    if lo < 0 < hi:
+        norm = TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
+    else:  # one sign only: spread the colours over the range, in the half of the map it belongs to
+        norm = Normalize(vmin=lo, vmax=hi + 1e-9 * span)
+        cmap = "Blues" if lo >= 0 else "Reds_r"
+    mesh = a.pcolormesh(x, y, z.T, cmap=cmap, norm=norm, shading="nearest")
+    lines: list = [mesh]
+    if hi > lo:
+        levels = [v for v in MaxNLocator(7).tick_values(lo, hi) if lo < v < hi and v != 0.0]
+        if levels:
+            iso = a.contour(x, y, z.T, levels=levels, colors="0.25", linewidths=0.5)
+            a.clabel(iso, fontsize="x-small", fmt="%.4g")
+    if lo < 0 < hi:
+        lines.append(a.contour(x, y, z.T, levels=[0.0], colors="k", linewidths=1.6))
+    fig.colorbar(mesh, ax=a, label=colorbar_label)
+    if marker is not None:
+        lines += a.plot(*marker, marker="*", color="gold", markeredgecolor="k", markersize=14, linestyle="",
+                        label=marker_label, clip_on=False, zorder=5)
+        if marker_label:
+            a.legend(loc="best", fontsize="small")
+    a.set_xscale("log" if xlog else "linear")
+    a.set_yscale("log" if ylog else "linear")
+    a.set_xlabel(xlabel)
+    a.set_ylabel(ylabel)
+    if title:
+        a.set_title(title, fontsize="medium")
+    return PlotHandle(fig, axes, lines)
+
+
+def plot_design(design: DampingDesign, ax: Any = None, **kwargs: Any) -> PlotHandle:
+    """Decay margin over the uncertainty box, nominal damping beside the recommended one.
+
+    For two or more uncertain parameters the maps are over the first two (the worst
+    over any others); for one, both margins are curves on one axes. The worst case of
+    each design is marked.
+
+    Parameters
+    ----------
+    design : DampingDesign
+    ax : array of two matplotlib.axes.Axes (one for a single uncertain parameter), optional
+    **kwargs
+        Passed to :func:`plot_margin_map`.
+
+    Returns
+    -------
+    PlotHandle
+    """
+    box = design.box
+
+    def fmt(d):
+        return ", ".join(f"{k} = {v:.3g}" for k, v in d.items())
+
+    panels = [
+        (design.nominal_scan, f"nominal: {fmt(design.nominal_damping)}\n"
+                              f"worst-case alpha = {design.nominal_margin:.4g} 1/s"),
+        (design.scan, f"recommended: {fmt(design.damping)}\n"
+                      f"worst-case alpha = {design.margin:.4g} 1/s"),
+    ]
+    if box.ndim == 1:
+        fig, axes = new_axes(ax)
+        a = axes.flat[0]
+        lines = []
+        for (scan, label), style in zip(panels, ("--", "-"), strict=True):
+            lines += a.plot(scan.axes[0], scan.grid_margin, style, label=label.replace("\n", "; "))
+            lines += a.plot(scan.point[0], scan.margin, "o", color=lines[-1].get_color())
+        a.axhline(0.0, color="k", linewidth=0.8)
+        a.set_xscale("log" if box.log[0] else "linear")
+        a.set_xlabel(_label(box.names[0]))
+        a.set_ylabel("decay margin alpha [1/s]")
+        a.legend(fontsize="small")
+        return PlotHandle(fig, axes, lines)
+    fig, axes = new_axes(ax, ncols=2, figsize=(11.5, 4.4))
+    lines = []
+    for a, (scan, title) in zip(axes.flat, panels, strict=True):
+        z = scan.grid_margin
+        if z.ndim > 2:
+            z = z.min(axis=tuple(range(2, z.ndim)))
+        h = plot_margin_map(scan.axes[0], scan.axes[1], z, ax=a, xlabel=_label(box.names[0]),
+                            ylabel=_label(box.names[1]), xlog=bool(box.log[0]), ylog=bool(box.log[1]),
+                            title=title, marker=(scan.point[0], scan.point[1]), marker_label="worst case",
+                            **kwargs)
+        lines += h.lines
+    return PlotHandle(fig, axes, lines)
