@@ -21,11 +21,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import polynomials
 from .errors import ParameterError
+from .linear import LinearModel
 from .models import LeadScrewModel
 from .params import DEFAULTS, UNITS
 from .sweep import _grid_edges, batched_model, check_parameter
 
-__all__ = ["ParameterLoop", "NyquistCrossings", "ParameterMargins", "parameter_loop"]
+__all__ = ["ParameterLoop", "NyquistCrossings", "ParameterMargins", "parameter_loop", "siso_channel"]
 
 #: Multiples of the reference value at which the characteristic polynomial is sampled
 #: to fit and check the affine form.
@@ -260,11 +261,19 @@ class ParameterLoop:
             "model": self.model, "param": self.param, "unit": self.unit, "nominal": self.nominal,
             "numerator": self.a1.tolist(), "denominator": self.a0.tolist(),
             "conservative": c.conservative,
-            "crossings": [{"p_star": float(p), "omega": float(w), "frequency_hz": float(w / 2 / np.pi),
-                           "boundary": bool(b)} for p, w, b in zip(c.p_star, c.omega, c.boundary, strict=True)],
-            "margins": {"stable": mg.stable, "lower": mg.lower, "upper": mg.upper,
-                        "lower_factor": mg.lower_factor, "upper_factor": mg.upper_factor},
+            "crossings": [
+                {"p_star": float(p), "omega": float(w), "frequency_hz": float(w / 2 / np.pi),
+                 "boundary": bool(b)}
+                for p, w, b in zip(c.p_star, c.omega, c.boundary, strict=True)
+            ],
+            "margins": {"stable": mg.stable, **{k: _or_none(getattr(mg, k)) for k in
+                                                ("lower", "upper", "lower_factor", "upper_factor")}},
         }
+
+
+def _or_none(x: float) -> float | None:
+    """NaN (no boundary) as None, so that JSON stays valid."""
+    return None if np.isnan(x) else float(x)
 
 
 def _im_cross_polynomial(a0: NDArray, a1: NDArray) -> NDArray:
@@ -333,3 +342,25 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
     loop = control.tf(np.trim_zeros(a1 / scale, "f"), np.trim_zeros(a0 / scale, "f"),
                       name=f"L_{param}", inputs="e", outputs=f"{param}*L")
     return ParameterLoop(model.name, param, UNITS[param], p0, a0, a1, loop)
+
+
+def siso_channel(lin: LinearModel, input: str, output: str):
+    """One input-output channel of an exported linear model as a SISO ``control.StateSpace``.
+
+    Parameters
+    ----------
+    lin : LinearModel
+    input : str
+        One of ``lin.input_names`` (theta_i [rad], R [N], T_d [N m]).
+    output : str
+        One of ``lin.output_names`` (theta [rad], x [m], N [N], x1 [m]).
+
+    Raises
+    ------
+    ParameterError
+        For a name the model does not have.
+    """
+    for name, names, what in ((input, lin.input_names, "input"), (output, lin.output_names, "output")):
+        if name not in names:
+            raise ParameterError(what, f"{name!r} is not one of {', '.join(names)}")
+    return lin.to_statespace()[lin.output_names.index(output), lin.input_names.index(input)]

@@ -134,7 +134,8 @@ def plot_nyquist(loop: ParameterLoop, ax: Any = None, *, omega: Any = None) -> P
     return PlotHandle(fig, axes, [l1, l2])
 
 
-def plot_pole_zero(lin: LinearModel, ax: Any = None, *, input: str = "theta_i", output: str = "x") -> PlotHandle:
+def plot_pole_zero(lin: LinearModel, ax: Any = None, *, input: str = "theta_i",
+                   output: str = "x") -> PlotHandle:
     """python-control pole-zero plot of one channel of an exported linear model.
 
     Parameters
@@ -154,12 +155,9 @@ def plot_pole_zero(lin: LinearModel, ax: Any = None, *, input: str = "theta_i", 
     """
     import control
 
-    from ..errors import ParameterError
+    from ..locus import siso_channel
 
-    for name, names, what in ((input, lin.input_names, "input"), (output, lin.output_names, "output")):
-        if name not in names:
-            raise ParameterError(what, f"{name!r} is not one of {', '.join(names)}")
-    sys = lin.to_statespace()[lin.output_names.index(output), lin.input_names.index(input)]
+    sys = siso_channel(lin, input, output)
     fig, axes = new_axes(ax)
     a = axes.flat[0]
     cplt = control.pole_zero_plot(sys, ax=a, title=f"{lin.model} model: {input} → {output}")
