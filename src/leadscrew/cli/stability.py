@@ -164,8 +164,8 @@ def _print_loop(s: dict) -> None:
     state = "stable" if mg["stable"] else "not stable"
     print(f"  nominal design is {state}")
     for side, word in (("lower", "below"), ("upper", "above")):
-        v = mg[side]
-        where = "none within a factor 1e4" if v is None else f"{v:.7g} {s['unit']} (x{mg[side + '_factor']:.4g})"
+        v, factor = mg[side], mg[side + "_factor"]
+        where = "none within a factor 1e4" if v is None else f"{v:.7g} {s['unit']} (x{factor:.4g})"
         print(f"  nearest boundary {word}: {where}")
 
 
