@@ -1,0 +1,180 @@
+"""Figures of the nonlinear sweeps: Figs. 7.9, 7.11, 7.13 (bifurcation), 7.15 (map), 7.16 (lines)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ._base import PlotHandle, new_axes
+
+__all__ = ["plot_bifurcation", "plot_amplitude_map", "plot_poincare_lines"]
+
+_GREY = "0.55"
+_SHADE = "0.92"
+
+
+def _is_log(values: np.ndarray) -> bool:
+    """Log axis for positive values spanning more than a decade and a half."""
+    return bool(values.size > 1 and values.min() > 0 and values.max() / values.min() > 30)
+
+
+def _poincare(ax: Any, result: Any, *, markersize: float = 1.5, color: str = "k") -> Any:
+    """Draw the two-sided Poincare bifurcation diagram of one BifurcationResult."""
+    x = np.concatenate([np.full(p.size, v) for v, p in zip(result.values, result.poincare, strict=True)])
+    y = np.concatenate(result.poincare) if result.poincare else np.zeros(0)
+    (line,) = ax.plot(x, y, ".", color=color, markersize=markersize, linestyle="none")
+    bad = ~result.success
+    if bad.any():
+        ax.plot(result.values[bad], np.zeros(bad.sum()), "x", color="tab:red", label="failed point")
+        ax.legend(loc="best", fontsize="small")
+    ax.set_ylabel("y1 at y1' = 0 [rad]")
+    ax.set_xscale("log" if _is_log(result.values) else "linear")
+    return line
+
+
+def _shade_unstable(ax: Any, intervals: Sequence[tuple[float, float]]) -> None:
+    for lo, hi in intervals:
+        ax.axvspan(lo, hi, color=_SHADE, zorder=0, linewidth=0)
+
+
+def plot_bifurcation(result: Any, ax: Any = None, *, markersize: float = 1.5, title: str | None = None
+                     ) -> PlotHandle:
+    """Figs. 7.9, 7.11, 7.13: Poincare diagram, frequencies, real parts of the eigenvalues.
+
+    Parameters
+    ----------
+    result : BifurcationResult
+    ax : array of 3 matplotlib Axes, optional
+        Axes for panels (a), (b), (c); a new figure when omitted.
+    markersize : float
+        Size of the Poincare points [pt].
+    title : str, optional
+        Figure title (suptitle of a new figure).
+
+    Returns
+    -------
+    PlotHandle
+        ``lines``: the Poincare points, the dominant-frequency line, then the
+        eigenfrequency and real-part curves.
+    """
+    fig, axes = new_axes(ax, nrows=3, figsize=(7.0, 8.5), sharex=True)
+    a, b, c = axes.flat
+    lin = result.linear
+    for axx in (a, b, c):
+        _shade_unstable(axx, lin.unstable)
+    lines = [_poincare(a, result, markersize=markersize)]
+    a.set_title("(a) two-sided Poincaré bifurcation diagram (grey band: steady sliding unstable)",
+                fontsize="medium")
+
+    (dom,) = b.plot(result.values, result.dominant_frequency_hz, "k.-", markersize=3, linewidth=0.8,
+                    label="dominant frequency of y1")
+    lines.append(dom)
+    freq = lin.frequencies_hz  # conjugate branches coincide
+    for k in range(freq.shape[1]):
+        lines += b.plot(lin.values, freq[:, k], "--", color=_GREY, linewidth=1.0,
+                        label="damped eigenfrequencies" if k == 0 else None)
+    b.set_ylabel("frequency [Hz]")
+    b.legend(loc="best", fontsize="small")
+    b.set_title("(b) frequency of the steady-state vibration", fontsize="medium")
+
+    for k in range(lin.real_parts.shape[1]):
+        lines += c.plot(lin.values, lin.real_parts[:, k], "-", color="k", linewidth=1.0)
+    c.axhline(0.0, color=_GREY, linewidth=0.8)
+    c.set_ylabel("Re λ [1/s]")
+    c.set_xlabel(f"{result.param} [{result.unit}]")
+    c.set_title("(c) real parts of the eigenvalues of the linear model", fontsize="medium")
+    if result.values.size > 1:
+        c.set_xlim(result.values[0], result.values[-1])
+    if title and ax is None:
+        fig.suptitle(title)
+    return PlotHandle(fig, axes, lines)
+
+
+def _edges(v: np.ndarray, log: bool) -> np.ndarray:
+    """Cell edges around grid values (geometric midpoints on a log axis)."""
+    w = np.log(v) if log else v
+    mid = 0.5 * (w[1:] + w[:-1])
+    e = np.concatenate([[2 * w[0] - mid[0]], mid, [2 * w[-1] - mid[-1]]]) if v.size > 1 else w + [-0.5, 0.5]
+    return np.exp(e) if log else e
+
+
+def plot_amplitude_map(amap: Any, ax: Any = None, *, row: int | None = None, column: int | None = None,
+                       cmap: str = "viridis", title: str | None = None) -> PlotHandle:
+    """Fig. 7.15: averaged amplitude of y1 over two parameters, log axes, colour bar in rad.
+
+    Parameters
+    ----------
+    amap : AmplitudeMap
+    ax : matplotlib Axes, optional
+    row, column : int, optional
+        Grid row / column to mark with a dashed line (the lines of Fig. 7.16).
+    cmap : str
+        Colour map.
+    title : str, optional
+
+    Returns
+    -------
+    PlotHandle
+        ``lines``: the colour mesh, then the linear stability boundary (contour
+        Re λ_max = 0, white) when the grid has one.
+    """
+    fig, axes = new_axes(ax, figsize=(6.8, 5.2))
+    a = axes.flat[0]
+    xs, ys = amap.x_values, amap.y_values
+    xlog, ylog = _is_log(xs), _is_log(ys)
+    mesh = a.pcolormesh(_edges(xs, xlog), _edges(ys, ylog), np.ma.masked_invalid(amap.mean_amplitude_rad),
+                        cmap=cmap, shading="flat")
+    cbar = fig.colorbar(mesh, ax=a)
+    cbar.set_label("averaged amplitude of y1 [rad]")
+    lines = [mesh]
+    sa = amap.spectral_abscissa
+    if xs.size > 1 and ys.size > 1 and sa.min() < 0 < sa.max():
+        cs = a.contour(xs, ys, sa, levels=[0.0], colors="w", linewidths=1.2, linestyles="-")
+        lines.append(cs)
+    bad = np.array([[e is not None for e in r] for r in amap.errors])
+    if bad.any():
+        iy, ix = np.nonzero(bad)
+        a.plot(xs[ix], ys[iy], "x", color="tab:red", label="failed point")
+        a.legend(loc="upper right", fontsize="small")
+    if row is not None:
+        a.axhline(ys[row], color="w", linestyle="--", linewidth=1.2)
+    if column is not None:
+        a.axvline(xs[column], color="w", linestyle=":", linewidth=1.5)
+    a.set_xscale("log" if xlog else "linear")
+    a.set_yscale("log" if ylog else "linear")
+    a.set_xlabel(f"{amap.x_param} [{amap.x_unit}]")
+    a.set_ylabel(f"{amap.y_param} [{amap.y_unit}]")
+    a.set_title(title or "averaged amplitude of y1 (white line: linear stability boundary)",
+                fontsize="medium")
+    return PlotHandle(fig, axes, lines)
+
+
+def plot_poincare_lines(results: Sequence[Any], ax: Any = None, *, markersize: float = 1.5,
+                        titles: Sequence[str] | None = None) -> PlotHandle:
+    """Fig. 7.16: Poincare bifurcation diagrams of several one-parameter results side by side.
+
+    Parameters
+    ----------
+    results : sequence of BifurcationResult
+    ax : array of matplotlib Axes, optional
+        One per result.
+    markersize : float
+        Size of the Poincare points [pt].
+    titles : sequence of str, optional
+        One title per panel; default says which parameter is held at which value.
+
+    Returns
+    -------
+    PlotHandle
+    """
+    fig, axes = new_axes(ax, nrows=len(results), figsize=(7.0, 3.2 * len(results)))
+    lines = []
+    for k, (axx, res) in enumerate(zip(np.atleast_1d(axes).flat, results, strict=True)):
+        lines.append(_poincare(axx, res, markersize=markersize))
+        axx.set_xlabel(f"{res.param} [{res.unit}]")
+        if titles is not None:
+            axx.set_title(titles[k], fontsize="medium")
+        _shade_unstable(axx, res.linear.unstable)
+    return PlotHandle(fig, axes, lines)

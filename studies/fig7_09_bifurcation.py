@@ -1,0 +1,105 @@
+"""Figs. 7.9, 7.11 and 7.13: Poincare bifurcation diagrams, frequency and eigenvalues against kc.
+
+Spec section 6: the compliant-thread model with m = 1 kg, kc swept over 1e4 ... 1e6 N/m,
+initial deviation y1 = y2 = y2' = 0, y1' = -Omega/2, 4 s simulated and the first 2 s
+discarded; the two-sided Poincare section y1' = 0. Three damping cases:
+
+* Fig. 7.9:  c = 4e-4 N m s/rad, cc = 1e2 N s/m; unstable for about 2.1e5 < kc < 6.6e5;
+  the frequency starts between the two damped eigenfrequencies and rises above the upper.
+* Fig. 7.11: c = 5e-5, cc = 1e2; unstable for 7.1e4 < kc < 7.2e5; larger amplitude; the
+  frequency first follows the upper mode, then switches to the lower one.
+* Fig. 7.13: c = 5e-5, cc = 10; unstable for 1.8e5 < kc < 7.8e5; period-doubled
+  vibration for 1.8e5 < kc < 5.7e5.
+
+Every simulation is stored in ``out_dir/fig7_NN_points``; a re-run only re-plots.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from leadscrew import Drive, get_model
+from leadscrew.bifurcation import BifurcationResult, bifurcation
+
+#: figure -> (file tag, c [N m s/rad], cc [N s/m], the chapter's unstable kc range [N/m])
+CASES = {
+    "7.9": ("fig7_09", 4e-4, 1e2, (2.1e5, 6.6e5)),
+    "7.11": ("fig7_11", 5e-5, 1e2, (7.1e4, 7.2e5)),
+    "7.13": ("fig7_13", 5e-5, 10.0, (1.8e5, 7.8e5)),
+}
+#: The chapter's period-doubling range of Fig. 7.13 [N/m].
+PERIOD_DOUBLING_7_13 = (1.8e5, 5.7e5)
+
+
+def distinct_points(result: BifurcationResult, rtol: float = 2e-3) -> np.ndarray:
+    """Number of distinct Poincare values per kc (2 for a period-1 cycle with one max and min).
+
+    Values closer than ``rtol`` times the amplitude count as one.
+    """
+    out = np.zeros(result.values.size, dtype=int)
+    for i, p in enumerate(result.poincare):
+        if p.size:
+            gaps = np.diff(np.sort(p)) > rtol * max(result.amplitude_rad[i], 1e-12)
+            out[i] = 1 + int(gaps.sum())
+    return out
+
+
+def run_case(fig: str, out_dir: Path, *, n: int, workers: int | None = None) -> BifurcationResult:
+    """The sweep of one figure (resumable in ``out_dir``)."""
+    tag, c, cc, _ = CASES[fig]
+    drive = Drive(m=1.0, c=c, cc=cc)
+    return bifurcation(get_model("threads", drive), "kc", np.geomspace(1e4, 1e6, n), t_end=4.0, discard=2.0,
+                       ic={"y1": 0.0, "y2": 0.0, "y1dot": -drive.Omega / 2, "y2dot": 0.0},
+                       out_dir=out_dir / f"{tag}_points", workers=workers)
+
+
+def main(out_dir: Path, *, full: bool = False) -> dict:
+    out_dir = Path(out_dir)
+    n = 300 if full else 60
+    summary = {}
+    for fig, (tag, c, cc, chapter) in CASES.items():
+        res = run_case(fig, out_dir, n=n)
+        res.plot(title=f"Fig. {fig}: m = 1 kg, c = {c:g} N m s/rad, cc = {cc:g} N s/m").savefig(
+            out_dir / f"{tag}_bifurcation.png")
+        unstable = [tuple(float(x) for x in iv) for iv in res.linear.unstable]
+        vib = res.values[res.amplitude_rad > 1e-4]
+        f_up = res.linear.frequencies_hz.max(axis=1)
+        upper = np.interp(res.values, res.linear.values, f_up)
+        above = res.values[res.dominant_frequency_hz > 1.02 * upper]
+        npts = distinct_points(res)
+        doubled = res.values[npts >= 4]
+        entry = {
+            "chapter_unstable_kc": chapter,
+            "unstable_kc": unstable,
+            "vibrating_kc": [float(vib.min()), float(vib.max())] if vib.size else None,
+            "max_amplitude_rad": float(np.nanmax(res.amplitude_rad)),
+            "dominant_above_upper_eigenfrequency_kc": [float(above.min()), float(above.max())]
+            if above.size else None,
+            "four_or_more_poincare_values_kc": [float(doubled.min()), float(doubled.max())]
+            if doubled.size else None,
+            "failed": len(res.failed),
+        }
+        summary[fig] = entry
+        print(f"Fig. {fig} (c = {c:g}, cc = {cc:g}):")
+        print(f"  unstable kc: chapter {chapter[0]:.3g} .. {chapter[1]:.3g}; linear model "
+              + ", ".join(f"{a:.3g} .. {b:.3g}" for a, b in unstable))
+        if vib.size:
+            print(f"  vibration (max|y1| > 1e-4 rad) for kc {vib.min():.3g} .. {vib.max():.3g}, "
+                  f"max amplitude {entry['max_amplitude_rad']:.3g} rad")
+        if above.size:
+            print(f"  dominant frequency above the upper eigenfrequency for kc {above.min():.3g} .. "
+                  f"{above.max():.3g}")
+        if fig == "7.13":
+            lo, hi = PERIOD_DOUBLING_7_13
+            got = f"{doubled.min():.3g} .. {doubled.max():.3g}" if doubled.size else "none"
+            print(f"  period doubling (>= 4 distinct Poincare values): chapter {lo:.3g} .. {hi:.3g}; "
+                  f"ours {got}")
+        if res.failed:
+            print(f"  {len(res.failed)} failed points, e.g. {res.failed[0]}")
+    return summary
+
+
+if __name__ == "__main__":
+    main(Path("out"))
