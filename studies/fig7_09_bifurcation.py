@@ -33,19 +33,6 @@ CASES = {
 PERIOD_DOUBLING_7_13 = (1.8e5, 5.7e5)
 
 
-def distinct_points(result: BifurcationResult, rtol: float = 2e-3) -> np.ndarray:
-    """Number of distinct Poincare values per kc (2 for a period-1 cycle with one max and min).
-
-    Values closer than ``rtol`` times the amplitude count as one.
-    """
-    out = np.zeros(result.values.size, dtype=int)
-    for i, p in enumerate(result.poincare):
-        if p.size:
-            gaps = np.diff(np.sort(p)) > rtol * max(result.amplitude_rad[i], 1e-12)
-            out[i] = 1 + int(gaps.sum())
-    return out
-
-
 def run_case(fig: str, out_dir: Path, *, n: int, workers: int | None = None) -> BifurcationResult:
     """The sweep of one figure (resumable in ``out_dir``)."""
     tag, c, cc, _ = CASES[fig]
@@ -68,7 +55,7 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
         f_up = res.linear.frequencies_hz.max(axis=1)
         upper = np.interp(res.values, res.linear.values, f_up)
         above = res.values[res.dominant_frequency_hz > 1.02 * upper]
-        npts = distinct_points(res)
+        npts = res.distinct_points()
         doubled = res.values[npts >= 4]
         entry = {
             "chapter_unstable_kc": chapter,

@@ -220,6 +220,20 @@ class BifurcationResult:
         return [{"value": float(v), "error": e} for v, e in zip(self.values, self.errors, strict=True)
                 if e is not None]
 
+    def distinct_points(self, rtol: float = 2e-3) -> NDArray[np.int_]:
+        """Number of distinct Poincare values at each parameter value, shape (n,).
+
+        Values closer than ``rtol`` times the amplitude count as one. A period-1 cycle
+        whose y1 has one maximum and one minimum gives 2, a period-doubled one 4, a
+        chaotic motion many; 0 where the point failed or never crossed the section.
+        """
+        out = np.zeros(self.values.size, dtype=int)
+        for i, p in enumerate(self.poincare):
+            if p.size:
+                gaps = np.diff(np.sort(p)) > rtol * max(self.amplitude_rad[i], np.finfo(float).tiny)
+                out[i] = 1 + int(gaps.sum())
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         """Plain data, the stable JSON of ``leadscrew bifurcation --json`` (NaN as null)."""
         return {
