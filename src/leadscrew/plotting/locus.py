@@ -160,7 +160,11 @@ def plot_pole_zero(lin: LinearModel, ax: Any = None, *, input: str = "theta_i",
     sys = siso_channel(lin, input, output)
     fig, axes = new_axes(ax)
     a = axes.flat[0]
-    cplt = control.pole_zero_plot(sys, ax=a, title=f"{lin.model} model: {input} → {output}")
+    cplt = control.pole_zero_plot(sys, ax=a)
+    a.axvline(0.0, color="k", lw=0.8)
+    a.set_title(f"poles and zeros of the {lin.model} model, {input} → {output} ({lin.analyze().verdict})",
+                fontsize=10)
+    a.grid(True, lw=0.3)
     a.set_xlabel("Re [1/s]")
     a.set_ylabel("Im [1/s]")
     return PlotHandle(fig, axes, [x for x in np.ravel(cplt.lines) if x is not None])

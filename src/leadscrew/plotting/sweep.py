@@ -96,7 +96,7 @@ def plot_sweep(sw: EigenSweep, ax: Any = None, *, title: str | None = None,
 
 
 def plot_pole_cloud(sw: EigenSweep, ax: Any = None, *, hz: bool = False, cmap: str = "viridis",
-                    size: float = 6.0) -> PlotHandle:
+                    size: float = 6.0, zoom: bool = True) -> PlotHandle:
     """Every eigenvalue of a sweep in the complex plane, coloured by the parameter value.
 
     The imaginary axis is drawn; the eigenvalues on it at the stability boundaries
@@ -113,6 +113,9 @@ def plot_pole_cloud(sw: EigenSweep, ax: Any = None, *, hz: bool = False, cmap: s
         Colour map of the parameter.
     size : float, optional
         Marker size [points^2].
+    zoom : bool, optional
+        When there are stability boundaries, limit the view to 2.5 times their
+        largest frequency, where the crossing modes are (default True).
 
     Returns
     -------
@@ -138,6 +141,13 @@ def plot_pole_cloud(sw: EigenSweep, ax: Any = None, *, hz: bool = False, cmap: s
             a.plot([zz.real * f], [zz.imag * f], "o", mfc="none", mec="r", ms=8)
         a.annotate(f"{v:.4g} {sw.unit}", (z.real * f, z.imag * f), xytext=(8, 4),
                    textcoords="offset points", color="r", fontsize=8)
+    if zoom and sw.boundaries.size:
+        ylim = 2.5 * np.abs(sw.boundary_eigenvalues.imag).max() * f
+        inside = np.abs(ev.imag) <= ylim
+        a.set_ylim(-ylim, ylim)
+        re = ev.real[inside]
+        pad = 0.05 * (re.max() - re.min() + 1e-300)
+        a.set_xlim(min(re.min(), 0.0) - pad, max(re.max(), 0.0) + pad)
     unit = "Hz" if hz else "1/s"
     a.set_xlabel(f"Re [{unit}]")
     a.set_ylabel(f"Im [{unit}]")
