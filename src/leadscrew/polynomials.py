@@ -35,6 +35,7 @@ __all__ = [
     "hurwitz_determinants",
     "hurwitz_margin",
     "classify",
+    "verdict_and_margin",
     "roots",
     "spectral_abscissa",
 ]
@@ -125,19 +126,10 @@ def _hurwitz_matrix(a: NDArray) -> NDArray:
     return H
 
 
-def _normalize(a: NDArray) -> NDArray:
-    """Scale s so that the leading and constant coefficients are 1 (needs a_n, a_0 > 0)."""
-    n = a.shape[-1] - 1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rho = np.abs(a[..., -1] / a[..., 0]) ** (1.0 / n)
-        powers = rho[..., None] ** np.arange(n, -1, -1)
-        return a * powers / a[..., -1:]
-
-
 def _normalized_rows(a: NDArray) -> tuple[list[NDArray], NDArray]:
     """Normalized coefficients as a list of contiguous batch arrays (highest first) and rho.
 
-    Same scaling as :func:`_normalize`: s = rho z with rho = |a_0 / a_n|^(1/n)
+    Scaling s = rho z with rho = |a_0 / a_n|^(1/n)
     (constant over leading), and the result divided by the constant coefficient.
     """
     n = a.shape[-1] - 1
@@ -309,11 +301,31 @@ def classify(a: ArrayLike, *, rtol: float = RTOL) -> NDArray:
     clearly negative means unstable; a zero within tolerance means marginal.
     The quantities are those of :func:`hurwitz_margin`.
     """
+    return verdict_and_margin(a, rtol=rtol)[0]
+
+
+def verdict_and_margin(a: ArrayLike, *, rtol: float = RTOL) -> tuple[NDArray, NDArray]:
+    """:func:`classify` and :func:`hurwitz_margin` in one pass (what a stability map needs).
+
+    Parameters
+    ----------
+    a : array_like, shape (..., n + 1)
+        Characteristic polynomial coefficients, highest power first.
+    rtol : float, optional
+        As for :func:`classify`.
+
+    Returns
+    -------
+    verdict : ndarray of int, shape (...)
+        As :func:`classify`.
+    margin : ndarray, shape (...)
+        As :func:`hurwitz_margin`.
+    """
     a = np.asarray(a, dtype=float)
     even, margin, w_positive = _margins(a)
     verdict = np.where(margin > rtol, STABLE, np.where(margin < -rtol, UNSTABLE, MARGINAL))
     conservative = np.where(w_positive & (margin >= -rtol), MARGINAL, UNSTABLE)
-    return np.where(even, conservative, verdict).astype(int)
+    return np.where(even, conservative, verdict).astype(int), margin
 
 
 def _largest_real_cubic_root(B: NDArray, C: NDArray, D: NDArray) -> NDArray:
