@@ -1,0 +1,13 @@
+"""Nonlinear stick-slip simulation of the chapter's models (Sect. 7.4) on CasADi's IDAS.
+
+``simulate(model, ...)`` runs the hybrid simulator (slip+, slip-, stick, with located
+mode switches) or the smooth-friction cross-check and returns a
+:class:`SimulationResult` with the Poincare section, spectrum, amplitude and stick
+fraction of the motion.
+"""
+
+from .hybrid import MODE_NAMES, Status
+from .result import Event, SimulationResult
+from .run import BACKENDS, default_ic, simulate
+
+__all__ = ["simulate", "SimulationResult", "Event", "Status", "MODE_NAMES", "BACKENDS", "default_ic"]

@@ -1,0 +1,214 @@
+"""The models' equations of motion as CasADi DAEs in deviation coordinates, per friction mode.
+
+Everything here is built from :meth:`LeadScrewModel.residual` (the equations are never
+rewritten). The differential states are the deviations from steady sliding stacked as
+``x = (y_q, y_v)`` (positions, then rates; ``q = q_ss(t) + T y_q``), so that tolerances
+act on the chapter's coordinates. The algebraic unknowns ``z`` are the accelerations
+``a`` and the normal force ``N`` [N] and, when stuck, the stick friction ``F_f`` [N]:
+
+* slip: ``z = (a, N)``, residual ``res(t, q, v, a, N, 0, sigma) = 0`` with the slip
+  mode ``sigma = +1`` or ``-1`` a parameter (friction ``mu * sigma * N``);
+* stick: ``z = (a, N, F_f)``, the residual with the friction force ``F_f`` as an
+  unknown plus the constraint that the sliding velocity stays zero (its rate is zero);
+* regularized: ``z = (a, N)`` with the smooth ``sigma = tanh(N w / (eps |N_0|))``.
+
+Time is scaled, ``t = t0 + H tau`` with ``tau`` in [0, 1], so one integrator object
+serves every segment (start ``t0`` and horizon ``H`` [s] are parameters). The DAEs
+are index 1: ``z`` follows from ``x`` by a linear solve (:meth:`System.consistent_z`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+from ..models import LeadScrewModel
+
+__all__ = ["System", "get_system", "FRICTION_LAWS"]
+
+#: Sliding direction of the friction law: the book's (screw rotation) or the exact one.
+FRICTION_LAWS = ("book", "exact")
+
+
+def _velocity_map(model: LeadScrewModel, friction: str) -> NDArray:
+    """Row L with sliding velocity w = L @ v (v the physical rates).
+
+    ``book``: w = theta' [rad/s]. ``exact``: w = rm theta' cos(lam) + (x' - x1') sin(lam)
+    [m/s] (spec section 2), with x and x1 from the model's output map.
+    """
+    n = model.dof
+    if friction == "book":
+        L = np.zeros(n)
+        L[model.coordinates.index("theta")] = 1.0
+        return L
+    d = model.drive
+    q = ca.SX.sym("q", n)
+    out = model.output_function()(q, ca.SX.zeros(n), ca.SX.zeros(n), 0.0)
+    J = np.array(ca.DM(ca.jacobian(out, q)))
+    names = model.output_names
+    lam = np.radians(d.lam_deg)
+    x1 = J[names.index("x1")] if "x1" in names else np.zeros(n)
+    return d.rm * np.cos(lam) * J[names.index("theta")] + np.sin(lam) * (J[names.index("x")] - x1)
+
+
+class System:
+    """Symbolic DAEs, consistent algebraic states and integrators of one model.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        A single (not batched) drive's model.
+    friction : {"book", "exact"}
+        Sliding direction of the friction law.
+    rtol, atol : float
+        IDAS tolerances (relative; absolute on the deviation coordinates [rad, rad/s
+        or m, m/s] and the algebraic unknowns).
+    """
+
+    def __init__(self, model: LeadScrewModel, friction: str, rtol: float, atol: float) -> None:
+        if friction not in FRICTION_LAWS:
+            raise ParameterError("friction", f"must be one of {FRICTION_LAWS}, got {friction!r}")
+        d = model.drive
+        n = self.n = model.dof
+        self.model, self.friction, self.rtol, self.atol = model, friction, rtol, atol
+        self.mu = float(d.mu)
+        self.T = np.asarray(model.deviation_scale(), dtype=float)
+        q0, self.v_ss = (np.asarray(a, dtype=float) for a in model.steady_sliding(0.0))
+        self.q0 = q0
+        self.L = _velocity_map(model, friction)
+        #: reference normal force at steady sliding [N] (scale of the regularization)
+        self.N0 = abs(float(d.N0))
+
+        res = model.residual()
+        x, t, sigma = ca.SX.sym("x", 2 * n), ca.SX.sym("t"), ca.SX.sym("sigma")
+        a, N, Ff = ca.SX.sym("a", n), ca.SX.sym("N"), ca.SX.sym("Ff")
+        q = ca.DM(q0) + ca.DM(self.v_ss) * t + ca.DM(self.T) * x[:n]
+        v = ca.DM(self.v_ss) + ca.DM(self.T) * x[n:]
+        r = res(t, q, v, a, N, ca.DM.zeros(3), sigma)
+        w = ca.dot(ca.DM(self.L), v)
+        wdot = ca.dot(ca.DM(self.L), a)
+        # the residual is bilinear in (sigma, N) through F_f = mu sigma N: d res / d F_f
+        if self.mu > 0:
+            gF = ca.jacobian(ca.jacobian(r, sigma), N) / self.mu
+        else:
+            gF = ca.SX.zeros(r.shape[0])
+        r0 = ca.substitute(r, sigma, ca.SX(0.0))
+        self._sym = {"x": x, "t": t, "sigma": sigma}
+        eps = ca.SX.sym("eps")
+        self._z = {
+            "slip": (ca.vertcat(a, N), r, sigma),
+            "stick": (ca.vertcat(a, N, Ff), ca.vertcat(r0 + Ff * gF, wdot), sigma),
+            "regularized": (
+                ca.vertcat(a, N),
+                ca.substitute(r, sigma, ca.tanh(N * w / (eps * self.N0))),
+                eps,
+            ),
+        }
+        self._zc = {}
+        for kind in ("slip", "stick"):  # the regularized z is implicit: IDAS finds it (calc_ic)
+            z, alg, par = self._z[kind]
+            zc = -ca.solve(ca.jacobian(alg, z), ca.substitute(alg, z, ca.SX.zeros(z.shape[0])))
+            self._zc[kind] = ca.Function(f"zc_{kind}", [x, t, par], [zc])
+        self._integrators: dict[tuple[str, int], ca.Function] = {}
+        Jslip = ca.jacobian(r, self._z["slip"][0])
+        self._det = ca.Function("det", [x, t, sigma], [ca.det(Jslip)])
+
+    # --------------------------------------------------------------- numerics
+    def consistent_z(self, kind: str, x: NDArray, t: float, par: float) -> NDArray:
+        """Algebraic unknowns consistent with the state ``x`` at time ``t`` [s]."""
+        return np.asarray(self._zc[kind](x, t, par)).ravel()
+
+    def determinant_ratio(self, x: NDArray, t: float, sigma: float) -> float:
+        """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one.
+
+        Not positive: the accelerations are not determined by the state in that mode
+        (the kinematic constraint of spec section 2, (7.38) for the support model).
+        """
+        return float(self._det(x, t, sigma)) / float(self._det(x, t, 0.0))
+
+    def sliding_velocity(self, x: NDArray) -> NDArray:
+        """Sliding velocity w for states ``x`` of shape (2n,) or (2n, K)."""
+        v = self.v_ss[:, None] + self.T[:, None] * np.reshape(x, (2 * self.n, -1))[self.n:]
+        return self.L @ v
+
+    def rates(self, x: NDArray, z: NDArray) -> NDArray:
+        """dx/dt [per s] from states and algebraic unknowns, shapes (2n, K)."""
+        return np.concatenate([x[self.n:], z[: self.n] / self.T[:, None]], axis=0)
+
+    # ------------------------------------------------------------ integrators
+    def integrator(self, kind: str, n_out: int) -> ca.Function:
+        """IDAS integrator of mode ``kind`` with ``n_out`` equally spaced outputs.
+
+        Use :meth:`solve`.
+        """
+        key = (kind, n_out)
+        if key not in self._integrators:
+            self._integrators[key] = _build_integrator(self, kind, n_out)
+        return self._integrators[key]
+
+    def solve(self, kind: str, n_out: int, x: NDArray, z: NDArray, t0: float, H: float,
+              par: float) -> tuple[NDArray, NDArray, dict]:
+        """Integrate mode ``kind`` from ``(x, z)`` at ``t0`` over ``H`` [s].
+
+        Returns states (2n, n_out) and algebraic unknowns (nz, n_out) at
+        ``t0 + H k / n_out``, k = 1..n_out, and the IDAS statistics. Raises
+        RuntimeError when IDAS fails.
+        """
+        F = self.integrator(kind, n_out)
+        f = self.rates(x[:, None], z[:, None])[:, 0]
+        out = F(x0=np.zeros(x.size), z0=z, p=np.concatenate([[t0, H, par], x, f]))
+        tau = np.arange(1, n_out + 1) / n_out
+        X = x[:, None] + (H * tau)[None, :] * f[:, None] + np.asarray(out["xf"])
+        return X, np.asarray(out["zf"]), F.stats()
+
+
+def _build_integrator(system: System, kind: str, n_out: int) -> ca.Function:
+    """IDAS on the departure e from the linear extrapolation of the start state.
+
+    With ``x = x_s + (t - t0) f_s + e`` (``x_s``, ``f_s`` the start state and its rate,
+    parameters) the start values ``e = 0, e' = 0`` are consistent, so IDAS needs no
+    IDACalcIC (which CasADi would start from a zero state derivative and which fails
+    on large rates) when ``z0`` is consistent; the regularized DAE, whose ``z`` is
+    implicit, still calls it for ``z``.
+    """
+    z, alg, par = system._z[kind]
+    x, t = system._sym["x"], system._sym["t"]
+    n = system.n
+    nx = 2 * n
+    tau, p, e = ca.SX.sym("tau"), ca.SX.sym("p", 3 + 2 * nx), ca.SX.sym("e", nx)
+    xs, fs = p[3:3 + nx], p[3 + nx:]
+    rate = ca.vertcat(x[n:], z[:n] / ca.DM(system.T))
+    x_of_e = xs + p[1] * tau * fs + e
+    sub, val = [x, t, par], [x_of_e, p[0] + p[1] * tau, p[2]]
+    rate_e, alg_e = ca.substitute([rate, alg], sub, val)
+    dae = {"x": e, "z": z, "p": p, "t": tau, "ode": p[1] * (rate_e - fs), "alg": alg_e}
+    opts = {
+        "abstol": system.atol, "reltol": system.rtol, "calc_ic": kind == "regularized",
+        "max_num_steps": 200000, "disable_internal_warnings": True, "suppress_algebraic": True,
+    }
+    grid = np.arange(1, n_out + 1) / n_out
+    return ca.integrator(f"idas_{kind}_{n_out}", "idas", dae, 0.0, grid, opts)
+
+
+def _drive_key(model: LeadScrewModel) -> tuple:
+    return (type(model).__name__,) + tuple(sorted(model.drive.as_dict().items()))
+
+
+_SYSTEMS: dict[tuple, System] = {}
+
+
+def get_system(model: LeadScrewModel, friction: str, rtol: float, atol: float) -> System:
+    """The :class:`System` of a model, cached per model class, drive and options.
+
+    Building the DAEs and IDAS objects costs far more than a short run, so repeated
+    :func:`~leadscrew.simulation.simulate` calls on the same design reuse them.
+    """
+    key = _drive_key(model) + (friction, float(rtol), float(atol))
+    system = _SYSTEMS.get(key)
+    if system is None:
+        if len(_SYSTEMS) >= 64:
+            _SYSTEMS.pop(next(iter(_SYSTEMS)))
+        system = _SYSTEMS[key] = System(model, friction, rtol, atol)
+    return system

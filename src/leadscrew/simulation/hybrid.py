@@ -1,0 +1,359 @@
+"""Hybrid stick-slip integration: modes, mode switches and event location around IDAS.
+
+A run is a sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1``
+(friction ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick
+(``w = 0`` held by the friction force ``F_f`` [N], an algebraic unknown). Each
+segment is one IDAS call over a predicted horizon with a dense output grid (spacing
+``h <= 0.05 / |lambda|_max``); the first sign change of a guard on that grid is
+located by safeguarded Newton iteration on the cubic Hermite interpolant of the
+states (values and rates at the grid points), with the algebraic unknowns solved
+consistently at each trial point. The interpolation error in time is about
+``(omega h)^4 / (384 omega)``, below 1e-10 s, so no extra integrator call is needed;
+the run restarts from the located state. CasADi's own integrator events are not used.
+
+Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) N``
+(the contact force changes sign, which flips sigma); in stick
+``mu_s |N| - F_f`` and ``mu_s |N| + F_f``. At ``w = 0`` the next mode follows the
+stick law of spec section 2 (stick while ``|F_f*| <= mu_s |N|``, else slip in the
+direction in which the state accelerates); a switch with no consistent mode or with
+two consistent slip modes (the kinematic-constraint paradox) stops the run, as does
+a slip mode whose accelerations are not determined by the state.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from .dae import System
+
+__all__ = ["Mode", "integrate_hybrid", "Status", "Stop", "MODE_NAMES"]
+
+#: Mode codes stored per sample: the slip mode sigma (+1, -1), or 0 when stuck.
+MODE_NAMES = {1: "slip+", -1: "slip-", 0: "stick"}
+
+
+class Status:
+    """Termination codes of a run (``SimulationResult.status``)."""
+
+    SUCCESS = 0
+    MAX_EVENTS = 1
+    SOLVER_FAILED = -1
+    INCONSISTENT = -2
+    ZENO = -3
+
+
+class Stop(Exception):
+    """Internal: ends a run early with a status and a message."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status, self.message = status, message
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A friction mode: ``kind`` "slip" or "stick", ``sigma`` (0 when stuck), ``sN`` = sgn N."""
+
+    kind: str
+    sigma: float
+    sN: float
+
+    @property
+    def code(self) -> int:
+        return int(self.sigma)
+
+    @property
+    def name(self) -> str:
+        return MODE_NAMES[self.code]
+
+
+def _state_text(system: System, x: NDArray) -> str:
+    names = system.model.state_names
+    order = system.model._state_order
+    return ", ".join(f"{names[i]}={x[order[i]]:.6g}" for i in range(len(names)))
+
+
+class _Locator:
+    """Guard values along the Hermite interpolant of one grid interval (CasADi function)."""
+
+    def __init__(self, system: System, kind: str) -> None:
+        n = system.n
+        nx = 2 * n
+        s, h, ta, par = ca.SX.sym("s"), ca.SX.sym("h"), ca.SX.sym("ta"), ca.SX.sym("par")
+        xa, fa, xb, fb = (ca.SX.sym(k, nx) for k in ("xa", "fa", "xb", "fb"))
+        coef = ca.SX.sym("coef", 2, 3)
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        x = h00 * xa + h10 * h * fa + h01 * xb + h11 * h * fb
+        t = ta + s * h
+        z = system._zc[kind](x, t, par)
+        v = ca.DM(system.v_ss) + ca.DM(system.T) * x[n:]
+        w = ca.dot(ca.DM(system.L), v)
+        Ff = z[n + 1] if kind == "stick" else ca.SX(0.0)
+        g = ca.mtimes(coef, ca.vertcat(w, z[n], Ff))
+        self.f = ca.Function(f"locate_{kind}", [s, xa, fa, xb, fb, h, ta, par, coef],
+                             [g, ca.jacobian(g, s), x, z])
+
+    def root(self, row: int, args: tuple, ga: float, gb: float) -> tuple[float, NDArray, NDArray]:
+        """Root s in [0, 1] of guard ``row`` with g(0) = ga >= 0 > g(1) = gb (Newton + bisection)."""
+        lo, hi = 0.0, 1.0
+        s = min(max(ga / (ga - gb), 0.0), 1.0) if ga > gb else 0.5
+        h = float(args[4])
+        for _ in range(30):
+            g, dg, x, z = self.f(s, *args)
+            gv, dgv = float(g[row]), float(dg[row])
+            if gv >= 0:
+                lo = s
+            else:
+                hi = s
+            step = -gv / dgv if dgv != 0 else np.inf
+            s_new = s + step
+            if not (lo < s_new < hi):
+                s_new = 0.5 * (lo + hi)
+            if abs(s_new - s) * h < 1e-13 or (hi - lo) * h < 1e-13:
+                s = s_new
+                break
+            s = s_new
+        g, dg, x, z = self.f(s, *args)
+        return s, np.asarray(x).ravel(), np.asarray(z).ravel()
+
+
+@dataclass
+class _Trace:
+    """Samples collected so far (lists of per-segment arrays)."""
+
+    t: list
+    x: list
+    z: list  # padded to (n + 2) rows: a, N, F_f
+    mode: list
+
+    def add(self, t, x, z, code, n):
+        K = np.size(t)
+        zz = np.zeros((K, n + 2))
+        zz[:, : z.shape[1]] = z
+        self.t.append(np.atleast_1d(t))
+        self.x.append(np.atleast_2d(x))
+        self.z.append(zz)
+        self.mode.append(np.full(K, code, dtype=np.int8))
+
+
+class HybridRun:
+    """One hybrid run (state of the segment loop); see :func:`integrate_hybrid`."""
+
+    def __init__(self, system: System, *, mu_s: float, max_events: int, h_out: float,
+                 zeno_count: int = 20, zeno_window: float = 1e-7) -> None:
+        self.sys = system
+        self.n = system.n
+        self.mu_s = mu_s
+        self.max_events = max_events
+        self.h_out = h_out
+        self.zeno_count, self.zeno_window = zeno_count, zeno_window
+        self.locators = {k: _Locator(system, k) for k in ("slip", "stick")}
+        self.events: list[tuple[float, str, str]] = []
+        self.stats = {"integrator_calls": 0, "steps": 0, "segments": 0}
+
+    # ----------------------------------------------------------- mode logic
+    def _z(self, mode: Mode, x: NDArray, t: float) -> NDArray:
+        return self.sys.consistent_z(mode.kind, x, t, mode.sigma)
+
+    def _slip(self, sigma: float, x: NDArray, t: float) -> Mode:
+        z = self.sys.consistent_z("slip", x, t, sigma)
+        return Mode("slip", sigma, float(np.sign(z[self.n]) or 1.0))
+
+    def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
+        ratio = self.sys.determinant_ratio(x, t, mode.sigma)
+        if not ratio > 1e-9:
+            raise Stop(Status.INCONSISTENT,
+                       f"kinematic constraint: in mode {mode.name} the accelerations are not determined "
+                       f"by the state (det d res/d(a, N) relative to the frictionless one = {ratio:.3g} "
+                       f"<= 0, spec section 2, (7.38)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
+        return mode
+
+    def _slip_candidates(self, x: NDArray, t: float) -> dict[float, tuple[float, float]]:
+        """For sigma = +-1: (sliding direction sigma sgn N, its acceleration w')."""
+        n, L = self.n, self.sys.L
+        out = {}
+        for sigma in (1.0, -1.0):
+            z = self.sys.consistent_z("slip", x, t, sigma)
+            out[sigma] = (sigma * (np.sign(z[n]) or 1.0), float(L @ z[:n]))
+        return out
+
+    def decide_at_rest(self, x: NDArray, t: float, *, exit_dir: float = 0.0) -> Mode:
+        """Next mode where the sliding velocity is zero (spec section 2, stick law).
+
+        ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
+        """
+        cand = self._slip_candidates(x, t)
+        scale = max(abs(c[1]) for c in cand.values()) + 1e-300
+        consistent = [s for s, (d, wd) in cand.items() if d * wd > -1e-9 * scale]
+        strict = [s for s, (d, wd) in cand.items() if d * wd > 1e-9 * scale]
+        where = f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+        if exit_dir == 0.0:
+            zs = self.sys.consistent_z("stick", x, t, 0.0)
+            N, Ff = zs[self.n], zs[self.n + 1]
+            if len(strict) == 2:
+                raise Stop(Status.INCONSISTENT,
+                           "kinematic constraint: both slip directions are consistent at zero sliding "
+                           f"velocity (Painleve paradox, spec section 2) {where}")
+            if abs(Ff) <= self.mu_s * abs(N) or not consistent:
+                if abs(Ff) <= self.mu_s * abs(N):
+                    return Mode("stick", 0.0, float(np.sign(N) or 1.0))
+                raise Stop(Status.INCONSISTENT,
+                           f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
+                           f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
+                           f"accelerates away) {where}")
+            sigma = consistent[0] if len(consistent) == 1 else strict[0]
+            return self._check_slip(self._slip(sigma, x, t), x, t)
+        chosen = [s for s in consistent if cand[s][0] == exit_dir]
+        other = [s for s in strict if cand[s][0] != exit_dir]
+        if not chosen or other:
+            what = "no slip mode in the direction of F_f*" if not chosen else "both slip directions"
+            raise Stop(Status.INCONSISTENT,
+                       f"kinematic constraint at the end of stick: {what} consistent (spec section 2) "
+                       f"{where}")
+        return self._check_slip(self._slip(chosen[0], x, t), x, t)
+
+    def initial_mode(self, x: NDArray, t: float) -> Mode:
+        w = float(self.sys.sliding_velocity(x)[0])
+        if w == 0.0:
+            return self.decide_at_rest(x, t)
+        modes = [self._slip(s, x, t) for s in (1.0, -1.0)]
+        fit = [m for m in modes if m.sigma * m.sN == np.sign(w)]
+        if len(fit) != 1:
+            raise Stop(Status.INCONSISTENT,
+                       f"kinematic constraint: {len(fit)} slip modes consistent with the initial sliding "
+                       f"velocity w = {w:.6g} (spec section 2) at t = {t:.9g} s, "
+                       f"state {_state_text(self.sys, x)}")
+        return self._check_slip(fit[0], x, t)
+
+    def _coef(self, mode: Mode) -> NDArray:
+        if mode.kind == "slip":
+            return np.array([[mode.sigma * mode.sN, 0.0, 0.0], [0.0, mode.sN, 0.0]])
+        m = self.mu_s * mode.sN
+        return np.array([[0.0, m, -1.0], [0.0, m, 1.0]])
+
+    def _guards(self, mode: Mode, x: NDArray, z: NDArray) -> NDArray:
+        """Guard values, shape (2, K), for states (2n, K) and algebraic unknowns (nz, K)."""
+        n = self.n
+        w = self.sys.sliding_velocity(x)
+        Ff = z[n + 1] if mode.kind == "stick" else np.zeros_like(w)
+        return self._coef(mode) @ np.vstack([w, z[n], Ff])
+
+    def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
+        if mode.kind == "slip":
+            if row == 0:
+                return self.decide_at_rest(x, t)
+            return self._check_slip(Mode("slip", -mode.sigma, -mode.sN), x, t)
+        return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
+
+    # ------------------------------------------------------------ main loop
+    def run(self, x0: NDArray, t_end: float, trace: _Trace) -> tuple[int, str]:
+        sys, n = self.sys, self.n
+        t, x = 0.0, np.asarray(x0, dtype=float)
+        mode = None
+        recent: deque[float] = deque(maxlen=self.zeno_count)
+        H_pred = {"slip": 64 * self.h_out, "stick": 64 * self.h_out}  # then 1.3 x the last one
+        try:
+            mode = self.initial_mode(x, t)
+            z = self._z(mode, x, t)
+            trace.add(t, x[None, :], z[None, :], mode.code, n)
+            seg_start = t
+            H = H_pred[mode.kind]
+            while t < t_end * (1 - 1e-15):
+                H = min(H, t_end - t)
+                K = 8
+                while H / K > self.h_out:
+                    K *= 2
+                try:
+                    X, Z, st = sys.solve(mode.kind, K, x, z, t, H, mode.sigma)
+                except RuntimeError as exc:
+                    text = str(exc).strip().splitlines()[-1]
+                    raise Stop(Status.SOLVER_FAILED,
+                               f"IDAS failed in mode {mode.name} on [{t:.9g}, {t + H:.9g}] s starting from "
+                               f"state {_state_text(sys, x)}: {text}") from None
+                self.stats["integrator_calls"] += 1
+                self.stats["steps"] += int(st.get("nsteps", 0))
+                tg = t + H * np.arange(1, K + 1) / K
+                G = self._guards(mode, X, Z)
+                bad = np.nonzero((G < 0).any(axis=0))[0]
+                if bad.size == 0:
+                    trace.add(tg, X.T, Z.T, mode.code, n)
+                    t, x, z = float(tg[-1]), X[:, -1].copy(), Z[:, -1].copy()
+                    H = 2 * H
+                    continue
+                k = int(bad[0])
+                # bracket [k-1, k] (k = 0: the segment start)
+                xa, za, ta = (x, z, t) if k == 0 else (X[:, k - 1], Z[:, k - 1], float(tg[k - 1]))
+                ga = self._guards(mode, xa[:, None], za[:, None])[:, 0]
+                gb = G[:, k]
+                rows = np.nonzero(gb < 0)[0]
+                # the guard that crosses first (by the linear estimate)
+                s_lin = [ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0 for r in rows]
+                row = int(rows[int(np.argmin(s_lin))])
+                fa = sys.rates(xa[:, None], za[:, None])[:, 0]
+                fb = sys.rates(X[:, k:k + 1], Z[:, k:k + 1])[:, 0]
+                h = H / K
+                args = (xa, fa, X[:, k], fb, h, ta, mode.sigma, self._coef(mode))
+                s, xe, ze = self.locators[mode.kind].root(row, args, max(ga[row], 0.0), gb[row])
+                te = ta + s * h
+                if k > 0:
+                    trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code, n)
+                trace.add(te, xe[None, :], ze[None, :], mode.code, n)
+                new = self._after(mode, row, xe, te)
+                t, x = te, xe
+                z = self._z(new, x, t)
+                if new != mode:
+                    self.events.append((te, mode.name, new.name))
+                    self.stats["segments"] += 1
+                    H_pred[mode.kind] = max(1.3 * (te - seg_start), 8 * self.h_out)
+                    seg_start = te
+                    recent.append(te)
+                    if len(recent) == self.zeno_count and te - recent[0] < self.zeno_window:
+                        raise Stop(Status.ZENO,
+                                   f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
+                                   f"switches within {te - recent[0]:.3g} s, last {mode.name} -> {new.name} "
+                                   f"at t = {te:.9g} s, state {_state_text(sys, x)}")
+                    if len(self.events) >= self.max_events:
+                        raise Stop(Status.MAX_EVENTS,
+                                   f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
+                                   f"in mode {new.name}; raise max_events to continue")
+                    trace.add(t, x[None, :], z[None, :], new.code, n)
+                    mode = new
+                    H = H_pred[mode.kind]
+                else:
+                    H = max(H - (te - ta), 8 * self.h_out)
+        except Stop as stop:
+            return stop.status, stop.message
+        return Status.SUCCESS, f"reached t_end = {t_end:g} s after {len(self.events)} mode switches"
+
+
+def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
+                     h_out: float) -> dict:
+    """Run the hybrid simulation from deviation state ``x0`` (stacked order) to ``t_end`` [s].
+
+    Returns
+    -------
+    dict
+        ``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f), ``mode`` (M,) codes,
+        ``events``, ``stats``, ``status``, ``message``, ``wall_s``.
+    """
+    start = time.perf_counter()
+    run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out)
+    trace = _Trace([], [], [], [])
+    status, message = run.run(x0, t_end, trace)
+    n = system.n
+    if trace.t:
+        t = np.concatenate(trace.t)
+        x = np.concatenate(trace.x)
+        z = np.concatenate(trace.z)
+        mode = np.concatenate(trace.mode)
+    else:
+        t, x, z, mode = np.zeros(0), np.zeros((0, 2 * n)), np.zeros((0, n + 2)), np.zeros(0, np.int8)
+    return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
+            "status": status, "message": message, "wall_s": time.perf_counter() - start}
