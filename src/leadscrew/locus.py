@@ -136,17 +136,44 @@ class ParameterLoop:
     loop: Any
 
     def polynomial(self, p: ArrayLike) -> NDArray[np.float64]:
-        """Characteristic polynomials ``a0 + p a1`` for gains p, shape (..., 2 dof + 1)."""
+        """Characteristic polynomials ``a0 + p a1`` for gains p.
+
+        Parameters
+        ----------
+        p : array_like, [unit of the parameter]
+            Gains (parameter values), any shape.
+
+        Returns
+        -------
+        ndarray, shape p.shape + (2 dof + 1,)
+            Coefficients, highest power first.
+        """
         return self.a0 + np.asarray(p, dtype=float)[..., None] * self.a1
 
     def poles(self, p: ArrayLike) -> NDArray[np.complex128]:
-        """Closed-loop poles (the model's eigenvalues) at gains p [1/s], shape (..., 2 dof)."""
+        """Closed-loop poles (the model's eigenvalues) at gains p.
+
+        Parameters
+        ----------
+        p : array_like, [unit of the parameter]
+            Gains (parameter values), any shape.
+
+        Returns
+        -------
+        ndarray of complex, shape p.shape + (2 dof,), [1/s]
+        """
         a = np.atleast_2d(self.polynomial(p))
         out = np.array([np.roots(row) for row in a.reshape(-1, a.shape[-1])])
         return out.reshape(np.shape(p) + out.shape[-1:])
 
     def verdict(self, p: ArrayLike) -> NDArray[np.int_]:
-        """Exact verdict (0 stable, 1 marginal, 2 unstable) at gains p."""
+        """Exact verdict (0 stable, 1 marginal, 2 unstable) at gains p.
+
+        Parameters
+        ----------
+        p : array_like, [unit of the parameter]
+            Gains (parameter values), any shape.
+        """
         return polynomials.classify(self.polynomial(p))
 
     def root_locus(self, gains: ArrayLike | None = None):
@@ -166,7 +193,13 @@ class ParameterLoop:
         return control.root_locus_map(self.loop, np.asarray(gains, dtype=float))
 
     def default_gains(self, n: int = 400) -> NDArray[np.float64]:
-        """Log-spaced gains over a factor 1e3 either side of the nominal value [unit]."""
+        """Log-spaced gains over a factor 1e3 either side of the nominal value [unit].
+
+        Parameters
+        ----------
+        n : int, optional
+            Number of gains.
+        """
         p0 = self.nominal if self.nominal > 0 else abs(DEFAULTS[self.param]) or 1.0
         return np.geomspace(p0 * 1e-3, p0 * 1e3, n)
 
@@ -242,13 +275,35 @@ class ParameterLoop:
         )
 
     def plot_locus(self, ax: Any = None, **kwargs: Any):
-        """Root locus with the gain in the parameter's units (see plotting.locus)."""
+        """Root locus with the gain in the parameter's units.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+        **kwargs
+            Passed to :func:`leadscrew.plotting.locus.plot_root_locus`.
+
+        Returns
+        -------
+        PlotHandle
+        """
         from .plotting.locus import plot_root_locus
 
         return plot_root_locus(self, ax=ax, **kwargs)
 
     def plot_nyquist(self, ax: Any = None, **kwargs: Any):
-        """Nyquist plot of L with the crossings annotated as p* values."""
+        """Nyquist plot of L with the crossings annotated as p* values.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+        **kwargs
+            Passed to :func:`leadscrew.plotting.locus.plot_nyquist`.
+
+        Returns
+        -------
+        PlotHandle
+        """
         from .plotting.locus import plot_nyquist
 
         return plot_nyquist(self, ax=ax, **kwargs)

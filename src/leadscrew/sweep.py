@@ -251,6 +251,11 @@ class EigenSweep:
         [1/s], ``frequency_hz`` [Hz], ``verdict``, ``unstable`` (k, 2) [unit],
         ``coalescence`` [unit], ``coalescence_kind``, ``mode``; ``param``, ``unit``
         and ``units`` (a JSON string mapping each array to its unit).
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file (``.npz``).
         """
         import json
 
@@ -289,6 +294,12 @@ class EigenSweep:
     def plot_poles(self, ax: Any = None, **kwargs: Any):
         """Pole cloud: every eigenvalue of the sweep coloured by the parameter value.
 
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+        **kwargs
+            Passed to :func:`leadscrew.plotting.sweep.plot_pole_cloud`.
+
         Returns
         -------
         PlotHandle
@@ -316,15 +327,15 @@ def _critical(ev: NDArray) -> NDArray:
 
 
 def _closest_pair(ev: NDArray) -> NDArray:
-    """Per row, the mean of the two closest eigenvalues (upper half plane)."""
+    """Per row, the mean of the two closest eigenvalues, folded into the upper half plane."""
     d = np.abs(ev[:, :, None] - ev[:, None, :])
     m = ev.shape[-1]
     d[:, np.arange(m), np.arange(m)] = np.inf
-    d = np.where((ev.imag[:, :, None] >= 0) & (ev.imag[:, None, :] >= 0), d, np.inf)
     flat = np.argmin(d.reshape(ev.shape[0], -1), axis=-1)
     i, j = np.unravel_index(flat, (m, m))
     rows = np.arange(ev.shape[0])
-    return 0.5 * (ev[rows, i] + ev[rows, j])
+    mean = 0.5 * (ev[rows, i] + ev[rows, j])
+    return mean.real + 1j * np.abs(mean.imag)
 
 
 def _is_geometric(values: NDArray) -> bool:

@@ -26,6 +26,13 @@ def _add_param(p: argparse.ArgumentParser, *, required: bool = True, range_requi
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the commands of this module.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The top-level parser's subparsers.
+    """
     p = sub.add_parser("intervals", help="unstable ranges of one parameter, edges refined to 1e-6")
     add_drive_options(p)
     _add_param(p, n=401)

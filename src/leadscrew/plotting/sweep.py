@@ -17,7 +17,15 @@ _SHADE = dict(color="0.85", zorder=0, lw=0)
 
 
 def parameter_label(param: str, unit: str) -> str:
-    """Axis label ``name [unit]`` with the chapter's symbols for the common parameters."""
+    """Axis label ``name [unit]`` with the chapter's symbols for the common parameters.
+
+    Parameters
+    ----------
+    param : str
+        Parameter name (a :class:`~leadscrew.Drive` field).
+    unit : str
+        Its unit.
+    """
     symbols = {"kc": r"$k_c$", "cc": r"$c_c$", "mu": r"$\mu$", "k1": r"$k_1$", "c1": r"$c_1$",
                "m1": r"$m_1$", "lam_deg": r"$\lambda$", "Omega": r"$\Omega$", "rm": r"$r_m$"}
     return f"{symbols.get(param, param)} [{unit}]"
