@@ -396,10 +396,10 @@ def _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed) -> dict[s
     names = tuple(bounds)
     lo = np.array([bounds[n][0] for n in names])
     span = np.array([bounds[n][1] for n in names]) - lo
-    sign = -1.0 if alpha_fixed is None else 1.0  # objective value: margin, or cost
-
-    def value(s):
-        return sign * s.objective if s.success else np.nan
+    def value(s):  # the margin [1/s] for max-margin, else the cost
+        if not s.success:
+            return np.nan
+        return s.alpha if alpha_fixed is None else s.objective
 
     base = value(sol)
     data = scenario_data(model, box, scenarios, bounds)

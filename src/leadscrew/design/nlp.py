@@ -32,6 +32,8 @@ __all__ = ["lienard_chipart", "scenario_data", "ScenarioNLP", "NLPSolution"]
 #: Regularization of the row norms of the Hurwitz minors (their rows never vanish in
 #: a damped model; this only keeps the derivatives finite if one does).
 _EPS = 1e-24
+#: Smallest constraint size used for scaling (see :meth:`ScenarioNLP.solve`).
+_SCALE_MIN = 1e-8
 
 
 def lienard_chipart(a: list) -> list:
@@ -194,16 +196,18 @@ class ScenarioNLP:
                 for j in range(len(p)):
                     prod[i + j] = prod[i + j] + re[i] * re[j] + im[i] * im[j]
             g += lienard_chipart(prod[::-1])
+        self.n_constraints = len(g)
         return ca.Function("scenario", [u, alpha, d], [ca.vertcat(*g)])
 
     def _solver(self, n_scen: int) -> ca.Function:
         if n_scen not in self._solvers:
             t = self.n_tune
             x = ca.SX.sym("x", t + 1)
-            P = ca.SX.sym("P", self.data_length * n_scen)
+            L, m = self.data_length, self.n_constraints
+            P = ca.SX.sym("P", (L + m) * n_scen)  # per scenario: data, then constraint scales
             alpha = self.omega_ref * x[t]
-            g = [self._scenario(x[:t], alpha, P[j * self.data_length:(j + 1) * self.data_length])
-                 for j in range(n_scen)]
+            blocks = [P[j * (L + m):(j + 1) * (L + m)] for j in range(n_scen)]
+            g = [b[L:] * self._scenario(x[:t], alpha, b[:L]) for b in blocks]
             f = -x[t] if self.cost is None else ca.dot(ca.DM(self.cost), x[:t]) + self.cost_offset
             problem = {"x": x, "p": P, "f": f, "g": ca.vertcat(*g)}
             self._solvers[n_scen] = ca.nlpsol("damping", "ipopt", problem,
@@ -227,7 +231,12 @@ class ScenarioNLP:
             lo_a = hi_a = alpha_fixed / self.omega_ref
             alpha0 = alpha_fixed
         x0 = np.concatenate([np.clip(u0, lo_u, hi_u), [alpha0 / self.omega_ref]])
-        sol = solver(x0=x0, p=data.T.reshape(-1), lbx=np.concatenate([lo_u, [lo_a]]),
+        # Constant constraint scales: the relative minors of well-separated modes can be
+        # far below one; dividing each by its size at the start point puts all on a scale
+        # of one (signs unchanged), so IPOPT's tolerances mean the same for all.
+        g0 = np.array(self._scenario.map(data.shape[1])(x0[:t], x0[t] * self.omega_ref, data))
+        scales = 1.0 / np.clip(np.abs(g0), _SCALE_MIN, 1.0 / _SCALE_MIN)
+        sol = solver(x0=x0, p=np.vstack([data, scales]).T.reshape(-1), lbx=np.concatenate([lo_u, [lo_a]]),
                      ubx=np.concatenate([hi_u, [hi_a]]), lbg=0.0, ubg=np.inf)
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()
