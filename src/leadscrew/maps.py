@@ -126,10 +126,12 @@ class StabilityMap:
 
     @property
     def x_unit(self) -> str:
+        """Unit of the x parameter."""
         return UNITS[self.x_name]
 
     @property
     def y_unit(self) -> str:
+        """Unit of the y parameter."""
         return UNITS[self.y_name]
 
     @property
@@ -143,8 +145,34 @@ class StabilityMap:
         return float(np.mean(self.unstable))
 
     def has_mechanism(self, flag: int) -> NDArray[np.bool_]:
-        """Mask of the points where mechanism ``flag`` (see :data:`MECHANISMS`) acts."""
+        """Mask of the points where a mechanism acts, shape (ny, nx).
+
+        Parameters
+        ----------
+        flag : int
+            One of :data:`MECHANISMS` (``MODE_COUPLING``, ...).
+        """
         return (self.mechanism & flag) != 0
+
+    def unstable_runs(self, y_value: float) -> list[tuple[float, float]]:
+        """Unstable ranges of x along the grid row nearest to ``y_value``.
+
+        Parameters
+        ----------
+        y_value : float
+            Value of the y parameter [:attr:`y_unit`].
+
+        Returns
+        -------
+        list of (float, float)
+            First and last unstable grid value of x of each run [:attr:`x_unit`]
+            (grid resolution; use :func:`leadscrew.sweep.unstable_intervals` for
+            refined edges).
+        """
+        row = int(np.argmin(np.abs(self.y - y_value)))
+        idx = np.flatnonzero(self.unstable[row])
+        runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if idx.size else []
+        return [(float(self.x[r[0]]), float(self.x[r[-1]])) for r in runs]
 
     def summary(self) -> dict[str, Any]:
         """The stable JSON of ``leadscrew map --json``."""
@@ -152,7 +180,19 @@ class StabilityMap:
                 "unstable_fraction": self.unstable_fraction, "wall_s": self.wall_s}
 
     def plot(self, ax: Any = None, **kwargs: Any):
-        """Draw the map in the chapter's idiom; see :func:`leadscrew.plotting.maps.plot_map`."""
+        """Draw the map in the chapter's idiom.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw into.
+        **kwargs
+            Options of :func:`leadscrew.plotting.maps.plot_map` (``style``, ...).
+
+        Returns
+        -------
+        PlotHandle
+        """
         from .plotting.maps import plot_map
 
         return plot_map(self, ax, **kwargs)

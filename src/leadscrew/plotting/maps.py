@@ -1,0 +1,178 @@
+"""Stability maps in the chapter's idiom: hatched or black-and-white regions, boundaries.
+
+* ``style="hatch"`` (Figs. 7.1, 7.3): white background, the unstable region hatched,
+  one hatch per mechanism (mode coupling ``////``, the (7.21)-type condition ``\\\\``,
+  kinematic constraint ``xx``), the boundary drawn as the zero contour of the exact
+  Hurwitz quantity (:attr:`StabilityMap.margin`) and the line mu = tan(lam) when mu
+  is an axis.
+* ``style="bw"`` (Figs. 7.5, 7.7, 7.17b, 7.18): black stable, white unstable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ._base import PlotHandle, new_axes
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..maps import StabilityMap
+
+__all__ = ["plot_map", "plot_map_grid", "axis_label"]
+
+#: Axis symbols of the parameters (mathtext), as the chapter writes them.
+SYMBOLS = {
+    "kc": r"$k_c$", "cc": r"$c_c$", "mu": r"$\mu$", "k1": r"$k_1$", "c1": r"$c_1$", "m": "$m$",
+    "m1": "$m_1$", "k": "$k$", "c": "$c$", "I": "$I$", "lam_deg": r"$\lambda$", "rm": "$r_m$",
+    "R": "$R$", "Omega": r"$\Omega$", "T0": "$T_0$", "F0": "$F_0$",
+}
+
+_HATCHES = {1: "////", 2: "\\\\\\\\", 4: "xx"}
+
+
+def axis_label(name: str) -> str:
+    """Symbol and unit of a parameter, e.g. ``$k_c$ [N/m]``."""
+    from ..params import UNITS
+
+    unit = UNITS[name]
+    return SYMBOLS.get(name, name) + ("" if unit == "-" else f" [{unit}]")
+
+
+def _tan_lam_line(result: StabilityMap, ax: Any, color: str) -> list:
+    """The line mu = tan(lam) (dashed) where mu is an axis."""
+    names = (result.x_name, result.y_name)
+    if "mu" not in names:
+        return []
+    if "lam_deg" in names:
+        lam = result.x if result.x_name == "lam_deg" else result.y
+        mu = np.tan(np.radians(lam))
+        xy = (lam, mu) if result.x_name == "lam_deg" else (mu, lam)
+        return ax.plot(*xy, "--", color=color, lw=1.2, label=r"$\mu = \tan\lambda$")
+    t = float(np.tan(np.radians(result.drive.lam_deg)))
+    line = ax.axhline if result.y_name == "mu" else ax.axvline
+    return [line(t, color=color, ls="--", lw=1.2, label=r"$\mu = \tan\lambda$")]
+
+
+def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boundary: bool = True,
+             tan_lam: bool = True, legend: bool = True, legend_loc: str = "lower left",
+             title: str | None = None) -> PlotHandle:
+    """Draw a stability map.
+
+    Parameters
+    ----------
+    result : StabilityMap
+        The map (:func:`leadscrew.maps.stability_map`).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; a new figure if omitted.
+    style : {"hatch", "bw"}, optional
+        Hatched unstable regions by mechanism, or black stable / white unstable.
+    boundary : bool, optional
+        Draw the stability boundary (zero contour of the Hurwitz margin).
+    tan_lam : bool, optional
+        Draw mu = tan(lam) when mu is an axis.
+    legend : bool, optional
+        Add a legend of the mechanisms and lines (``hatch`` style).
+    legend_loc : str, optional
+        Matplotlib legend location.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    PlotHandle
+    """
+    from matplotlib.patches import Patch
+
+    from ..maps import MECHANISMS
+    from ..polynomials import UNSTABLE
+
+    if style not in ("hatch", "bw"):
+        from ..errors import ParameterError
+
+        raise ParameterError("style", f"must be 'hatch' or 'bw', got {style!r}")
+    fig, axes = new_axes(ax)
+    ax = axes.flat[0]
+    x, y = result.x, result.y
+    unstable = (result.verdict == UNSTABLE).astype(float)
+    artists: list = []
+    handles: list = []
+    if style == "bw":
+        artists.append(ax.pcolormesh(x, y, unstable, cmap="gray", vmin=0, vmax=1, shading="nearest",
+                                     rasterized=True))
+    else:
+        for flag, hatch in _HATCHES.items():
+            mask = ((result.mechanism & flag) != 0).astype(float)
+            if not mask.any():
+                continue
+            artists.append(ax.contourf(x, y, mask, levels=[0.5, 1.5], colors="none", hatches=[hatch]))
+            ax.contour(x, y, mask, levels=[0.5], colors="0.3", linewidths=0.6)
+            handles.append(Patch(facecolor="white", edgecolor="k", hatch=hatch, label=MECHANISMS[flag]))
+        rest = unstable * (result.mechanism == 0)
+        if rest.any():
+            artists.append(ax.contourf(x, y, rest, levels=[0.5, 1.5], colors="none", hatches=[".."]))
+            handles.append(Patch(facecolor="white", edgecolor="k", hatch="..", label="unstable"))
+    if boundary and np.nanmin(result.margin) < 0 < np.nanmax(result.margin):
+        color = "tab:red" if style == "bw" else "k"
+        artists.append(ax.contour(x, y, result.margin, levels=[0.0], colors=color, linewidths=1.4))
+    if tan_lam:
+        handles += _tan_lam_line(result, ax, "0.6" if style == "bw" else "k")
+    if result.x_log:
+        ax.set_xscale("log")
+    if result.y_log:
+        ax.set_yscale("log")
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ax.set_xlabel(axis_label(result.x_name))
+    ax.set_ylabel(axis_label(result.y_name))
+    if title:
+        ax.set_title(title)
+    if legend and style == "hatch" and handles:
+        ax.legend(handles=handles, loc=legend_loc, fontsize="small", framealpha=0.9)
+    return PlotHandle(fig, axes, artists)
+
+
+def plot_map_grid(results: Sequence[Sequence[StabilityMap]], *, row_labels: Sequence[str] = (),
+                  col_labels: Sequence[str] = (), style: str = "bw", figsize: tuple[float, float] | None = None,
+                  **kwargs: Any) -> PlotHandle:
+    """A grid of maps sharing axes, like the 3 x 3 panels of Fig. 7.18.
+
+    Parameters
+    ----------
+    results : sequence of sequences of StabilityMap
+        ``results[i][j]`` is drawn in row i, column j.
+    row_labels, col_labels : sequence of str, optional
+        Text at the left of each row and above each column.
+    style : {"bw", "hatch"}, optional
+        As in :func:`plot_map`.
+    figsize : (float, float), optional
+        Figure size [in].
+    **kwargs
+        Passed to :func:`plot_map` (``boundary``, ``tan_lam``, ``legend``).
+
+    Returns
+    -------
+    PlotHandle
+        ``axes`` has shape (nrows, ncols).
+    """
+    nrows, ncols = len(results), len(results[0])
+    fig, axes = new_axes(nrows=nrows, ncols=ncols, figsize=figsize or (3.3 * ncols, 3.0 * nrows),
+                         sharex=True, sharey=True)
+    axes = np.asarray(axes, dtype=object).reshape(nrows, ncols)
+    artists: list = []
+    for i in range(nrows):
+        for j in range(ncols):
+            h = plot_map(results[i][j], axes[i, j], style=style, **kwargs)
+            artists += h.lines
+            ax = axes[i, j]
+            if i < nrows - 1:
+                ax.set_xlabel("")
+            if j > 0:
+                ax.set_ylabel("")
+            if i == 0 and j < len(col_labels):
+                ax.set_title(col_labels[j], fontsize="medium")
+            if j == ncols - 1 and i < len(row_labels):
+                ax.annotate(row_labels[i], xy=(1.04, 0.5), xycoords="axes fraction", rotation=-90,
+                            va="center", ha="left", fontsize="medium")
+    return PlotHandle(fig, axes, artists)
