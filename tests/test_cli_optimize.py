@@ -1,0 +1,68 @@
+"""The ``optimize`` command: its stable JSON interface, infeasible requirements and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from leadscrew.cli import main
+
+BASE = ("optimize", "--set", "m=5", "--tune", "c:0:0.05", "--tune", "cc:0:5000",
+        "--uncertain", "mu:0.15:0.3", "--uncertain", "kc:1e5:1e7:log")
+
+
+def run(capsys, *argv):
+    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_max_margin_json_interface(capsys, tmp_path):
+    fig = tmp_path / "opt.png"
+    code, out, err = run(capsys, *BASE, "--objective", "max-margin", "--json", "-o", str(fig))
+    assert code == 0, err
+    data = json.loads(out)
+    assert {"damping", "margin", "worst_case", "iterations", "wall_s"} <= set(data)
+    assert set(data["damping"]) == {"c", "cc"} and set(data["worst_case"]) == {"mu", "kc"}
+    # same problem as tests/test_damping.py: alpha = 56.70 1/s, verified = claimed within 1%
+    assert data["margin"] == pytest.approx(56.70, rel=2e-3)
+    assert data["margin"] == pytest.approx(data["claimed_margin"], rel=0.01)
+    assert data["iterations"] >= 1 and data["wall_s"] > 0
+    assert fig.stat().st_size > 10_000
+
+
+def test_min_damping_text_output(capsys):
+    code, out, err = run(capsys, *BASE, "--objective", "min-damping", "--min-margin", "30")
+    assert code == 0, err
+    assert "converged" in out and "verified worst-case margin alpha = 30" in out
+
+
+def test_infeasible_min_margin_is_reported(capsys):
+    code, out, err = run(capsys, *BASE, "--objective", "min-damping", "--min-margin", "100", "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["status"] == "infeasible" and data["success"] is False
+    assert data["margin"] == pytest.approx(56.70, rel=0.01)  # the best margin reachable
+    assert "infeasible" in err and "100" in err
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (("--tune", "c1:0:10"), "c1"),                            # threads model has no c1
+    (("--uncertain", "k1:1e6:1e8"), "k1"),                    # parameter not in the model
+    (("--uncertain", "R:200:100"), "LO < HI"),                # inverted box
+    (("--uncertain", "R:100:100"), "LO < HI"),                # empty box
+    (("--uncertain", "R:100"), "NAME:LO:HI"),                 # malformed
+    (("--tune", "c:0:1:log"), "log"),                         # tuned range cannot be log
+    (("--uncertain", "cc:10:100"), "both tuned and uncertain"),
+    (("--objective", "min-damping"), "min_margin"),           # requirement missing
+    (("--set", "mu=20"), "cot"),                              # invalid drive
+])
+def test_invalid_input_exits_2_with_one_line(capsys, extra, needle):
+    code, out, err = run(capsys, *BASE, *extra)
+    assert code == 2
+    assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
