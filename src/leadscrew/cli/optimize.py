@@ -32,6 +32,13 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``optimize`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subcommands of the top-level parser.
+    """
     p = sub.add_parser("optimize", help="damping that keeps steady sliding stable with a margin over a box")
     add_drive_options(p)
     p.add_argument("--tune", metavar="NAME:LO:HI", action="append", required=True,

@@ -52,6 +52,19 @@ class UncertaintyBox:
                      option: str = "uncertain") -> UncertaintyBox:
         """Build a box from ``{name: (lo, hi[, log])}``, checked against the model.
 
+        Parameters
+        ----------
+        uncertain : mapping of str to (float, float[, bool])
+            Ranges in SI units (``lam_deg`` in degrees); the flag marks a log axis.
+        model : LeadScrewModel
+            The model whose parameters may be uncertain; its drive checks the corners.
+        option : str, optional
+            Name used in the error for an empty box.
+
+        Returns
+        -------
+        UncertaintyBox
+
         Raises
         ------
         ParameterError
@@ -94,7 +107,18 @@ class UncertaintyBox:
         return len(self.names)
 
     def to_physical(self, unit: ArrayLike) -> NDArray:
-        """Map unit-cube coordinates (..., d) in [0, 1] to parameter values (..., d)."""
+        """Map unit-cube coordinates to parameter values (geometric on log axes).
+
+        Parameters
+        ----------
+        unit : array_like, shape (..., d)
+            Coordinates in [0, 1] (clipped).
+
+        Returns
+        -------
+        ndarray, shape (..., d)
+            Parameter values, SI units.
+        """
         unit = np.clip(np.asarray(unit, dtype=float), 0.0, 1.0)
         lin = self.lo + (self.hi - self.lo) * unit
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -102,7 +126,18 @@ class UncertaintyBox:
         return np.where(self.log, geo, lin)
 
     def to_unit(self, values: ArrayLike) -> NDArray:
-        """Inverse of :meth:`to_physical`."""
+        """Inverse of :meth:`to_physical`.
+
+        Parameters
+        ----------
+        values : array_like, shape (..., d)
+            Parameter values, SI units.
+
+        Returns
+        -------
+        ndarray, shape (..., d)
+            Unit-cube coordinates.
+        """
         values = np.asarray(values, dtype=float)
         lin = (values - self.lo) / (self.hi - self.lo)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -110,7 +145,17 @@ class UncertaintyBox:
         return np.where(self.log, geo, lin)
 
     def axes(self, n: int) -> tuple[NDArray, ...]:
-        """Scan axes: ``n`` values per parameter, endpoints included (geometric on log axes)."""
+        """Scan axes: ``n`` values per parameter, endpoints included (geometric on log axes).
+
+        Parameters
+        ----------
+        n : int
+            Points per axis.
+
+        Returns
+        -------
+        tuple of ndarray, each shape (n,)
+        """
         u = np.linspace(0.0, 1.0, n)
         return tuple(self.to_physical(np.outer(u, np.ones(self.ndim)))[:, i] for i in range(self.ndim))
 

@@ -176,7 +176,16 @@ class DampingDesign:
     def plot(self, ax: Any = None, **kwargs: Any):
         """Margin over the uncertainty box, nominal damping beside the recommended one.
 
-        See :func:`leadscrew.plotting.damping.plot_design`.
+        Parameters
+        ----------
+        ax : array of matplotlib.axes.Axes, optional
+            Two axes to draw into (one for a single uncertain parameter).
+        **kwargs
+            Passed to :func:`leadscrew.plotting.damping.plot_margin_map`.
+
+        Returns
+        -------
+        PlotHandle
         """
         from ..plotting.damping import plot_design
 

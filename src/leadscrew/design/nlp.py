@@ -217,10 +217,24 @@ class ScenarioNLP:
     def solve(self, data: NDArray, u0: NDArray, alpha0: float, *,
               u_bounds: tuple[NDArray, NDArray] | None = None,
               alpha_fixed: float | None = None) -> NLPSolution:
-        """Solve for the scenarios in ``data`` (shape (L, S)) from the start ``(u0, alpha0)``.
+        """Solve the scenario NLP with IPOPT.
 
-        ``u_bounds`` overrides the bounds [0, 1] of u (for sensitivities);
-        ``alpha_fixed`` [1/s] fixes the margin (min-damping objective).
+        Parameters
+        ----------
+        data : ndarray, shape (L, S)
+            Scenario data from :func:`scenario_data`.
+        u0 : ndarray, shape (t,)
+            Start point of the scaled tuned coefficients.
+        alpha0 : float, [1/s]
+            Start value of the margin.
+        u_bounds : (ndarray, ndarray), optional
+            Bounds of u instead of [0, 1] (for sensitivities).
+        alpha_fixed : float, [1/s], optional
+            Fixes the margin (the min-damping objective).
+
+        Returns
+        -------
+        NLPSolution
         """
         t = self.n_tune
         solver = self._solver(data.shape[1])

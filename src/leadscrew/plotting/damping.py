@@ -37,7 +37,9 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     xlog, ylog : bool, optional
         Logarithmic axes.
     marker : (float, float), optional
-        A point to mark (an optimum or a worst case), labelled ``marker_label``.
+        A point to mark (an optimum or a worst case).
+    marker_label : str, optional
+        Its legend label.
     colorbar_label : str, optional
     cmap : str, optional
         Diverging colormap, centred on alpha = 0 (a map of one sign uses "Blues" for
