@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from . import hermite
 from .dae import System
 
 __all__ = ["Mode", "integrate_hybrid", "Status", "Stop", "MODE_NAMES"]
@@ -80,48 +81,55 @@ def _state_text(system: System, x: NDArray) -> str:
 
 
 class _Locator:
-    """Guard values along the Hermite interpolant of one grid interval (CasADi function)."""
+    """Guards and their time derivatives at the two ends of a grid interval (one CasADi call).
+
+    The guards are functions of ``(x, z)``; their rates follow from ``z = zc(x, t)``
+    by the chain rule. The root of the guard's cubic Hermite interpolant is found in
+    NumPy; the state there is the cubic Hermite interpolant of ``x``.
+    """
 
     def __init__(self, system: System, kind: str) -> None:
         n = system.n
         nx = 2 * n
-        s, h, ta, par = ca.SX.sym("s"), ca.SX.sym("h"), ca.SX.sym("ta"), ca.SX.sym("par")
-        xa, fa, xb, fb = (ca.SX.sym(k, nx) for k in ("xa", "fa", "xb", "fb"))
+        t, par = ca.SX.sym("t"), ca.SX.sym("par")
+        x, f = ca.SX.sym("x", nx), ca.SX.sym("f", nx)
         coef = ca.SX.sym("coef", 2, 3)
-        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-        x = h00 * xa + h10 * h * fa + h01 * xb + h11 * h * fb
-        t = ta + s * h
         z = system._zc[kind](x, t, par)
         v = ca.DM(system.v_ss) + ca.DM(system.T) * x[n:]
         w = ca.dot(ca.DM(system.L), v)
         Ff = z[n + 1] if kind == "stick" else ca.SX(0.0)
         g = ca.mtimes(coef, ca.vertcat(w, z[n], Ff))
-        self.f = ca.Function(f"locate_{kind}", [s, xa, fa, xb, fb, h, ta, par, coef],
-                             [g, ca.jacobian(g, s), x, z])
+        gdot = ca.jtimes(g, x, f) + ca.jacobian(g, t)
+        one = ca.Function("g", [x, f, t, par, coef], [g, gdot])
+        xs, fs, ts = ca.SX.sym("xs", nx, 2), ca.SX.sym("fs", nx, 2), ca.SX.sym("ts", 2)
+        ga, da = one(xs[:, 0], fs[:, 0], ts[0], par, coef)
+        gb, db = one(xs[:, 1], fs[:, 1], ts[1], par, coef)
+        self.f = ca.Function(f"bracket_{kind}", [xs, fs, ts, par, coef], [ca.horzcat(ga, gb, da, db)])
 
-    def root(self, row: int, args: tuple, ga: float, gb: float) -> tuple[float, NDArray, NDArray]:
-        """Root s in [0, 1] of guard ``row`` with g(0) = ga >= 0 > g(1) = gb (Newton + bisection)."""
+    def root(self, row: int, xs: NDArray, fs: NDArray, ta: float, h: float, par: float,
+             coef: NDArray) -> float:
+        """Root s in [0, 1] of guard ``row`` on the interval [ta, ta + h] (safeguarded Newton)."""
+        G = np.asarray(self.f(xs, fs, [ta, ta + h], par, coef))[row]
+        f0, f1, d0, d1 = G[0], G[1], G[2] * h, G[3] * h
+        f0 = max(f0, 0.0)
         lo, hi = 0.0, 1.0
-        s = min(max(ga / (ga - gb), 0.0), 1.0) if ga > gb else 0.5
-        h = float(args[4])
-        for _ in range(30):
-            g, dg, x, z = self.f(s, *args)
-            gv, dgv = float(g[row]), float(dg[row])
-            if gv >= 0:
+        s = f0 / (f0 - f1) if f0 > f1 else 0.5
+        for _ in range(40):
+            (h00, h10, h01, h11), (g00, g10, g01, g11) = hermite.basis(s)
+            g = h00 * f0 + h10 * d0 + h01 * f1 + h11 * d1
+            dg = g00 * f0 + g10 * d0 + g01 * f1 + g11 * d1
+            if g >= 0:
                 lo = s
             else:
                 hi = s
-            step = -gv / dgv if dgv != 0 else np.inf
-            s_new = s + step
-            if not (lo < s_new < hi):
+            s_new = s - g / dg if dg != 0 else -1.0
+            if not lo <= s_new <= hi:
                 s_new = 0.5 * (lo + hi)
-            if abs(s_new - s) * h < 1e-13 or (hi - lo) * h < 1e-13:
-                s = s_new
-                break
+            done = abs(s_new - s) * h < 1e-14 or (hi - lo) * h < 1e-14
             s = s_new
-        g, dg, x, z = self.f(s, *args)
-        return s, np.asarray(x).ravel(), np.asarray(z).ravel()
+            if done:
+                break
+        return s
 
 
 @dataclass
@@ -299,9 +307,12 @@ class HybridRun:
                 fa = sys.rates(xa[:, None], za[:, None])[:, 0]
                 fb = sys.rates(X[:, k:k + 1], Z[:, k:k + 1])[:, 0]
                 h = H / K
-                args = (xa, fa, X[:, k], fb, h, ta, mode.sigma, self._coef(mode))
-                s, xe, ze = self.locators[mode.kind].root(row, args, max(ga[row], 0.0), gb[row])
+                s = self.locators[mode.kind].root(row, np.column_stack([xa, X[:, k]]),
+                                                  np.column_stack([fa, fb]), ta, h, mode.sigma,
+                                                  self._coef(mode))
                 te = ta + s * h
+                xe = hermite.interpolate(s, h, xa, X[:, k], fa, fb)
+                ze = self._z(mode, xe, te)
                 if k > 0:
                     trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code, n)
                 trace.add(te, xe[None, :], ze[None, :], mode.code, n)

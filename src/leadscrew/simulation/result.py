@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..params import Drive, unknown_name_error
+from . import hermite
 
 __all__ = ["SimulationResult", "Event"]
 
@@ -22,24 +23,6 @@ class Event(NamedTuple):
     time: float
     from_mode: str
     to_mode: str
-
-
-def _hermite_root(t0, t1, f0, f1, d0, d1, level, iters: int = 6):
-    """Times in [t0, t1] where the cubic Hermite interpolant (values f, slopes d) equals level."""
-    h = t1 - t0
-    s = np.clip((level - f0) / np.where(f1 != f0, f1 - f0, 1.0), 0.0, 1.0)
-    for _ in range(iters):
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        g = h00 * f0 + h10 * h * d0 + h01 * f1 + h11 * h * d1 - level
-        dg = ((6 * s**2 - 6 * s) * f0 + (3 * s**2 - 4 * s + 1) * h * d0 + (-6 * s**2 + 6 * s) * f1
-              + (3 * s**2 - 2 * s) * h * d1)
-        s = np.clip(s - g / np.where(dg != 0, dg, 1.0), 0.0, 1.0)
-    return s
-
-
-def _hermite(s, h, f0, f1, d0, d1):
-    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-    return h00 * f0 + h10 * h * d0 + h01 * f1 + h11 * h * d1
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,8 +139,8 @@ class SimulationResult:
         keep = (t[1:] > t[:-1]) & (t[:-1] >= discard)
         i = np.nonzero(keep & (np.sign(f[:-1]) != np.sign(f[1:])) & (f[1:] != 0))[0]
         h = t[i + 1] - t[i]
-        s = _hermite_root(t[i], t[i + 1], y[i, j], y[i + 1, j], yd[i, j], yd[i + 1, j], level)
-        return _hermite(s, h, y[i, k], y[i + 1, k], yd[i, k], yd[i + 1, k])
+        s = hermite.roots(y[i, j], y[i + 1, j], yd[i, j], yd[i + 1, j], h, level)
+        return hermite.interpolate(s, h, y[i, k], y[i + 1, k], yd[i, k], yd[i + 1, k])
 
     def spectrum(self, discard: float = 2.0, *, of: str = "y1") -> tuple[NDArray, NDArray]:
         """Amplitude spectrum of ``of`` over the kept window (Hann window, uniform resampling).

@@ -1,0 +1,63 @@
+"""Command ``simulate``: one nonlinear stick-slip run (Sect. 7.4)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import ParameterError
+from ._common import add_drive_options, add_figure_options, model_from_args, parse_assignment, print_json
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate",
+                       help="nonlinear stick-slip simulation: frequency, amplitude, Poincare points")
+    add_drive_options(p)
+    p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default 4)")
+    p.add_argument("--discard", type=float, default=2.0, metavar="TD",
+                   help="transient left out of the analysis [s] (default 2)")
+    p.add_argument("--ic", action="append", default=[], metavar="NAME=VALUE",
+                   help="initial deviation of a state (y1, y2, y1dot, y2dot; y1..y6 for 3dof), repeatable; "
+                        "default the chapter's y1dot=-Omega/2")
+    p.add_argument("--friction", choices=["book", "exact"], default="book",
+                   help="sliding direction: screw rotation (the chapter's) or the exact sliding velocity")
+    p.add_argument("--mu-s", type=float, default=None, help="static friction coefficient (default mu)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
+    p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default 1e-10)")
+    p.add_argument("--backend", choices=["hybrid", "regularized"], default="hybrid")
+    p.add_argument("--plot", choices=["phase", "time", "spectrum"], default="phase",
+                   help="figure written by -o (default: the phase portrait)")
+    p.add_argument("--save", metavar="FILE.npz", help="write the arrays of the run")
+    add_figure_options(p, data=False)
+    p.set_defaults(func=cmd_simulate)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from ..simulation import default_ic, simulate
+
+    model = model_from_args(args)
+    ic = dict(default_ic(model))
+    for text in args.ic:
+        name, value = parse_assignment(text, "--ic")
+        ic[name] = value
+    if not 0 <= args.discard < args.t_end:
+        raise ParameterError("--discard", f"must lie in [0, t_end = {args.t_end:g}) s, got {args.discard:g}")
+    res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
+                   atol=args.atol, backend=args.backend)
+    s = res.summary(args.discard)
+    if args.output:
+        res.plot(args.plot, discard=args.discard).savefig(args.output)
+    if args.save:
+        res.save(args.save)
+    if args.json:
+        keys = ("dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events", "wall_s")
+        print_json({**{k: s[k] for k in keys}, "success": s["success"], "message": s["message"]})
+    else:
+        print(f"{model.title}: {res.message}")
+        print(f"  dominant frequency {s['dominant_frequency_hz']:.5g} Hz, "
+              f"max |y1| {s['amplitude_rad']:.5g} rad, "
+              f"stuck {100 * s['stick_fraction']:.3g} % of t >= {args.discard:g} s")
+        print(f"  {s['n_events']} mode switches, {len(s['poincare'])} Poincare points, "
+              f"wall {s['wall_s']:.3g} s")
+    return 0 if res.success else 1
