@@ -347,6 +347,13 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
         invalid settings, or an ``out_dir`` that holds a different sweep.
     KeyboardInterrupt
         On Ctrl-C; the finished points are in ``out_dir``.
+
+    Notes
+    -----
+    Worker processes are spawned, so a script that calls this with ``workers > 1``
+    must do so under ``if __name__ == "__main__":`` (as for any use of
+    :mod:`multiprocessing`); the points themselves run
+    ``leadscrew.bifurcation``'s own point function, never code of the script.
     """
     settings = _settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                          atol=atol, options=options)
