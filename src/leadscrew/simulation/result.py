@@ -113,7 +113,7 @@ class SimulationResult:
 
     # ------------------------------------------------------------ analysis
     def poincare(self, discard: float = 2.0, section: tuple[str, float] | None = None, *,
-                 of: str = "y1") -> NDArray:
+                 of: str = "y1", direction: int = 0) -> NDArray:
         """Two-sided Poincare section: ``of`` at every crossing of the section (both directions).
 
         Parameters
@@ -125,6 +125,9 @@ class SimulationResult:
             the chapter's y1' = 0.
         of : str, optional
             The state whose values are returned (default y1 [rad]).
+        direction : {0, 1, -1}, optional
+            0 both directions (two-sided); +1 only upward, -1 only downward crossings
+            (for y1' = 0: -1 gives the maxima of y1, +1 the minima).
 
         Returns
         -------
@@ -137,7 +140,10 @@ class SimulationResult:
         t, y, yd = self.t, self.y, self.ydot
         f = y[:, j] - level
         keep = (t[1:] > t[:-1]) & (t[:-1] >= discard)
-        i = np.nonzero(keep & (np.sign(f[:-1]) != np.sign(f[1:])) & (f[1:] != 0))[0]
+        cross = keep & (np.sign(f[:-1]) != np.sign(f[1:])) & (f[1:] != 0)
+        if direction:
+            cross &= np.sign(f[1:]) == np.sign(direction)
+        i = np.nonzero(cross)[0]
         h = t[i + 1] - t[i]
         s = hermite.roots(y[i, j], y[i + 1, j], yd[i, j], yd[i + 1, j], h, level)
         return hermite.interpolate(s, h, y[i, k], y[i + 1, k], yd[i, k], yd[i + 1, k])

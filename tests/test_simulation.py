@@ -1,0 +1,286 @@
+"""Hybrid stick-slip simulator: linear limit, closed-form and second-method event times,
+energy balance, regularized limit, tolerance convergence, diagnostics and the result object."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+from scipy.optimize import brentq
+
+from leadscrew import Drive, ParameterError, get_model
+from leadscrew.simulation import SimulationResult, Status, simulate
+from leadscrew.simulation.dae import get_system
+from leadscrew.simulation.hybrid import HybridRun, _Trace
+
+#: Fig. 7.10 of the chapter (m = 1, c = 4e-4, cc = 1e2, kc = 5e5): stick-slip limit cycle
+FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
+
+
+@pytest.fixture(scope="module")
+def fig710():
+    return get_model("threads", Drive(**FIG_7_10))
+
+
+@pytest.fixture(scope="module")
+def short_run(fig710):
+    return simulate(fig710, t_end=0.3)
+
+
+def test_small_disturbance_follows_the_linear_model():
+    # kc = 1e5 lies below the unstable range 2.18e5 .. 6.64e5 of Fig. 7.9 (spec section 5): stable.
+    # A disturbance far smaller than Omega never reaches stick, and each slip mode is linear in the
+    # deviations, so the solution is exp(A t) y0 with the chapter's closed-form A, to the tolerance.
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e5))
+    lin = model.linearize()
+    assert lin.eigenvalues.real.max() < 0
+    res = simulate(model, t_end=0.05, ic={"y1dot": 0.5})
+    assert res.success and not res.events
+    y_lin = np.array([expm(lin.A * t) @ np.array([0, 0, 0.5, 0]) for t in res.t[::50]])
+    err = np.abs(res.y[::50] - y_lin).max(axis=0) / np.abs(y_lin).max(axis=0)
+    assert err.max() < 1e-6  # rtol = 1e-8 per step (atol 1e-10 against amplitudes ~1e-4), ~5 periods
+    # decay: the envelope of y1 over 0.05 s shrinks at most as fast as the least damped mode allows
+    peaks = np.abs(res.poincare(0.0))
+    rate = lin.eigenvalues.real.max()
+    assert peaks[-1] < peaks[0] * np.exp(rate * (res.t[-1] - 0.01)) * 3
+
+
+def test_first_stick_time_matches_the_matrix_exponential(fig710):
+    # Closed form: before the first event the motion is y(t) = exp(A t) y0 (linear slip mode); the
+    # screw sticks where theta' = 0, that is y1' = -Omega. The located time differs from it by the
+    # integration error (observed 8.5e-9 s at rtol 1e-8, 1.6e-10 s at 1e-10, 1.8e-11 s at 1e-11).
+    A = fig710.linearize().A
+    y0 = np.array([0, 0, -20.0, 0])
+    rate = lambda t: (expm(A * t) @ y0)[2] + 40.0  # noqa: E731
+    grid = np.linspace(0, 0.045, 4501)
+    vals = np.array([rate(t) for t in grid])
+    k = int(np.nonzero(vals < 0)[0][0])
+    t_exact = brentq(rate, grid[k - 1], grid[k], xtol=1e-15)
+    first = simulate(fig710, t_end=0.045, rtol=1e-10, atol=1e-12).events[0]
+    assert (first.from_mode, first.to_mode) == ("slip+", "stick")
+    assert abs(first.time - t_exact) < 1e-9  # the issue's requirement for mode switches
+
+
+def test_stick_exit_matches_an_independent_integration(fig710, short_run):
+    # Second method: spec section 2 written out in physical coordinates for the stuck screw
+    # (theta fixed, nut moving), integrated by solve_ivp at rtol 1e-12 with its event finder.
+    d = fig710.drive
+    lam = np.radians(d.lam_deg)
+    t0 = short_run.events[0].time
+    i = int(np.searchsorted(short_run.t, t0))
+    theta = short_run.q[i, 0]
+    s0 = [short_run.q[i, 1], short_run.v[i, 1]]
+
+    def forces(t, s):
+        delta = s[0] * np.cos(lam) - d.rm * theta * np.sin(lam)
+        N = d.kc * delta + d.cc * s[1] * np.cos(lam)
+        Ff = (d.k * (d.Omega * t - theta) + d.rm * N * np.sin(lam)) / (d.rm * np.cos(lam))
+        return N, Ff
+
+    def rhs(t, s):
+        N, Ff = forces(t, s)
+        return [s[1], (d.R - N * np.cos(lam) - Ff * np.sin(lam)) / d.m]
+
+    def leaves(t, s):
+        N, Ff = forces(t, s)
+        return d.mu * abs(N) - abs(Ff)
+
+    leaves.terminal = True
+    sol = solve_ivp(rhs, (t0, t0 + 0.01), s0, rtol=1e-12, atol=1e-14, events=leaves, method="DOP853")
+    exit_event = short_run.events[1]
+    assert (exit_event.from_mode, exit_event.to_mode) == ("stick", "slip+")
+    assert abs(exit_event.time - sol.t_events[0][0]) < 1e-9
+
+
+def _energy_terms(res):
+    d = res.drive
+    lam = np.radians(d.lam_deg)
+    th, x = res.q[:, 0], res.q[:, 1]
+    w, xd = res.v[:, 0], res.v[:, 1]
+    delta = x * np.cos(lam) - d.rm * th * np.sin(lam)
+    ddelta = xd * np.cos(lam) - d.rm * w * np.sin(lam)
+    spring = d.Omega * res.t - th
+    E = 0.5 * d.I * w**2 + 0.5 * d.m * xd**2 + 0.5 * d.k * spring**2 + 0.5 * d.kc * delta**2
+    sliding = d.rm * w * np.cos(lam) + xd * np.sin(lam)
+    power = d.k * spring * d.Omega + d.R * xd - d.c * w**2 - d.cc * ddelta**2 - res.friction * sliding
+    return E, power, res.friction * sliding
+
+
+def test_energy_balance_closes_over_a_stick_slip_run(short_run):
+    # Work of motor, load, dampers and friction (spec section 2) against the change in energy.
+    res = short_run
+    assert len(res.events) > 40 and (res.mode == 0).any()
+    E, power, friction_power = _energy_terms(res)
+    dt = np.diff(res.t)
+    work = np.sum(0.5 * (power[1:] + power[:-1]) * dt)
+    dissipated = np.sum(0.5 * (friction_power[1:] + friction_power[:-1]) * dt)
+    # trapezoid rule on samples h ~ 7.6e-5 s apart at ~107 Hz: relative error ~ (omega h)^2 / 12
+    assert abs((E[-1] - E[0]) - work) < 2e-4 * abs(dissipated)
+
+
+def test_hybrid_is_the_limit_of_the_regularized_law(fig710):
+    # tanh(N w / (eps N0)) -> sgn(N w) as eps -> 0: the difference in y1 over a run with stick
+    # and slip shrinks with eps (roughly linearly at first, then limited by the creep in stick).
+    hybrid = simulate(fig710, t_end=0.06)
+    errs = []
+    for eps in (1e-1, 1e-2, 1e-3):
+        reg = simulate(fig710, t_end=0.06, backend="regularized", regularization=eps)
+        assert reg.success
+        errs.append(np.abs(np.interp(hybrid.t, reg.t, reg.y[:, 0]) - hybrid.y[:, 0]).max())
+    assert errs[0] > 2 * errs[1] > 4 * errs[2]
+    assert errs[2] < 3e-5  # against the 0.09 rad amplitude
+
+
+def test_results_converge_as_tolerances_tighten(fig710):
+    # Observed: error in y1(0.1 s) and in the time of the last switch ~ C rtol^p with p ~ 0.8 - 1
+    ref = simulate(fig710, t_end=0.1, rtol=1e-11, atol=1e-13)
+    rtols = np.array([1e-5, 1e-6, 1e-7, 1e-8])
+    errs = []
+    for rtol in rtols:
+        r = simulate(fig710, t_end=0.1, rtol=rtol, atol=rtol * 1e-2)
+        assert len(r.events) == len(ref.events)
+        errs.append(abs(r.y[-1, 0] - ref.y[-1, 0]) + abs(r.events[-1].time - ref.events[-1].time))
+    errs = np.array(errs)
+    assert np.all(np.diff(np.log(errs)) < 0)
+    order = np.polyfit(np.log10(rtols), np.log10(errs), 1)[0]
+    assert 0.5 < order < 1.5
+
+
+def test_fig7_10_is_a_stick_slip_limit_cycle_above_the_upper_eigenfrequency(fig710):
+    # Chapter, Sect. 7.4.1 and Fig. 7.9b: at kc = 5e5 the vibration frequency exceeds the damped
+    # natural frequency of the higher mode (104.1 Hz here), and Fig. 7.10 shows stick (y1' = -Omega).
+    res = simulate(fig710, t_end=4.0)
+    assert res.success
+    upper = np.abs(fig710.linearize().eigenvalues.imag).max() / (2 * np.pi)
+    f = res.dominant_frequency(2.0)
+    assert upper < f < 1.2 * upper
+    assert 0.05 < res.stick_fraction(2.0) < 0.5
+    stuck = res.y[res.mode == 0, 2]
+    assert np.allclose(stuck, -fig710.drive.Omega, atol=1e-9)
+    # period one: one maximum and one minimum value on the two-sided section
+    for direction in (1, -1):
+        p = res.poincare(2.0, direction=direction)
+        assert np.ptp(p) < 1e-5
+    assert res.amplitude(2.0) == pytest.approx(0.0907, abs=5e-4)
+
+
+def test_fig7_14_period_doubling():
+    # Chapter, Sect. 7.4.1: c = 5e-5, cc = 10 shows period-doubled motion for 1.8e5 < kc < 5.7e5
+    model = get_model("threads", Drive(m=1.0, c=5e-5, cc=10.0, kc=3e5))
+    res = simulate(model, t_end=4.0)
+    assert res.success
+    maxima = res.poincare(2.0, direction=-1)
+    values = np.unique(np.round(maxima, 4))
+    assert values.size == 2 and np.ptp(values) > 1e-2
+
+
+def test_support_model_kinematic_constraint_stops_with_a_diagnosis():
+    # Spec section 2, (7.38): D1 = I (m + m1) - m m1 xi0 rm^2 tan(lam) <= 0 leaves the
+    # accelerations undetermined; here m = 15, m1 = 1e3 (G0 < 0 for mu = 0.218, Fig. 7.3).
+    d = Drive(m=15.0, m1=1e3)
+    D1 = d.I * (d.m + d.m1) - d.m * d.m1 * d.xi0 * d.rm**2 * d.tan_lam
+    assert D1 < 0
+    res = simulate(get_model("supports", d), t_end=0.01)
+    assert not res.success and res.status == Status.INCONSISTENT
+    # both slip modes fit the initial sliding direction (N changes sign with sigma): no unique mode
+    assert "kinematic constraint" in res.message and "2 slip modes" in res.message
+    assert "t = 0 s" in res.message and "y1dot=-20" in res.message
+    assert res.t.size == 0 or res.t[-1] == 0.0
+
+
+@pytest.mark.parametrize("name", ["supports", "3dof"])
+def test_other_models_stick_and_slip(name):
+    # the default drive (m = 5, kc = 2e7) with little damping is unstable and reaches stick
+    model = get_model(name, Drive(c=5e-5, cc=10.0, c1=10.0))
+    res = simulate(model, t_end=0.15)
+    assert res.success, res.message
+    rate = res.y[:, res.state_names.index(res.screw_rate_name)]
+    assert np.allclose(rate[res.mode == 0], -model.drive.Omega, atol=1e-9)
+
+
+def test_zeno_accumulation_is_reported(fig710):
+    # the detector itself: a window of 1 s and 3 switches flags the Fig. 7.10 run
+    system = get_system(fig710, "book", 1e-8, 1e-10)
+    run = HybridRun(system, mu_s=0.218, max_events=100, h_out=7.6e-5, zeno_count=3, zeno_window=1.0)
+    trace = _Trace([], [], [], [])
+    status, message = run.run(np.array([0, 0, -20.0, 0]), 0.2, trace)
+    assert status == Status.ZENO and "accumulation of events" in message
+    assert len(run.events) == 3
+
+
+def test_max_events_returns_the_part_computed(fig710):
+    res = simulate(fig710, t_end=1.0, max_events=5)
+    assert res.status == Status.MAX_EVENTS and len(res.events) == 5 and not res.success
+    assert res.t[-1] == pytest.approx(res.events[-1].time)
+
+
+def test_static_friction_lengthens_stick(fig710):
+    base = simulate(fig710, t_end=0.3)
+    static = simulate(fig710, t_end=0.3, mu_s=0.3)
+    assert static.success and static.stick_fraction(0.1) > base.stick_fraction(0.1) + 0.02
+
+
+def test_exact_sliding_velocity_is_close_to_the_books(fig710, short_run):
+    # spec section 2: the two laws agree at steady sliding; in stick-slip they differ slightly
+    exact = simulate(fig710, t_end=0.3, friction="exact")
+    assert exact.success and len(exact.events) > 40
+    f_book, f_exact = short_run.dominant_frequency(0.1), exact.dominant_frequency(0.1)
+    assert f_exact == pytest.approx(f_book, rel=0.1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [({"ic": {"y1dto": 1.0}}, "y1dto"), ({"mu_s": 0.1}, "mu_s"), ({"friction": "viscous"}, "friction"),
+     ({"backend": "euler"}, "backend"), ({"t_end": -1.0}, "t_end")],
+)
+def test_invalid_options_name_the_parameter(fig710, kwargs, name):
+    with pytest.raises(ParameterError) as err:
+        simulate(fig710, **kwargs)
+    assert err.value.name == name
+
+
+def test_unknown_initial_condition_suggests_the_closest_name(fig710):
+    with pytest.raises(ParameterError, match="did you mean 'y1dot'"):
+        simulate(fig710, ic={"y1dto": 1.0})
+
+
+def test_bearing_torque_is_refused_clearly():
+    with pytest.raises(ParameterError, match="T0"):
+        simulate(get_model("threads", Drive(T0=0.01)), t_end=0.01)
+
+
+def test_result_pickles_saves_and_summarizes(short_run, tmp_path):
+    res = pickle.loads(pickle.dumps(short_run))
+    assert isinstance(res, SimulationResult)
+    np.testing.assert_array_equal(res.y, short_run.y)
+    s = res.summary(0.1)
+    assert set(s) >= {"dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events"}
+    json.dumps(s)
+    path = res.save(tmp_path / "run.npz")
+    data = np.load(path)
+    np.testing.assert_array_equal(data["t_s"], res.t)
+    assert json.loads(str(data["meta"]))["model"] == "threads"
+
+
+def test_plots_return_handles(short_run):
+    for kind in ("time", "phase", "spectrum"):
+        handle = short_run.plot(kind)
+        assert handle.lines and handle.figure is not None
+
+
+def test_cli_json_and_bad_ic(capsys):
+    from leadscrew.cli import main
+
+    args = ["simulate", "--set", "m=1", "--set", "c=4e-4", "--set", "kc=5e5", "--t-end", "0.3",
+            "--discard", "0.1", "--json"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events",
+                        "wall_s"}
+    assert out["n_events"] > 40
+    assert main(["simulate", "--ic", "y1dto=1"]) == 2
+    assert "did you mean 'y1dot'" in capsys.readouterr().err
