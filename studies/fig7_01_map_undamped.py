@@ -37,12 +37,14 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     print("Fig. 7.1 (undamped, m = 5 kg)")
     print("  chapter: flutter boundary tangent to mu = tan(lam) at kc ~ 1.7e6 N/m (read off); "
           "spec: m k / I = 1.60e6")
-    print(f"  ours: closed form (7.25) at mu -> tan(lam): kc = {lo:.4g} .. {hi:.4g}; m k / I = {mk_over_i:.4g}; "
+    print(f"  ours: closed form (7.25) at mu -> tan(lam): kc = {lo:.4g} .. {hi:.4g}; "
+          f"m k / I = {mk_over_i:.4g}; "
           f"map: lowest unstable mu = {lowest:.4f} (tan(lam) = {float(drive.tan_lam):.4f}) "
           f"near kc = {tangent_map:.3g}")
     print(f"  chapter: unstable region entirely above mu = tan(lam); ours: lowest unstable mu "
           f"{lowest:.4f} > {float(drive.tan_lam):.4f}")
-    print(f"  mu = {row_mu}: map unstable for kc = {run[0]:.4g} .. {run[1]:.4g}; (7.25): {f_lo:.4g} .. {f_hi:.4g}")
+    print(f"  mu = {row_mu}: map unstable for kc = {run[0]:.4g} .. {run[1]:.4g}; "
+          f"(7.25): {f_lo:.4g} .. {f_hi:.4g}")
     print(f"  {result.shape[0]} x {result.shape[1]} map in {result.wall_s:.3g} s; wrote {path}")
     return {"tangent_kc_closed_form": lo, "m_k_over_I": mk_over_i, "lowest_unstable_mu": float(lowest),
             "tan_lam": float(drive.tan_lam), "row_mu_0.2": run, "flutter_kc_mu_0.2": (f_lo, f_hi),

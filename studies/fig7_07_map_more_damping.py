@@ -33,15 +33,18 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     runs = damped.unstable_runs(0.15)
     print("Fig. 7.7 (damped: m = 5, cc = 2e3, c = 4e-4)")
     print("  chapter: the stable region is expanded beyond the instability region of the undamped system")
-    print(f"  ours: unstable fraction {damped.unstable_fraction:.3f} damped vs {undamped.unstable_fraction:.3f} "
+    print(f"  ours: unstable fraction {damped.unstable_fraction:.3f} damped vs "
+          f"{undamped.unstable_fraction:.3f} "
           f"undamped on the same grid; damping destabilizes {destabilized:.1%} of the undamped stable "
           f"region and stabilizes {stabilized:.1%} of the undamped unstable region")
-    print(f"  Lemma 7.4 (stable for mu < tan(lam) = {float(drive.tan_lam):.4f}): lowest unstable mu {lowest:.4f}")
+    print(f"  Lemma 7.4 (stable for mu < tan(lam) = {float(drive.tan_lam):.4f}): "
+          f"lowest unstable mu {lowest:.4f}")
     print(f"  mu = 0.15 (Fig. 7.8): unstable for kc in {[(round(a, -2), round(b, -2)) for a, b in runs]} N/m")
     print(f"  {damped.shape[0]} x {damped.shape[1]} map in {damped.wall_s:.3g} s; wrote {path}")
-    return {"unstable_fraction": damped.unstable_fraction, "unstable_fraction_undamped": undamped.unstable_fraction,
-            "destabilized": destabilized, "stabilized": stabilized, "lowest_unstable_mu": lowest, "row_mu_0.15": runs,
-            "figure": str(path)}
+    return {"unstable_fraction": damped.unstable_fraction,
+            "unstable_fraction_undamped": undamped.unstable_fraction,
+            "destabilized": destabilized, "stabilized": stabilized, "lowest_unstable_mu": lowest,
+            "row_mu_0.15": runs, "figure": str(path)}
 
 
 if __name__ == "__main__":

@@ -54,7 +54,8 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     print("  chapter: unstable whenever two modes merge; ours: every unstable point is mode coupling: "
           f"{only_coupling}")
     print(f"  chapter: for large k1 the 1-2 coupling range is the 2-DOF one; ours at k1 = {k1[-1]:.3g}: "
-          f"unstable kc runs {[(f'{a:.4g}', f'{b:.4g}') for a, b in runs]}; 2-DOF (7.25): {lo:.4g} .. {hi:.4g}")
+          f"unstable kc runs {[(f'{a:.4g}', f'{b:.4g}') for a, b in runs]}; "
+          f"2-DOF (7.25): {lo:.4g} .. {hi:.4g}")
     print(f"  {result.shape[0]} x {result.shape[1]} map in {result.wall_s:.3g} s; wrote {path}")
     return {"unstable_runs_top_row": runs, "flutter_kc_2dof": (lo, hi), "all_mode_coupling": only_coupling,
             "unstable_fraction": result.unstable_fraction, "figure": str(path)}

@@ -14,8 +14,9 @@ __all__ = ["register"]
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("map", help="stability map over two parameters (Figs. 7.1, 7.3, 7.5, 7.7, 7.18)")
     add_drive_options(p)
-    p.add_argument("--x", required=True, metavar="NAME:LO:HI:N[:log]", help="parameter and grid of the x axis")
-    p.add_argument("--y", required=True, metavar="NAME:LO:HI:N[:log]", help="parameter and grid of the y axis")
+    for axis in ("x", "y"):
+        p.add_argument(f"--{axis}", required=True, metavar="NAME:LO:HI:N[:log]",
+                       help=f"parameter and grid of the {axis} axis")
     p.add_argument("--style", choices=["hatch", "bw"], default="hatch",
                    help="hatched unstable regions by mechanism, or black stable / white unstable")
     p.add_argument("--workers", type=int, default=2, metavar="N", help="threads (default: 2)")

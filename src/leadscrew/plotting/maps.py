@@ -134,8 +134,8 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
 
 
 def plot_map_grid(results: Sequence[Sequence[StabilityMap]], *, row_labels: Sequence[str] = (),
-                  col_labels: Sequence[str] = (), style: str = "bw", figsize: tuple[float, float] | None = None,
-                  **kwargs: Any) -> PlotHandle:
+                  col_labels: Sequence[str] = (), style: str = "bw",
+                  figsize: tuple[float, float] | None = None, **kwargs: Any) -> PlotHandle:
     """A grid of maps sharing axes, like the 3 x 3 panels of Fig. 7.18.
 
     Parameters
