@@ -51,5 +51,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
-html_sidebars = {"**": ["sidebar-nav-bs"]}
+# Pages without sub-pages have nothing to show in the left sidebar: give them its width.
+html_sidebars = {"**": ["sidebar-nav-bs"], **{page: [] for page in ("index", "getting_started", "physics",
+                                                                       "cli", "studies")}}
 html_show_sourcelink = False

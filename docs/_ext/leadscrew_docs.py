@@ -3,11 +3,16 @@
 * Writes ``api/index.rst`` before autosummary runs: one table of every module found
   by :func:`leadscrew_api.api_inventory`, so new modules join the API reference
   without editing the docs.
+* Escapes ``|`` in docstrings outside inline code, so ASCII math such as ``|x|`` is
+  shown as written instead of failing as a substitution reference.
 * Skips class members inherited from outside the package (argparse, Exception), so
   ``:inherited-members:`` shows only leadscrew's own API.
-* ``.. leadscrew-example:: examples/NAME.py`` runs a script at build time (in
-  ``_generated/examples/NAME``) and shows its code, its printed output and the PNGs
-  it wrote; a failing script fails the build, so every how-to example is checked.
+* ``.. leadscrew-example:: examples/NAME.py`` shows a script's code, its printed output
+  and the PNGs it wrote. All scripts of ``docs/examples`` start together when the
+  build starts (each in ``_generated/examples/NAME``) and their pages are read on
+  every build; a failing script fails the build, so every how-to example is checked.
+* ``.. leadscrew-cli::`` shows the ``--help`` of every command, discovered as the CLI
+  discovers them.
 * ``.. leadscrew-studies::`` lists the scripts in ``studies/`` from their docstrings
   (read with :mod:`ast`, never imported or run) with the PNGs that already exist in
   ``docs/_static/studies`` or in the studies' output folder ``out/``.
@@ -18,6 +23,7 @@ from __future__ import annotations
 import ast
 import inspect
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -29,6 +35,7 @@ from docutils.statemachine import StringList
 from leadscrew_api import api_inventory, submodules
 from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
+from sphinx.util.nodes import nested_parse_with_titles
 
 logger = logging.getLogger(__name__)
 
@@ -73,6 +80,26 @@ def write_api_index(app) -> None:
         path.write_text(text)
 
 
+_CODE = re.compile(r"(`+[^`]*`+)")
+
+
+def escape_bars(line: str) -> str:
+    """Escape ``|`` outside inline code and roles: docstrings write ``|x|`` for abs(x).
+
+    reStructuredText would read ``|x|`` as a substitution reference and fail the build;
+    grid-table and line-block lines (starting with ``|`` or ``+``) are left alone.
+    """
+    if line.lstrip().startswith(("|", "+")):
+        return line
+    parts = _CODE.split(line)
+    return "".join(p if i % 2 else p.replace("|", "\\|") for i, p in enumerate(parts))
+
+
+def escape_docstring_bars(app, what, name, obj, options, lines):
+    """``autodoc-process-docstring`` hook applying :func:`escape_bars` to every line."""
+    lines[:] = [escape_bars(line) for line in lines]
+
+
 def skip_foreign_members(app, what, name, obj, skip, options):
     """Skip class members defined outside the package (e.g. argparse's methods)."""
     if what not in ("class", "exception"):
@@ -89,14 +116,43 @@ class _Nested(SphinxDirective):
     """A directive that emits generated reStructuredText."""
 
     def parse_rst(self, text: str) -> list[nodes.Node]:
-        container = nodes.container()
-        self.state.nested_parse(StringList(text.splitlines(), source=self.get_source_info()[0]),
-                                self.content_offset, container)
+        """Parse reStructuredText, section titles included, into nodes."""
+        container = nodes.section()  # holds the parsed sections; only its children are returned
+        container.document = self.state.document
+        nested_parse_with_titles(self.state, StringList(text.splitlines(), source=self.get_source_info()[0]),
+                                 container)
         return container.children
 
 
+_RUNNING: dict[Path, subprocess.Popen] = {}
+
+
+def _start_example(script: Path) -> subprocess.Popen:
+    """Start one example script in a fresh ``_generated/examples/NAME`` folder."""
+    workdir = GENERATED / "examples" / script.stem
+    shutil.rmtree(workdir, ignore_errors=True)
+    workdir.mkdir(parents=True)
+    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0"}
+    with open(workdir / "stdout.txt", "w") as out, open(workdir / "stderr.txt", "w") as err:
+        return subprocess.Popen([sys.executable, str(script)], cwd=workdir, env=env, stdout=out, stderr=err)
+
+
+def start_examples(app) -> None:
+    """Start every script in ``docs/examples`` at once; the directives collect them."""
+    for script in sorted((DOCS / "examples").glob("*.py")):
+        _RUNNING[script.resolve()] = _start_example(script.resolve())
+
+
+def stop_examples(app, exc) -> None:
+    """End example runs that no page collected (a failed or partial build)."""
+    while _RUNNING:
+        _, proc = _RUNNING.popitem()
+        proc.kill()
+        proc.wait()
+
+
 class ExampleDirective(_Nested):
-    """Run an example script and show its code, output and figures."""
+    """Show an example script's code, its printed output and the PNGs it wrote."""
 
     required_arguments = 1
     option_spec = {"no-code": directives.flag}
@@ -105,27 +161,33 @@ class ExampleDirective(_Nested):
         rel = self.arguments[0]
         script = (DOCS / rel).resolve()
         self.env.note_dependency(str(script))
+        pages = getattr(self.env, "leadscrew_example_docs", set())
+        self.env.leadscrew_example_docs = pages | {self.env.docname}
+        proc = _RUNNING.pop(script, None) or _start_example(script)
         workdir = GENERATED / "examples" / script.stem
-        shutil.rmtree(workdir, ignore_errors=True)
-        workdir.mkdir(parents=True)
-        env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0"}
         try:
-            proc = subprocess.run([sys.executable, str(script)], cwd=workdir, env=env,
-                                  capture_output=True, text=True, timeout=EXAMPLE_TIMEOUT_S)
+            code = proc.wait(timeout=EXAMPLE_TIMEOUT_S)
         except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
             logger.warning("example %s did not finish in %d s", rel, EXAMPLE_TIMEOUT_S,
                            location=self.get_location())
             return []
-        if proc.returncode != 0:
-            logger.warning("example %s failed (exit %d):\n%s", rel, proc.returncode, proc.stderr,
+        stdout = (workdir / "stdout.txt").read_text()
+        if code != 0:
+            stderr = (workdir / "stderr.txt").read_text()
+            logger.warning("example %s failed (exit %d):\n%s", rel, code, stderr,
                            location=self.get_location())
             return []
         parts = []
-        if "no-code" not in self.options:
-            parts += [f".. literalinclude:: /{rel}", "   :language: python", ""]
-        if proc.stdout.strip():
+        if "no-code" not in self.options:  # the code without its docstring (the page says it)
+            tree = ast.parse(script.read_text())
+            has_doc = ast.get_docstring(tree) is not None
+            first = tree.body[1 if has_doc else 0].lineno if len(tree.body) > has_doc else 1
+            parts += [f".. literalinclude:: /{rel}", "   :language: python", f"   :lines: {first}-", ""]
+        if stdout.strip():
             parts += ["It prints:", "", ".. code-block:: text", ""]
-            parts += ["   " + line for line in proc.stdout.rstrip().splitlines()] + [""]
+            parts += ["   " + line for line in stdout.rstrip().splitlines()] + [""]
         for png in sorted(workdir.glob("*.png")):
             parts += [f".. image:: /{png.relative_to(DOCS).as_posix()}", f"   :alt: {png.stem}", ""]
         return self.parse_rst("\n".join(parts))
@@ -166,7 +228,7 @@ class StudiesDirective(_Nested):
             title = title.strip() or script.stem
             parts += [title, "-" * len(title), "", f"Script: ``studies/{script.name}``. Run it with", "",
                       ".. code-block:: console", "", f"   python studies/{script.name}", "",
-                      body.strip(), ""]
+                      "\n".join(escape_bars(line) for line in body.strip().splitlines()), ""]
             images = _study_images(script.stem)
             for png in images:
                 target = out / png.name
@@ -179,15 +241,58 @@ class StudiesDirective(_Nested):
         return self.parse_rst("\n".join(parts))
 
 
-def always_reread_studies(app, env, added, changed, removed):
-    """The studies page depends on files outside the docs: read it on every build."""
-    return ["studies"] if "studies" in env.found_docs else []
+class CliDirective(_Nested):
+    """The ``--help`` of the ``leadscrew`` command and of each of its subcommands."""
+
+    def run(self) -> list[nodes.Node]:
+        from leadscrew.cli import build_parser
+
+        columns = os.environ.get("COLUMNS")
+        os.environ["COLUMNS"] = "90"  # argparse wraps to the terminal width
+        try:
+            parser = build_parser()
+            sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+            helps = [("leadscrew", parser.format_help())]
+            helps += [(f"leadscrew {name}", p.format_help()) for name, p in sub.choices.items()]
+        finally:
+            if columns is None:
+                del os.environ["COLUMNS"]
+            else:
+                os.environ["COLUMNS"] = columns
+        parts = []
+        for title, text in helps:
+            parts += [f"``{title}``", "-" * (len(title) + 4), "", ".. code-block:: text", ""]
+            parts += ["   " + line for line in text.rstrip().splitlines()] + [""]
+        return self.parse_rst("\n".join(parts))
+
+
+def always_reread(app, env, added, changed, removed):
+    """Pages built from files outside the docs, or from example runs: read them on every build."""
+    docs = {"studies", "cli"} | getattr(env, "leadscrew_example_docs", set())
+    return sorted(doc for doc in docs if doc in env.found_docs)
+
+
+def purge_example_doc(app, env, docname):
+    """Forget that a removed or re-read page ran examples (it says so again when read)."""
+    getattr(env, "leadscrew_example_docs", set()).discard(docname)
+
+
+def merge_example_docs(app, env, docnames, other):
+    """Combine the example pages recorded by parallel readers."""
+    env.leadscrew_example_docs = (getattr(env, "leadscrew_example_docs", set())
+                                  | getattr(other, "leadscrew_example_docs", set()))
 
 
 def setup(app):
     app.connect("builder-inited", write_api_index, priority=100)
     app.connect("autodoc-skip-member", skip_foreign_members)
-    app.connect("env-get-outdated", always_reread_studies)
+    app.connect("autodoc-process-docstring", escape_docstring_bars, priority=400)  # before numpydoc
+    app.connect("builder-inited", start_examples)
+    app.connect("build-finished", stop_examples)
+    app.connect("env-get-outdated", always_reread)
+    app.connect("env-purge-doc", purge_example_doc)
+    app.connect("env-merge-info", merge_example_docs)
     app.add_directive("leadscrew-example", ExampleDirective)
     app.add_directive("leadscrew-studies", StudiesDirective)
+    app.add_directive("leadscrew-cli", CliDirective)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
