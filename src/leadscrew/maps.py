@@ -101,8 +101,8 @@ class StabilityMap:
         whose zero level is the stability boundary [-].
     mechanism : ndarray of int8, shape (ny, nx)
         Sum of the :data:`MECHANISMS` flags at unstable points, 0 elsewhere.
-    wall_s : float
-        Wall-clock time of the computation [s].
+    wall_s : float, [s]
+        Wall-clock time of the computation.
     """
 
     model: str

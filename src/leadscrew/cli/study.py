@@ -12,6 +12,13 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``study`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the top-level parser.
+    """
     p = sub.add_parser("study", help="reproduce a figure of the chapter (studies/), or --list them")
     p.add_argument("name", nargs="?", metavar="NAME", help="study name, e.g. fig7_01")
     p.add_argument("--list", action="store_true", help="list the studies with their titles")

@@ -33,7 +33,13 @@ _HATCHES = {1: "////", 2: "\\\\\\\\", 4: "xx"}
 
 
 def axis_label(name: str) -> str:
-    """Symbol and unit of a parameter, e.g. ``$k_c$ [N/m]``."""
+    """Symbol and unit of a parameter, e.g. ``$k_c$ [N/m]``.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name (:data:`leadscrew.params.PARAMETER_NAMES`).
+    """
     from ..params import UNITS
 
     unit = UNITS[name]
