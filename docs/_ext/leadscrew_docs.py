@@ -14,8 +14,9 @@
 * ``.. leadscrew-cli::`` shows the ``--help`` of every command, discovered as the CLI
   discovers them.
 * ``.. leadscrew-studies::`` lists the scripts in ``studies/`` from their docstrings
-  (read with :mod:`ast`, never imported or run) with the PNGs that already exist in
-  ``docs/_static/studies`` or in the studies' output folder ``out/``.
+  (read with :mod:`ast`, never imported or run) with the PNGs and printed numbers
+  that ``docs/studies_snapshot.py`` stored in ``docs/_static/studies/NAME`` (or in
+  ``out/studies/NAME``).
 """
 
 from __future__ import annotations
@@ -43,8 +44,9 @@ DOCS = Path(__file__).resolve().parent.parent
 ROOT = DOCS.parent
 GENERATED = DOCS / "_generated"
 PACKAGE = "leadscrew"
-#: Where finished study figures are looked for, in this order (first match wins).
-STUDY_IMAGE_DIRS = (DOCS / "_static" / "studies", ROOT / "out" / "studies", ROOT / "out")
+#: Where the output of ``docs/studies_snapshot.py`` is looked for, one folder per study
+#: (first match wins): the stored snapshot, then a local run with ``--out out/studies``.
+STUDY_DIRS = (DOCS / "_static" / "studies", ROOT / "out" / "studies")
 EXAMPLE_TIMEOUT_S = 120
 
 
@@ -201,43 +203,50 @@ def _study_docstring(path: Path) -> str:
         return f"(this script does not parse: {exc})"
 
 
-def _study_images(stem: str) -> list[Path]:
-    """Existing PNGs of a study: names starting with its figure prefix, e.g. ``fig7_09``."""
-    prefix = "_".join(stem.split("_")[:2]) if stem.startswith("fig") else stem
-    for folder in STUDY_IMAGE_DIRS:
-        found = sorted(folder.glob(f"{prefix}*.png")) if folder.is_dir() else []
-        if found:
-            return found
-    return []
+def _study_folder(stem: str) -> Path | None:
+    """The folder holding a study's stored PNGs and ``output.txt``, if any."""
+    for root in STUDY_DIRS:
+        folder = root / stem
+        if folder.is_dir() and (any(folder.glob("*.png")) or (folder / "output.txt").exists()):
+            return folder
+    return None
 
 
 class StudiesDirective(_Nested):
-    """List ``studies/*.py`` with their docstrings and existing figures."""
+    """List ``studies/*.py`` with their docstrings, stored figures and printed numbers."""
 
     def run(self) -> list[nodes.Node]:
         scripts = sorted(p for p in (ROOT / "studies").glob("*.py") if not p.name.startswith("_"))
         if not scripts:
             return self.parse_rst("*No study scripts are in* ``studies/`` *yet.*")
-        out = GENERATED / "studies"
-        out.mkdir(parents=True, exist_ok=True)
         parts = []
         for script in scripts:
             self.env.note_dependency(str(script))
             doc = _study_docstring(script)
             title, _, body = doc.partition("\n")
             title = title.strip() or script.stem
-            parts += [title, "-" * len(title), "", f"Script: ``studies/{script.name}``. Run it with", "",
-                      ".. code-block:: console", "", f"   python studies/{script.name}", "",
-                      "\n".join(escape_bars(line) for line in body.strip().splitlines()), ""]
-            images = _study_images(script.stem)
-            for png in images:
-                target = out / png.name
-                shutil.copyfile(png, target)
-                parts += [f".. figure:: /{target.relative_to(DOCS).as_posix()}",
-                          "   :class: leadscrew-study", "", f"   ``{png.name}``", ""]
-            if not images:
-                parts += ["*Its figure is not in the documentation yet: run the script, which writes it "
-                          "into* ``out/``, *then rebuild the docs.*", ""]
+            parts += [title, "-" * len(title), "",
+                      f"Script ``studies/{script.name}``; run it with ``leadscrew study {script.stem}``.",
+                      "", "\n".join(escape_bars(line) for line in body.strip().splitlines()), ""]
+            folder = _study_folder(script.stem)
+            if folder is None:
+                parts += ["*Its figure is not stored yet: run* "
+                          f"``python docs/studies_snapshot.py {script.stem}`` *and rebuild.*", ""]
+                continue
+            output = folder / "output.txt"
+            if output.exists() and output.read_text().strip():
+                parts += ["It prints (the chapter's numbers beside ours):", "", ".. code-block:: text", ""]
+                parts += ["   " + line for line in output.read_text().rstrip().splitlines()] + [""]
+            for png in sorted(folder.glob("*.png")):
+                self.env.note_dependency(str(png))
+                target = png.relative_to(DOCS).as_posix() if png.is_relative_to(DOCS) else None
+                if target is None:  # outside the docs: copy it in so that Sphinx can use it
+                    copy = GENERATED / "studies" / script.stem / png.name
+                    copy.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(png, copy)
+                    target = copy.relative_to(DOCS).as_posix()
+                parts += [f".. figure:: /{target}", "   :class: leadscrew-study", "",
+                          f"   ``{png.name}``", ""]
         return self.parse_rst("\n".join(parts))
 
 

@@ -1,4 +1,4 @@
-"""The chapter's closed-form stability conditions (spec section 4).
+"""The chapter's closed-form stability conditions (Sects. 7.2 and 7.3).
 
 Every function takes a :class:`~leadscrew.params.Drive`, possibly batched, and
 returns NumPy arrays of the drive's shape, so the conditions evaluate over whole

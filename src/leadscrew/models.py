@@ -2,9 +2,9 @@
 
 Each model holds a :class:`~leadscrew.params.Drive` and gives
 
-* its nonlinear equations of motion (spec section 2) as a CasADi residual, linear
+* its nonlinear equations of motion (Sects. 7.1 and 7.5) as a CasADi residual, linear
   in the accelerations and the normal force, for the simulator and the optimizer;
-* its linearization about steady sliding in closed form (spec section 3): the
+* its linearization about steady sliding in closed form ((7.6)-(7.16), Table 7.2): the
   second-order matrices in the chapter's coordinates and the first-order
   state-space model, batched over array-valued drives;
 * the same linearization by automatic differentiation of the nonlinear equations,

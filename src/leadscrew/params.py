@@ -1,6 +1,6 @@
 """The drive: one immutable set of physical parameters and what follows from it.
 
-A :class:`Drive` holds the parameters of spec section 1 in SI units (the lead angle
+A :class:`Drive` holds the parameters of the chapter's models in SI units (the lead angle
 in degrees, ``lam_deg``). Table 7.1 of the chapter is the built-in default; the
 parameters the table leaves open are set to the values of the chapter's examples
 (see :data:`DEFAULTS`). Fields may also be NumPy arrays of a common broadcast shape:
@@ -108,7 +108,7 @@ def _describe(value: np.ndarray) -> str:
 
 @dataclass(frozen=True, init=False, eq=False)
 class Drive:
-    """Physical parameters of a lead screw drive (spec section 1).
+    """Physical parameters of a lead screw drive (the symbols of Table 7.1 of the chapter).
 
     Every argument is keyword-only and optional; omitted ones take the built-in
     default (:data:`DEFAULTS`, Table 7.1 of the chapter). Values may be floats or
@@ -299,7 +299,7 @@ class Drive:
 
     @classmethod
     def load(cls, path: str | Path) -> Drive:
-        """Read a design file (TOML, keys as in spec section 1, SI units).
+        """Read a design file (TOML, keys as the parameter names of :data:`DEFAULTS`, SI units).
 
         Missing keys take the defaults. The file may hold the keys at top level or
         in a ``[drive]`` table.

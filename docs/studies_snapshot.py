@@ -1,0 +1,89 @@
+"""Run the studies and keep their figures and printed numbers for the documentation.
+
+The documentation build never runs the studies (some simulate for minutes); it shows
+what this script stored. Run it after a change to a study or to what it computes:
+
+    .venv/bin/python docs/studies_snapshot.py              # every study
+    .venv/bin/python docs/studies_snapshot.py fig7_04 fig7_17   # some of them
+
+For each ``studies/NAME.py`` it calls ``main(out_dir)`` with ``out_dir`` =
+``docs/_static/studies/NAME`` (or ``--out DIR/NAME``), which receives the study's PNGs,
+and writes there what the study printed (its numbers beside the chapter's) to
+``output.txt``. ``make docs`` then shows both on the page "Reproducing the chapter".
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.util
+import io
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "docs" / "_static" / "studies"
+
+
+class _Tee(io.TextIOBase):
+    """Write to several text streams at once (the console and the captured output)."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text):
+        for stream in self.streams:
+            stream.write(text)
+        return len(text)
+
+    def flush(self):
+        for stream in self.streams:
+            stream.flush()
+
+
+def run_study(script: Path, out_root: Path, *, full: bool) -> float:
+    """Run one study into ``out_root / script.stem``; return its wall time [s]."""
+    out = out_root / script.stem
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("*.png"):
+        old.unlink()
+    spec = importlib.util.spec_from_file_location(f"study_{script.stem}", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    captured = io.StringIO()
+    start = time.perf_counter()
+    with contextlib.redirect_stdout(_Tee(sys.stdout, captured)):
+        module.main(out, full=full)
+    wall_s = time.perf_counter() - start
+    (out / "output.txt").write_text(captured.getvalue())
+    return wall_s
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: the studies to run (all by default), ``--out``, ``--full``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="study names or prefixes, e.g. fig7_04 (default: all)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
+    parser.add_argument("--full", action="store_true", help="the chapter's resolution (slower)")
+    args = parser.parse_args(argv)
+    scripts = sorted(p for p in (ROOT / "studies").glob("*.py") if not p.name.startswith("_"))
+    if args.names:
+        scripts = [s for s in scripts if any(s.stem.startswith(n) for n in args.names)]
+    failed = []
+    for script in scripts:
+        print(f"== {script.stem}", flush=True)
+        try:
+            wall_s = run_study(script, args.out, full=args.full)
+        except Exception as exc:  # noqa: BLE001 - report and go on with the other studies
+            failed.append(script.stem)
+            print(f"!! {script.stem} failed: {type(exc).__name__}: {exc}", flush=True)
+            continue
+        print(f"== {script.stem}: {wall_s:.1f} s", flush=True)
+    if failed:
+        print("failed:", ", ".join(failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
