@@ -10,7 +10,8 @@ Executors
 * :class:`SerialExecutor`: in this process (``workers=1``).
 * :class:`LocalExecutor`: a process pool on this machine (default: all cores). Workers
   are started with ``spawn``, never forked, so CasADi and thread state of the parent
-  are not copied mid-use; they ignore SIGINT, so Ctrl-C is handled once, by the parent.
+  are not copied mid-use; they ignore SIGINT, so Ctrl-C is handled once, by the parent,
+  and exit by themselves when the parent dies (even by SIGKILL).
 * :class:`DaskExecutor`: a ``distributed`` cluster (``scheduler=ADDRESS`` of a running
   scheduler, or a :class:`distributed.Client`).
 """
@@ -21,6 +22,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Sequence
@@ -89,8 +91,17 @@ class SerialExecutor(Executor):
             yield i, fn(item)
 
 
-def _ignore_sigint() -> None:
+def _init_worker(parent_pid: int) -> None:
+    """Leave Ctrl-C to the parent, and exit when the parent is gone (even after SIGKILL)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True).start()
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    # a worker of a killed parent would otherwise wait forever on the task queue
+    while os.getppid() == parent_pid:
+        time.sleep(0.25)
+    os._exit(1)
 
 
 class LocalExecutor(Executor):
@@ -104,7 +115,8 @@ class LocalExecutor(Executor):
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_ignore_sigint,
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker,
+                                         initargs=(os.getpid(),),
                                          mp_context=multiprocessing.get_context("spawn"))
 
     def imap_unordered(self, fn, items):
@@ -241,8 +253,8 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
                     records[i] = store.put(points[i], result=result, error=error, wall_s=wall_s)
                     bar.update()
     except KeyboardInterrupt:
-        bar.write(f"interrupted: {sum(r is not None for r in records)} of {len(points)} points are stored "
-                  f"in {store.out_dir}; run again with the same output directory to resume")
+        tqdm.write(f"interrupted: {sum(r is not None for r in records)} of {len(points)} points are stored "
+                   f"in {store.out_dir}; run again with the same output directory to resume", file=sys.stderr)
         raise
     finally:
         bar.close()
