@@ -7,9 +7,11 @@ what this script stored. Run it after a change to a study or to what it computes
     .venv/bin/python docs/studies_snapshot.py fig7_04 fig7_17   # some of them
 
 For each ``studies/NAME.py`` it calls ``main(out_dir)`` with ``out_dir`` =
-``docs/_static/studies/NAME`` (or ``--out DIR/NAME``), which receives the study's PNGs,
-and writes there what the study printed (its numbers beside the chapter's) to
-``output.txt``. ``make docs`` then shows both on the page "Reproducing the chapter".
+``out/studies/NAME`` (the study's working folder: sweep stores there make a re-run
+resume), writes what the study printed (its numbers beside the chapter's) to
+``output.txt`` beside its PNGs, and copies the PNGs and ``output.txt`` into
+``docs/_static/studies/NAME`` (or ``--out DIR/NAME``). ``make docs`` then shows them on
+the page "Reproducing the chapter".
 """
 
 from __future__ import annotations
@@ -18,12 +20,14 @@ import argparse
 import contextlib
 import importlib.util
 import io
+import shutil
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "_static" / "studies"
+WORK = ROOT / "out" / "studies"
 
 
 class _Tee(io.TextIOBase):
@@ -43,10 +47,13 @@ class _Tee(io.TextIOBase):
 
 
 def run_study(script: Path, out_root: Path, *, full: bool) -> float:
-    """Run one study into ``out_root / script.stem``; return its wall time [s]."""
-    out = out_root / script.stem
-    out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob("*.png"):
+    """Run one study in its working folder, publish to ``out_root / script.stem``.
+
+    Returns its wall time [s].
+    """
+    work = WORK / script.stem
+    work.mkdir(parents=True, exist_ok=True)
+    for old in work.glob("*.png"):
         old.unlink()
     spec = importlib.util.spec_from_file_location(f"study_{script.stem}", script)
     module = importlib.util.module_from_spec(spec)
@@ -54,9 +61,15 @@ def run_study(script: Path, out_root: Path, *, full: bool) -> float:
     captured = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(_Tee(sys.stdout, captured)):
-        module.main(out, full=full)
+        module.main(work, full=full)
     wall_s = time.perf_counter() - start
-    (out / "output.txt").write_text(captured.getvalue())
+    # Paths relative to the repository, so the published text does not name this machine.
+    (work / "output.txt").write_text(captured.getvalue().replace(f"{ROOT}/", ""))
+    out = out_root / script.stem
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    for path in [*sorted(work.glob("*.png")), work / "output.txt"]:
+        shutil.copyfile(path, out / path.name)
     return wall_s
 
 

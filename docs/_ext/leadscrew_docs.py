@@ -270,7 +270,7 @@ class CliDirective(_Nested):
                 os.environ["COLUMNS"] = columns
         parts = []
         for title, text in helps:
-            parts += [f"``{title}``", "-" * (len(title) + 4), "", ".. code-block:: text", ""]
+            parts += [title, "-" * len(title), "", ".. code-block:: text", ""]
             parts += ["   " + line for line in text.rstrip().splitlines()] + [""]
         return self.parse_rst("\n".join(parts))
 
