@@ -5,6 +5,8 @@
   without editing the docs.
 * Escapes ``|`` in docstrings outside inline code, so ASCII math such as ``|x|`` is
   shown as written instead of failing as a substitution reference.
+* Resolves references to re-exported names (``leadscrew.Drive``,
+  ``leadscrew.design.optimize_damping``) to the page of the defining module.
 * Skips class members inherited from outside the package (argparse, Exception), so
   ``:inherited-members:`` shows only leadscrew's own API.
 * ``.. leadscrew-example:: examples/NAME.py`` shows a script's code, its printed output
@@ -22,6 +24,7 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import inspect
 import os
 import re
@@ -112,6 +115,36 @@ def skip_foreign_members(app, what, name, obj, skip, options):
     if module is not None and not module.startswith(PACKAGE):
         return True
     return None
+
+
+def _canonical_name(target: str) -> str | None:
+    """``module.qualname`` where ``target`` (a dotted name in the package) is defined."""
+    parts = target.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for name in parts[i:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            return None
+        module, qualname = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+        return f"{module}.{qualname}" if module and qualname else None
+    return None
+
+
+def resolve_reexports(app, env, node, contnode):
+    """Resolve references to re-exported names (``leadscrew.Drive``) to their page."""
+    target = node.get("reftarget", "")
+    if node.get("refdomain") != "py" or not target.startswith(PACKAGE + "."):
+        return None
+    canonical = _canonical_name(target)
+    if canonical is None or canonical == target:
+        return None
+    return env.get_domain("py").resolve_xref(env, node["refdoc"], app.builder, node["reftype"],
+                                             canonical, node, contnode)
 
 
 class _Nested(SphinxDirective):
@@ -295,6 +328,7 @@ def merge_example_docs(app, env, docnames, other):
 def setup(app):
     app.connect("builder-inited", write_api_index, priority=100)
     app.connect("autodoc-skip-member", skip_foreign_members)
+    app.connect("missing-reference", resolve_reexports)
     app.connect("autodoc-process-docstring", escape_docstring_bars, priority=400)  # before numpydoc
     app.connect("builder-inited", start_examples)
     app.connect("build-finished", stop_examples)
