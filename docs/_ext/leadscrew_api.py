@@ -7,9 +7,10 @@ docs. The rules:
 * a module's public names are its ``__all__`` (or, without ``__all__``, the names
   not starting with an underscore that it defines itself);
 * each object gets exactly one page, in the *home* module: the public module whose
-  ``__all__`` lists it and that defines it, or that re-exports it from a private
-  module (``leadscrew.plotting`` for ``PlotHandle``, defined in ``plotting._base``).
-  Re-exports between public modules (``leadscrew.Drive``) are not repeated;
+  ``__all__`` lists it and that defines it or, for an object defined in a private
+  module, the listing public module nearest to that definition (``leadscrew.plotting``
+  for ``PlotHandle``, defined in ``plotting._base``). Re-exports between public modules
+  (``leadscrew.Drive``) are not repeated;
 * a private module (``cli._common``) is documented only for the names that no
   public module lists: the developer API of command modules.
 
@@ -97,6 +98,16 @@ def _defining_module(module: ModuleType, name: str) -> str:
     return _import_sources(module).get(name, module.__name__)
 
 
+def _common_prefix(a: str, b: str) -> list[str]:
+    """Leading components that two dotted names share."""
+    out = []
+    for x, y in zip(a.split("."), b.split("."), strict=False):
+        if x != y:
+            break
+        out.append(x)
+    return out
+
+
 def api_inventory(package: str) -> dict[str, list[str]]:
     """Documented names of every module that has a page in the API reference.
 
@@ -116,18 +127,29 @@ def api_inventory(package: str) -> dict[str, list[str]]:
     modules = walk_modules(package)
     public = {m.__name__: m for m in modules if not is_private(m.__name__)}
     listed_publicly: set[int] = set()
-    inventory: dict[str, list[str]] = {}
+    inventory: dict[str, list[str]] = {m: [] for m in public}
+    # An object defined in a private (or foreign) module is documented once, in the
+    # listing public module nearest to its definition (the longest common prefix).
+    indirect: dict[int, tuple[int, str, str]] = {}
     for modname, module in public.items():
-        names = []
         for name in public_names(module):
             obj = getattr(module, name, None)
             if obj is None or inspect.ismodule(obj):
                 continue
-            home = _defining_module(module, name)
-            if home == modname or is_private(home) or home not in public:
-                names.append(name)
             listed_publicly.add(id(obj))
-        inventory[modname] = names
+            home = _defining_module(module, name)
+            if home == modname:
+                inventory[modname].append(name)
+            elif is_private(home) or home not in public:
+                common = len(_common_prefix(home, modname))
+                best = indirect.get(id(obj))
+                if best is None or common > best[0]:
+                    indirect[id(obj)] = (common, modname, name)
+    for _, modname, name in indirect.values():
+        inventory[modname].append(name)
+    for modname, names in inventory.items():  # keep each module's __all__ order
+        order = {n: i for i, n in enumerate(public_names(public[modname]))}
+        names.sort(key=order.__getitem__)
     for module in modules:
         if is_private(module.__name__) and hasattr(module, "__all__"):
             own = [n for n in module.__all__
