@@ -27,6 +27,11 @@ def _square(inputs: dict) -> dict:
     return {"y": x * x + inputs["a"], "pid": os.getpid()}
 
 
+def _lenient(inputs: dict) -> dict:
+    """x^2 + a for every x."""
+    return {"y": inputs["x"] ** 2 + inputs["a"], "pid": os.getpid()}
+
+
 def _interrupt_at_three(inputs: dict) -> dict:
     if inputs["x"] == 3:
         raise KeyboardInterrupt
@@ -83,6 +88,17 @@ def test_resume_computes_only_missing_points(tmp_path):
     assert sum(r.run_id == store.run_id for r in recs) == 4
     assert all((tmp_path / "points" / name).read_bytes() == data for name, data in before.items())
     assert [r.result["y"] for r in recs] == [x * x + 1.5 for x in range(7)]
+
+
+def test_retry_failed_recomputes_only_the_failed_points(tmp_path):
+    first = run_sweep(_square, _points([1, 13, 2]), SweepStore(tmp_path, SPEC), workers=1, progress=False)
+    assert [r.ok for r in first] == [True, False, True]
+    store = SweepStore(tmp_path, SPEC)
+    plain = run_sweep(_lenient, _points([1, 13, 2]), store, workers=1, progress=False)
+    assert not plain[1].ok  # without the option a stored failure stays
+    again = run_sweep(_lenient, _points([1, 13, 2]), store, workers=1, retry_failed=True, progress=False)
+    assert [r.result["y"] for r in again] == [2.5, 170.5, 5.5]
+    assert [r.run_id == store.run_id for r in again] == [False, True, False]
 
 
 def test_interrupt_keeps_finished_points(tmp_path):

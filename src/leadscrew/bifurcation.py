@@ -34,8 +34,9 @@ from .sweep import EigenSweep, check_parameter, sweep
 
 __all__ = ["BifurcationResult", "AmplitudeMap", "bifurcation", "amplitude_map", "load_sweep"]
 
-#: Values at which the linear model is evaluated for the eigenvalue panels.
+#: Values at which the linear model is evaluated for the eigenvalue panels, and per map axis.
 _LINEAR_POINTS = 300
+_LINEAR_MAP_POINTS = 120
 
 #: What each point records, with units (also the variable names of ``to_xarray``).
 _SCALARS = {
@@ -111,15 +112,15 @@ def _points(spec: dict) -> list[dict]:
 
 
 def _compute(spec: dict, out_dir: str | Path | None, *, workers: int | None, scheduler: Any,
-             progress: bool) -> tuple[list, Path | None]:
+             retry_failed: bool, progress: bool) -> tuple[list, Path | None]:
     """Run (or resume) the sweep of ``spec``; records in point order and the kept directory."""
     desc = f"{spec['kind']} {' x '.join(name for name, _ in spec['axes'])}"
+    run = {"workers": workers, "scheduler": scheduler, "retry_failed": retry_failed, "progress": progress,
+           "desc": desc}
     if out_dir is None:
         with tempfile.TemporaryDirectory(prefix="leadscrew-sweep-") as tmp:
-            return run_sweep(_simulate_point, _points(spec), SweepStore(tmp, spec), workers=workers,
-                             scheduler=scheduler, progress=progress, desc=desc), None
-    return run_sweep(_simulate_point, _points(spec), SweepStore(out_dir, spec), workers=workers,
-                     scheduler=scheduler, progress=progress, desc=desc), Path(out_dir)
+            return run_sweep(_simulate_point, _points(spec), SweepStore(tmp, spec), **run), None
+    return run_sweep(_simulate_point, _points(spec), SweepStore(out_dir, spec), **run), Path(out_dir)
 
 
 def _columns(records: Sequence) -> dict[str, Any]:
@@ -139,14 +140,23 @@ def _columns(records: Sequence) -> dict[str, Any]:
     return out
 
 
-def _linear_sweep(model: LeadScrewModel, param: str, values: NDArray) -> EigenSweep:
-    """Eigenvalues of the linear model on a fine grid spanning ``values``."""
+def _fine(values: NDArray, n: int) -> NDArray:
+    """``n`` values spanning ``values`` (log-spaced over a wide positive range)."""
     lo, hi = float(values[0]), float(values[-1])
     if lo == hi:
         lo, hi = lo * 0.99, hi * 1.01
-    logspaced = bool(lo > 0 and hi / lo > 20)
-    fine = np.geomspace(lo, hi, _LINEAR_POINTS) if logspaced else np.linspace(lo, hi, _LINEAR_POINTS)
-    return sweep(model, param, fine)
+    return np.geomspace(lo, hi, n) if lo > 0 and hi / lo > 20 else np.linspace(lo, hi, n)
+
+
+def _linear_sweep(model: LeadScrewModel, param: str, values: NDArray) -> EigenSweep:
+    """Eigenvalues of the linear model on a fine grid spanning ``values``."""
+    return sweep(model, param, _fine(values, _LINEAR_POINTS))
+
+
+def _abscissa(spec: dict, xp: str, xs: NDArray, yp: str, ys: NDArray) -> NDArray:
+    """Spectral abscissa [1/s] of the linear model over the grid (ys.size, xs.size), batched."""
+    batch = _model(spec, **{xp: xs[None, :], yp: ys[:, None]})
+    return np.linalg.eigvals(batch.state_matrix()).real.max(axis=-1)
 
 
 def _model(spec: dict, **assign: Any) -> LeadScrewModel:
@@ -297,8 +307,8 @@ class BifurcationResult:
 def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: float = 4.0,
                 discard: float = 2.0, ic: Mapping[str, float] | None = None, friction: str = "book",
                 rtol: float = 1e-8, atol: float = 1e-10, out_dir: str | Path | None = None,
-                workers: int | None = None, scheduler: Any = None, progress: bool = True,
-                options: Mapping[str, Any] | None = None) -> BifurcationResult:
+                workers: int | None = None, scheduler: Any = None, retry_failed: bool = False,
+                progress: bool = True, options: Mapping[str, Any] | None = None) -> BifurcationResult:
     """Simulate the drive at every value of one parameter (Figs. 7.9, 7.11, 7.13).
 
     Parameters
@@ -329,6 +339,8 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
         Local processes (default all cores; 1 = this process).
     scheduler : str or distributed.Client, optional
         Dask scheduler address (``tcp://host:8786``) or client, instead of local processes.
+    retry_failed : bool
+        Simulate again the points stored as failed (e.g. after a simulator fix).
     progress : bool
         Progress bar on stderr.
     options : mapping, optional
@@ -358,7 +370,8 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
     settings = _settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                          atol=atol, options=options)
     spec = _spec("bifurcation", model, [(param, _axis(model, param, values))], settings)
-    records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, progress=progress)
+    records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
+                             progress=progress)
     return _bifurcation_result(spec, records, kept)
 
 
@@ -408,6 +421,10 @@ class AmplitudeMap:
         Error text of a failed point, None where it succeeded.
     spectral_abscissa : ndarray, shape (ny, nx), [1/s]
         Largest real part of the linear model's eigenvalues (> 0: steady sliding unstable).
+    linear_x_values, linear_y_values : ndarray, shape (mx,), (my,), [x_unit], [y_unit]
+        A finer grid over the same ranges, for the stability boundary of the plot.
+    linear_abscissa : ndarray, shape (my, mx), [1/s]
+        The spectral abscissa on that grid.
     settings : dict
     out_dir : Path or None
     """
@@ -427,6 +444,9 @@ class AmplitudeMap:
     poincare: NDArray[np.object_] = field(repr=False)
     errors: NDArray[np.object_] = field(repr=False)
     spectral_abscissa: NDArray[np.float64] = field(repr=False)
+    linear_x_values: NDArray[np.float64] = field(repr=False)
+    linear_y_values: NDArray[np.float64] = field(repr=False)
+    linear_abscissa: NDArray[np.float64] = field(repr=False)
     settings: dict = field(default_factory=dict)
     out_dir: Path | None = None
 
@@ -519,7 +539,8 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
                   t_end: float = 4.0, discard: float = 1.0, ic: Mapping[str, float] | None = None,
                   friction: str = "book", rtol: float = 1e-8, atol: float = 1e-10,
                   out_dir: str | Path | None = None, workers: int | None = None, scheduler: Any = None,
-                  progress: bool = True, options: Mapping[str, Any] | None = None) -> AmplitudeMap:
+                  retry_failed: bool = False, progress: bool = True,
+                  options: Mapping[str, Any] | None = None) -> AmplitudeMap:
     """Simulate the drive over a grid of two parameters (Fig. 7.15).
 
     Parameters
@@ -533,7 +554,7 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
         Simulated time (Fig. 7.15: 4 s).
     discard : float, [s]
         Transient discarded (Fig. 7.15: the first second).
-    ic, friction, rtol, atol, out_dir, workers, scheduler, progress, options
+    ic, friction, rtol, atol, out_dir, workers, scheduler, retry_failed, progress, options
         As in :func:`bifurcation`. Fig. 7.15 starts from y1' = y2' = -Omega/10.
 
     Returns
@@ -546,7 +567,8 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
     settings = _settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                          atol=atol, options=options)
     spec = _spec("amplitude_map", model, [(yp, _axis(model, yp, yv)), (xp, _axis(model, xp, xv))], settings)
-    records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, progress=progress)
+    records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
+                             progress=progress)
     return _map_result(spec, records, kept)
 
 
@@ -559,13 +581,13 @@ def _map_result(spec: dict, records: Sequence, out_dir: Path | None) -> Amplitud
     errors = np.empty(shape, dtype=object)
     for k, (p, e) in enumerate(zip(cols["poincare"], cols["errors"], strict=True)):
         poincare.flat[k], errors.flat[k] = p, e
-    batch = _model(spec, **{xp: xs[None, :], yp: ys[:, None]})
-    abscissa = np.linalg.eigvals(batch.state_matrix()).real.max(axis=-1)
+    fx, fy = _fine(xs, _LINEAR_MAP_POINTS), _fine(ys, _LINEAR_MAP_POINTS)
     return AmplitudeMap(
         model=spec["model"], drive=Drive(**{**spec["drive"], xp: xs[0], yp: ys[0]}), x_param=xp, y_param=yp,
         x_unit=UNITS[xp], y_unit=UNITS[yp], x_values=xs, y_values=ys,
         **{k: cols[k].reshape(shape) for k in _SCALARS}, poincare=poincare, errors=errors,
-        spectral_abscissa=abscissa, settings=spec["settings"], out_dir=out_dir,
+        spectral_abscissa=_abscissa(spec, xp, xs, yp, ys), linear_x_values=fx, linear_y_values=fy,
+        linear_abscissa=_abscissa(spec, xp, fx, yp, fy), settings=spec["settings"], out_dir=out_dir,
     )
 
 

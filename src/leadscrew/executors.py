@@ -207,7 +207,8 @@ class _Task:
 
 
 def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, workers: int | None = None,
-              scheduler: Any = None, progress: bool = True, desc: str = "sweep") -> list[PointRecord]:
+              scheduler: Any = None, retry_failed: bool = False, progress: bool = True,
+              desc: str = "sweep") -> list[PointRecord]:
     """Compute every point not yet in ``store``; return all records in the order of ``points``.
 
     Parameters
@@ -223,6 +224,8 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
         Local processes (default all cores; 1 = this process).
     scheduler : str or distributed.Client, optional
         Dask scheduler address or client, instead of local processes.
+    retry_failed : bool, optional
+        Compute again the points stored as failed (after a fix, or a lost worker).
     progress : bool, optional
         Show a progress bar on stderr (tqdm).
     desc : str, optional
@@ -231,7 +234,8 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
     Returns
     -------
     list of PointRecord
-        One per point. Points found in the store are not computed again.
+        One per point. Points found in the store are not computed again (failed ones
+        only with ``retry_failed``).
 
     Raises
     ------
@@ -242,7 +246,7 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
     from tqdm.auto import tqdm
 
     records: list[PointRecord | None] = [store.get(p) for p in points]
-    todo = [i for i, r in enumerate(records) if r is None]
+    todo = [i for i, r in enumerate(records) if r is None or (retry_failed and not r.ok)]
     bar = tqdm(total=len(points), initial=len(points) - len(todo), desc=desc, unit="pt",
                disable=not progress, file=sys.stderr, dynamic_ncols=True)
     try:

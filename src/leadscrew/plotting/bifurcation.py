@@ -12,6 +12,8 @@ from ._base import PlotHandle, new_axes
 __all__ = ["plot_bifurcation", "plot_amplitude_map", "plot_poincare_lines"]
 
 _GREY = "0.55"
+#: [rad] Below this max |y1| the motion has decayed to steady sliding and has no frequency.
+_MIN_AMPLITUDE = 1e-6
 _SHADE = "0.92"
 
 
@@ -43,6 +45,9 @@ def plot_bifurcation(result: Any, ax: Any = None, *, markersize: float = 1.5, ti
                      ) -> PlotHandle:
     """Figs. 7.9, 7.11, 7.13: Poincare diagram, frequencies, real parts of the eigenvalues.
 
+    The dominant frequency is drawn where the motion has not decayed (max |y1| above
+    1e-6 rad).
+
     Parameters
     ----------
     result : BifurcationResult
@@ -68,8 +73,9 @@ def plot_bifurcation(result: Any, ax: Any = None, *, markersize: float = 1.5, ti
     a.set_title("(a) two-sided Poincaré bifurcation diagram (grey band: steady sliding unstable)",
                 fontsize="medium")
 
-    (dom,) = b.plot(result.values, result.dominant_frequency_hz, "k.-", markersize=3, linewidth=0.8,
-                    label="dominant frequency of y1")
+    vibrating = result.amplitude_rad > _MIN_AMPLITUDE
+    (dom,) = b.plot(result.values, np.where(vibrating, result.dominant_frequency_hz, np.nan), "k.-",
+                    markersize=3, linewidth=0.8, label="dominant frequency of y1")
     lines.append(dom)
     freq = lin.frequencies_hz  # conjugate branches coincide
     for k in range(freq.shape[1]):
@@ -129,10 +135,10 @@ def plot_amplitude_map(amap: Any, ax: Any = None, *, row: int | None = None, col
     cbar = fig.colorbar(mesh, ax=a)
     cbar.set_label("averaged amplitude of y1 [rad]")
     lines = [mesh]
-    sa = amap.spectral_abscissa
-    if xs.size > 1 and ys.size > 1 and sa.min() < 0 < sa.max():
-        cs = a.contour(xs, ys, sa, levels=[0.0], colors="w", linewidths=1.2, linestyles="-")
-        lines.append(cs)
+    sa = amap.linear_abscissa
+    if sa.size and sa.min() < 0 < sa.max():
+        lines.append(a.contour(amap.linear_x_values, amap.linear_y_values, sa, levels=[0.0], colors="w",
+                               linewidths=1.2, linestyles="-"))
     bad = np.array([[e is not None for e in r] for r in amap.errors])
     if bad.any():
         iy, ix = np.nonzero(bad)
