@@ -1,11 +1,16 @@
 """Fig. 7.10 run (m = 1, c = 4e-4, cc = 1e2, kc = 5e5, 4 s): hybrid IDAS simulator against solve_ivp.
 
-Baseline: ``scipy.integrate.solve_ivp`` with DOP853 at the same tolerances, restarted
-at every mode switch (located by its event functions), with the fastest right-hand
-side we can give it: the exact affine ``x' = A x + b`` of each mode (the modes are
-linear in deviation coordinates), extracted once from the same CasADi DAEs. Accuracy:
-the two-sided Poincare points of the kept window (t >= 2 s) against a reference run
-of the hybrid simulator at rtol = 1e-11; the target is 1e-4 rad.
+Baseline: ``scipy.integrate.solve_ivp`` with DOP853 at the same tolerances (rtol, atol),
+restarted at every mode switch (located by its terminal event functions), with the
+fastest right-hand side we can give it: the exact affine ``x' = A x + b`` of each mode
+(the modes are linear in deviation coordinates), extracted once from the same CasADi
+DAEs; its Poincare points are located by a non-terminal event on the section y1' = 0.
+
+Accuracy: the two-sided Poincare points of the kept window (t >= 2 s) of each method
+against a reference run of the hybrid simulator at rtol = 1e-11, atol = 1e-13 (the two
+methods agree with each other to ~1e-8 rad there). Times are the best of ``repeats``
+alternating runs in this process (the machine may be shared); "equal accuracy" means
+both Poincare errors <= 1e-4 rad at the same tolerance pair.
 """
 
 from __future__ import annotations
@@ -22,6 +27,10 @@ from leadscrew.simulation.dae import get_system
 
 CASE = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
 T_END, DISCARD = 4.0, 2.0
+#: the issue's accuracy criterion on the Poincare points [rad]
+POINCARE_TOL = 1e-4
+#: the common tolerance pairs (rtol, atol) compared
+TOLERANCES = ((1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-8), (1e-8, 1e-10))
 
 
 def _affine(system, kind: str, sigma: float):
@@ -31,88 +40,121 @@ def _affine(system, kind: str, sigma: float):
     xdot = ca.vertcat(x[system.n:], z[: system.n] / ca.DM(system.T))
     A = np.array(ca.DM(ca.evalf(ca.substitute(ca.jacobian(xdot, x), x, ca.DM.zeros(x.shape[0])))))
     b = np.array(ca.DM(ca.evalf(ca.substitute(xdot, x, ca.DM.zeros(x.shape[0]))))).ravel()
-    Zx = ca.Function("z", [x], [z])
-    return A, b, Zx
+    return A, b
 
 
-def run_dop853(model, rtol: float, atol: float):
-    """Stick-slip run of the threads model (book friction) with DOP853, restarted at events."""
-    system = get_system(model, "book", rtol, atol)
-    n, mu = system.n, system.mu
-    slip = {s: _affine(system, "slip", s) for s in (1.0, -1.0)}
-    A_st, b_st, Z_st = _affine(system, "stick", 0.0)
-    x = ca.SX.sym("x", 2 * n)
-    zs = system._zc["stick"](x, 0.0, 0.0)
-    cN = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n], x)))).ravel()
-    cF = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n + 1], x)))).ravel()
-    N0 = float(ca.evalf(ca.substitute(zs[n], x, ca.DM.zeros(2 * n))))
-    F0 = float(ca.evalf(ca.substitute(zs[n + 1], x, ca.DM.zeros(2 * n))))
-    Omega = float(model.drive.Omega)
-    x0 = np.zeros(2 * n)
-    x0[n] = -Omega / 2
-    t, mode, ts, ys, n_events = 0.0, 1.0, [], [], 0
+class Dop853Run:
+    """Stick-slip run of the threads model (book friction) with DOP853, restarted at events.
 
-    def omega(t, y):
-        return Omega + y[n]
+    The mode matrices are built once (``__init__``, not timed); :meth:`run` integrates.
+    """
 
-    def stick_hi(t, y):
-        return mu * (cN @ y + N0) - (cF @ y + F0)
+    def __init__(self, model) -> None:
+        system = get_system(model, "book", 1e-8, 1e-10)
+        n = self.n = system.n
+        self.mu = system.mu
+        self.slip = {s: _affine(system, "slip", s) for s in (1.0, -1.0)}
+        self.stick = _affine(system, "stick", 0.0)
+        x = ca.SX.sym("x", 2 * n)
+        zs = system._zc["stick"](x, 0.0, 0.0)
+        self.cN = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n], x)))).ravel()
+        self.cF = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n + 1], x)))).ravel()
+        self.N0 = float(ca.evalf(ca.substitute(zs[n], x, ca.DM.zeros(2 * n))))
+        self.F0 = float(ca.evalf(ca.substitute(zs[n + 1], x, ca.DM.zeros(2 * n))))
+        self.Omega = float(model.drive.Omega)
 
-    def stick_lo(t, y):
-        return mu * (cN @ y + N0) + (cF @ y + F0)
+    def run(self, rtol: float, atol: float) -> tuple[np.ndarray, int]:
+        """Poincare points y1 at y1' = 0 (t >= DISCARD) and the number of mode switches."""
+        n, mu, Omega, cN, cF, N0, F0 = self.n, self.mu, self.Omega, self.cN, self.cF, self.N0, self.F0
+        x0 = np.zeros(2 * n)
+        x0[n] = -Omega / 2
+        t, mode, n_events, points = 0.0, 1.0, 0, []
 
-    for f in (omega, stick_hi, stick_lo):
-        f.terminal, f.direction = True, -1
-    while t < T_END:
-        if mode == 0:
-            A, b, events = A_st, b_st, (stick_hi, stick_lo)
-        else:
-            A, b, _ = slip[mode]
-            events = (omega,)
-        sol = solve_ivp(lambda t, y, A=A, b=b: A @ y + b, (t, T_END), x0, method="DOP853", rtol=rtol,
-                        atol=atol, events=events, dense_output=False)
-        ts.append(sol.t)
-        ys.append(sol.y.T)
-        if sol.status != 1:
-            break
-        hit = [i for i, te in enumerate(sol.t_events) if te.size]
-        i = hit[0]
-        t, x0 = float(sol.t_events[i][0]), sol.y_events[i][0].copy()
-        n_events += 1
-        if mode == 0:
-            x0[n] = -Omega
-            mode = 1.0 if i == 0 else -1.0
-        else:
-            N, Ff = cN @ x0 + N0, cF @ x0 + F0
-            x0[n] = -Omega
-            mode = 0.0 if abs(Ff) <= mu * abs(N) else -mode
-    return np.concatenate(ts), np.concatenate(ys), n_events
+        def omega(t, y):
+            return Omega + y[n]
+
+        def stick_hi(t, y):
+            return mu * (cN @ y + N0) - (cF @ y + F0)
+
+        def stick_lo(t, y):
+            return mu * (cN @ y + N0) + (cF @ y + F0)
+
+        def section(t, y):
+            return y[n]
+
+        for f in (omega, stick_hi, stick_lo):
+            f.terminal, f.direction = True, -1
+        while t < T_END:
+            if mode == 0:
+                (A, b), events = self.stick, (stick_hi, stick_lo)
+            else:
+                A, b = self.slip[mode]
+                events = (omega, section)
+            sol = solve_ivp(lambda t, y, A=A, b=b: A @ y + b, (t, T_END), x0, method="DOP853", rtol=rtol,
+                            atol=atol, events=events)
+            if mode != 0:
+                keep = sol.t_events[1] >= DISCARD
+                points.append(np.reshape(sol.y_events[1], (-1, 2 * n))[keep, 0])
+            if sol.status != 1:
+                break
+            i = (0 if sol.t_events[0].size else 1) if mode == 0 else 0  # the terminal event that fired
+            t, x0 = float(sol.t_events[i][0]), sol.y_events[i][0].copy()
+            n_events += 1
+            if mode == 0:
+                x0[n] = -Omega
+                mode = 1.0 if i == 0 else -1.0
+            else:
+                N, Ff = cN @ x0 + N0, cF @ x0 + F0
+                x0[n] = -Omega
+                mode = 0.0 if abs(Ff) <= mu * abs(N) else -mode
+        return np.concatenate(points), n_events
 
 
-def _error(p, ref):
+def _error(p, ref) -> float:
     return float(np.max(np.abs(p - ref))) if p.size == ref.size else float("inf")
 
 
-def run() -> dict:
+def _best(fn, repeats: int):
+    """(result, best wall time [s], best CPU time [s]) over ``repeats`` calls."""
+    wall = cpu = float("inf")
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    return out, wall, cpu
+
+
+def run(repeats: int = 3) -> dict:
     model = get_model("threads", Drive(**CASE))
     ref = simulate(model, t_end=T_END, rtol=1e-11, atol=1e-13).poincare(DISCARD)
-    out = {"case": CASE, "t_end_s": T_END, "reference_poincare_points": int(ref.size)}
-    for rtol, atol in ((1e-8, 1e-10), (1e-6, 1e-8)):
-        simulate(model, t_end=0.1, rtol=rtol, atol=atol)  # build and cache the integrators
-        t0 = time.perf_counter()
-        res = simulate(model, t_end=T_END, rtol=rtol, atol=atol)
-        hybrid_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        run_dop853(model, rtol, atol)
-        dop_s = time.perf_counter() - t0
-        # DOP853 accuracy: its dense samples are the integrator steps; compare via a tighter run of it
-        out[f"rtol={rtol:g}"] = {
-            "hybrid_idas_s": round(hybrid_s, 4),
-            "dop853_s": round(dop_s, 4),
-            "speedup": round(dop_s / hybrid_s, 2),
-            "hybrid_events": len(res.events),
-            "hybrid_steps": res.stats["steps"],
-            "hybrid_integrator_calls": res.stats["integrator_calls"],
-            "hybrid_poincare_error_rad": _error(res.poincare(DISCARD), ref),
+    dop = Dop853Run(model)
+    out = {"case": CASE, "t_end_s": T_END, "discard_s": DISCARD, "reference": "hybrid, rtol 1e-11, atol 1e-13",
+           "reference_poincare_points": int(ref.size), "poincare_tolerance_rad": POINCARE_TOL}
+    rows = {}
+    for rtol, atol in TOLERANCES:
+        simulate(model, t_end=0.1, rtol=rtol, atol=atol)  # build and cache the integrators (not timed)
+        hyb_wall = hyb_cpu = dop_wall = dop_cpu = float("inf")
+        for _ in range(repeats):  # alternate the two methods so that both see the same machine load
+            res, w, c = _best(lambda: simulate(model, t_end=T_END, rtol=rtol, atol=atol), 1)
+            p_hyb = res.poincare(DISCARD)
+            hyb_wall, hyb_cpu = min(hyb_wall, w), min(hyb_cpu, c)
+            (p_dop, n_dop), w, c = _best(lambda: dop.run(rtol, atol), 1)
+            dop_wall, dop_cpu = min(dop_wall, w), min(dop_cpu, c)
+        e_hyb, e_dop = _error(p_hyb, ref), _error(p_dop, ref)
+        rows[f"rtol={rtol:g},atol={atol:g}"] = {
+            "hybrid_idas_s": round(hyb_wall, 4), "dop853_s": round(dop_wall, 4),
+            "speedup": round(dop_wall / hyb_wall, 2),
+            "hybrid_cpu_s": round(hyb_cpu, 4), "dop853_cpu_s": round(dop_cpu, 4),
+            "speedup_cpu": round(dop_cpu / hyb_cpu, 2),
+            "hybrid_poincare_error_rad": e_hyb, "dop853_poincare_error_rad": e_dop,
+            "equal_accuracy": bool(e_hyb <= POINCARE_TOL and e_dop <= POINCARE_TOL),
+            "hybrid_events": len(res.events), "dop853_events": n_dop,
+            "hybrid_steps": res.stats["steps"], "hybrid_integrator_calls": res.stats["integrator_calls"],
         }
+    out["runs"] = rows
+    ok = [k for k, r in rows.items() if r["equal_accuracy"]]
+    if ok:  # the loosest common tolerance at which both meet the criterion
+        best = rows[ok[0]]
+        out["comparison_at"] = ok[0]
+        out["hybrid_s"], out["dop853_s"], out["speedup"] = best["hybrid_idas_s"], best["dop853_s"], best["speedup"]
     return out

@@ -107,18 +107,66 @@ class System:
             ),
         }
         self._zc = {}
+        #: (kind, par) -> (Mx, Mt, c) with z = Mx x + Mt t + c, where z is affine in (x, t)
+        self._affine: dict[tuple[str, float], tuple[NDArray, NDArray, NDArray]] = {}
+        xt = ca.vertcat(x, t)
         for kind in ("slip", "stick"):  # the regularized z is implicit: IDAS finds it (calc_ic)
             z, alg, par = self._z[kind]
             zc = -ca.solve(ca.jacobian(alg, z), ca.substitute(alg, z, ca.SX.zeros(z.shape[0])))
             self._zc[kind] = ca.Function(f"zc_{kind}", [x, t, par], [zc])
-        self._integrators: dict[tuple[str, int], ca.Function] = {}
-        Jslip = ca.jacobian(r, self._z["slip"][0])
-        self._det = ca.Function("det", [x, t, sigma], [ca.det(Jslip)])
+            if ca.is_linear(zc, xt):
+                for p in ((1.0, -1.0) if kind == "slip" else (0.0,)):
+                    zp = ca.substitute(zc, par, ca.SX(p))
+                    M = np.array(ca.evalf(ca.substitute(ca.jacobian(zp, xt), xt, ca.DM.zeros(xt.shape[0]))))
+                    c = np.array(ca.evalf(ca.substitute(zp, xt, ca.DM.zeros(xt.shape[0])))).ravel()
+                    self._affine[(kind, p)] = (M[:, : 2 * n], M[:, 2 * n], c)
+        self._segments: dict[tuple[str, int], _Segment] = {}
+        det = ca.det(ca.jacobian(r, self._z["slip"][0]))
+        self._det = ca.Function("det", [x, t, sigma], [det])
+        #: det d res/d(a, N) does not depend on the state (linear models): cache it per sigma
+        self._det_const = not ca.depends_on(det, xt)
+        self._det_cache: dict[float, float] = {}
 
     # --------------------------------------------------------------- numerics
+    def affine_z(self, kind: str, par: float) -> tuple[NDArray, NDArray, NDArray] | None:
+        """``(Mx, Mt, c)`` with consistent ``z = Mx x + Mt t + c`` in mode (kind, par), or None.
+
+        The chapter's models are linear in the deviations in each mode, so this exact
+        affine form (from the symbolic DAE) replaces a CasADi call per evaluation.
+        """
+        return self._affine.get((kind, float(par)))
+
     def consistent_z(self, kind: str, x: NDArray, t: float, par: float) -> NDArray:
         """Algebraic unknowns consistent with the state ``x`` at time ``t`` [s]."""
+        aff = self._affine.get((kind, float(par)))
+        if aff is not None:
+            Mx, Mt, c = aff
+            return Mx @ x + Mt * t + c
         return np.asarray(self._zc[kind](x, t, par)).ravel()
+
+    def rate_map(self, kind: str, par: float) -> tuple[NDArray, NDArray, NDArray] | None:
+        """``(A, At, b)`` with ``dx/dt = A x + At t + b`` in mode (kind, par), or None if not affine."""
+        aff = self._affine.get((kind, float(par)))
+        if aff is None:
+            return None
+        Mx, Mt, c = aff
+        n, T = self.n, self.T[:, None]
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:] = Mx[:n] / T
+        zero = np.zeros(n)
+        return A, np.concatenate([zero, Mt[:n] / self.T]), np.concatenate([zero, c[:n] / self.T])
+
+    def sliding_map(self) -> tuple[NDArray, float]:
+        """``(Lw, w0)`` with the sliding velocity ``w = Lw @ x + w0``."""
+        return np.concatenate([np.zeros(self.n), self.L * self.T]), float(self.L @ self.v_ss)
+
+    def _determinant(self, x: NDArray, t: float, sigma: float) -> float:
+        if not self._det_const:
+            return float(self._det(x, t, sigma))
+        if sigma not in self._det_cache:
+            self._det_cache[sigma] = float(self._det(x, t, sigma))
+        return self._det_cache[sigma]
 
     def determinant_ratio(self, x: NDArray, t: float, sigma: float) -> float:
         """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one.
@@ -126,7 +174,7 @@ class System:
         Not positive: the accelerations are not determined by the state in that mode
         (the kinematic constraint of spec section 2, (7.38) for the support model).
         """
-        return float(self._det(x, t, sigma)) / float(self._det(x, t, 0.0))
+        return self._determinant(x, t, sigma) / self._determinant(x, t, 0.0)
 
     def sliding_velocity(self, x: NDArray) -> NDArray:
         """Sliding velocity w for states ``x`` of shape (2n,) or (2n, K)."""
@@ -143,47 +191,84 @@ class System:
 
         Use :meth:`solve`.
         """
+        return self._segment(kind, n_out).F
+
+    def _segment(self, kind: str, n_out: int) -> _Segment:
         key = (kind, n_out)
-        if key not in self._integrators:
-            self._integrators[key] = _build_integrator(self, kind, n_out)
-        return self._integrators[key]
+        seg = self._segments.get(key)
+        if seg is None:
+            seg = self._segments[key] = _Segment(_build_integrator(self, kind, n_out), 2 * self.n,
+                                                  self._z[kind][0].shape[0], n_out)
+        return seg
 
     def solve(self, kind: str, n_out: int, x: NDArray, z: NDArray, t0: float, H: float,
-              par: float) -> tuple[NDArray, NDArray, dict]:
+              par: float, f: NDArray | None = None) -> tuple[NDArray, NDArray, dict]:
         """Integrate mode ``kind`` from ``(x, z)`` at ``t0`` over ``H`` [s].
 
         Returns states (2n, n_out) and algebraic unknowns (nz, n_out) at
-        ``t0 + H k / n_out``, k = 1..n_out, and the IDAS statistics. Raises
-        RuntimeError when IDAS fails.
+        ``t0 + H k / n_out``, k = 1..n_out, and the IDAS statistics. ``f``: the
+        state rate at the start if known. Raises RuntimeError when IDAS fails.
         """
-        F = self.integrator(kind, n_out)
-        f = self.rates(x[:, None], z[:, None])[:, 0]
-        out = F(x0=np.zeros(x.size), z0=z, p=np.concatenate([[t0, H, par], x, f]))
-        tau = np.arange(1, n_out + 1) / n_out
-        X = x[:, None] + (H * tau)[None, :] * f[:, None] + np.asarray(out["xf"])
-        return X, np.asarray(out["zf"]), F.stats()
+        if f is None:
+            f = self.rates(x[:, None], z[:, None])[:, 0]
+        seg = self._segment(kind, n_out)
+        U, Z, stats = seg.run(t0, H, par, x, f, z)
+        return U + (H * seg.tau)[None, :] * f[:, None], Z, stats
+
+
+class _Segment:
+    """An IDAS integrator evaluated through a CasADi function buffer on fixed NumPy arrays.
+
+    A plain call of a CasADi Function from Python converts every argument and result
+    (tens of microseconds each, more than a short IDAS run); the buffer reads and
+    writes the arrays in place.
+    """
+
+    def __init__(self, F: ca.Function, nx: int, nz: int, n_out: int) -> None:
+        self.F = F
+        self.x0, self.z0, self.p = np.zeros(nx), np.zeros(nz), np.zeros(3 + nx)
+        self.xf, self.zf = np.zeros(nx * n_out), np.zeros(nz * n_out)
+        self.shape_x, self.shape_z = (nx, n_out), (nz, n_out)
+        self.tau = np.arange(1, n_out + 1) / n_out
+        self.buffer, self.eval = F.buffer()
+        for i, a in enumerate((self.x0, self.z0, self.p)):
+            self.buffer.set_arg(i, memoryview(a))
+        self.buffer.set_res(0, memoryview(self.xf))
+        self.buffer.set_res(1, memoryview(self.zf))
+
+    def run(self, t0: float, H: float, par: float, x: NDArray, f: NDArray,
+            z: NDArray) -> tuple[NDArray, NDArray, dict]:
+        """``u`` (nx, n_out; a view of the buffer), algebraic unknowns (nz, n_out), IDAS statistics."""
+        p = self.p
+        p[0], p[1], p[2] = t0, H, par
+        p[3:] = f
+        self.x0[:] = x
+        self.z0[:] = z
+        self.eval()
+        return (self.xf.reshape(self.shape_x, order="F"), self.zf.reshape(self.shape_z, order="F").copy(),
+                self.buffer.stats())
 
 
 def _build_integrator(system: System, kind: str, n_out: int) -> ca.Function:
-    """IDAS on the departure e from the linear extrapolation of the start state.
+    """IDAS on ``u = x - (t - t0) f_s``, the state less the linear drift of its start rate.
 
-    With ``x = x_s + (t - t0) f_s + e`` (``x_s``, ``f_s`` the start state and its rate,
-    parameters) the start values ``e = 0, e' = 0`` are consistent, so IDAS needs no
-    IDACalcIC (which CasADi would start from a zero state derivative and which fails
-    on large rates) when ``z0`` is consistent; the regularized DAE, whose ``z`` is
-    implicit, still calls it for ``z``.
+    With ``f_s`` (the rate at the start ``t0``, a parameter) the start values
+    ``u = x_s, u' = 0`` are consistent, so IDAS needs no IDACalcIC (which CasADi would
+    start from a zero state derivative and which fails on large rates) when ``z0`` is
+    consistent; the regularized DAE, whose ``z`` is implicit, still calls it for ``z``.
+    Near the start ``u`` is close to ``x``, so the error weights ``rtol |u| + atol``
+    are those of the state itself.
     """
     z, alg, par = system._z[kind]
     x, t = system._sym["x"], system._sym["t"]
     n = system.n
     nx = 2 * n
-    tau, p, e = ca.SX.sym("tau"), ca.SX.sym("p", 3 + 2 * nx), ca.SX.sym("e", nx)
-    xs, fs = p[3:3 + nx], p[3 + nx:]
+    tau, p, u = ca.SX.sym("tau"), ca.SX.sym("p", 3 + nx), ca.SX.sym("u", nx)
+    fs = p[3:]
     rate = ca.vertcat(x[n:], z[:n] / ca.DM(system.T))
-    x_of_e = xs + p[1] * tau * fs + e
-    sub, val = [x, t, par], [x_of_e, p[0] + p[1] * tau, p[2]]
-    rate_e, alg_e = ca.substitute([rate, alg], sub, val)
-    dae = {"x": e, "z": z, "p": p, "t": tau, "ode": p[1] * (rate_e - fs), "alg": alg_e}
+    sub, val = [x, t, par], [u + p[1] * tau * fs, p[0] + p[1] * tau, p[2]]
+    rate_u, alg_u = ca.substitute([rate, alg], sub, val)
+    dae = {"x": u, "z": z, "p": p, "t": tau, "ode": p[1] * (rate_u - fs), "alg": alg_u}
     opts = {
         "abstol": system.atol, "reltol": system.rtol, "calc_ic": kind == "regularized",
         "max_num_steps": 200000, "disable_internal_warnings": True, "suppress_algebraic": True,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["basis", "interpolate", "roots"]
+__all__ = ["basis", "interpolate", "roots", "root_bracketed"]
 
 
 def basis(s):
@@ -33,4 +33,32 @@ def roots(f0, f1, d0, d1, h, level=0.0, iters: int = 8):
         g = h00 * f0 + h10 * h * d0 + h01 * f1 + h11 * h * d1 - level
         dg = g00 * f0 + g10 * h * d0 + g01 * f1 + g11 * h * d1
         s = np.clip(s - g / np.where(dg != 0, dg, 1.0), 0.0, 1.0)
+    return s
+
+
+def root_bracketed(f0: float, f1: float, d0: float, d1: float, tol: float) -> float:
+    """Fraction s in [0, 1] where the interpolant of a bracketed sign change (f0 >= 0 > f1) is zero.
+
+    ``d0``, ``d1`` are the end rates times the interval length; safeguarded Newton
+    (bisection whenever a Newton step leaves the bracket), to ``tol`` in s. Plain floats:
+    this runs once per event.
+    """
+    lo, hi = 0.0, 1.0
+    s = f0 / (f0 - f1)
+    for _ in range(60):
+        s2 = s * s
+        s3 = s2 * s
+        g = (2 * s3 - 3 * s2 + 1) * f0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * f1 + (s3 - s2) * d1
+        dg = (6 * s2 - 6 * s) * (f0 - f1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
+        if g >= 0:
+            lo = s
+        else:
+            hi = s
+        s_new = s - g / dg if dg != 0 else -1.0
+        if not lo <= s_new <= hi:
+            s_new = 0.5 * (lo + hi)
+        done = abs(s_new - s) < tol or hi - lo < tol
+        s = s_new
+        if done:
+            break
     return s

@@ -26,7 +26,6 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,6 +36,9 @@ __all__ = ["Mode", "integrate_hybrid", "Status", "Stop", "MODE_NAMES"]
 
 #: Mode codes stored per sample: the slip mode sigma (+1, -1), or 0 when stuck.
 MODE_NAMES = {1: "slip+", -1: "slip-", 0: "stick"}
+
+#: horizon of a segment's IDAS call as a multiple of the duration of the last segment in that mode
+HORIZON = 1.1
 
 
 class Status:
@@ -80,75 +82,35 @@ def _state_text(system: System, x: NDArray) -> str:
     return ", ".join(f"{names[i]}={x[order[i]]:.6g}" for i in range(len(names)))
 
 
-class _Locator:
-    """Guards and their time derivatives at the two ends of a grid interval (one CasADi call).
-
-    The guards are functions of ``(x, z)``; their rates follow from ``z = zc(x, t)``
-    by the chain rule. The root of the guard's cubic Hermite interpolant is found in
-    NumPy; the state there is the cubic Hermite interpolant of ``x``.
-    """
-
-    def __init__(self, system: System, kind: str) -> None:
-        n = system.n
-        nx = 2 * n
-        t, par = ca.SX.sym("t"), ca.SX.sym("par")
-        x, f = ca.SX.sym("x", nx), ca.SX.sym("f", nx)
-        coef = ca.SX.sym("coef", 2, 3)
-        z = system._zc[kind](x, t, par)
-        v = ca.DM(system.v_ss) + ca.DM(system.T) * x[n:]
-        w = ca.dot(ca.DM(system.L), v)
-        Ff = z[n + 1] if kind == "stick" else ca.SX(0.0)
-        g = ca.mtimes(coef, ca.vertcat(w, z[n], Ff))
-        gdot = ca.jtimes(g, x, f) + ca.jacobian(g, t)
-        one = ca.Function("g", [x, f, t, par, coef], [g, gdot])
-        xs, fs, ts = ca.SX.sym("xs", nx, 2), ca.SX.sym("fs", nx, 2), ca.SX.sym("ts", 2)
-        ga, da = one(xs[:, 0], fs[:, 0], ts[0], par, coef)
-        gb, db = one(xs[:, 1], fs[:, 1], ts[1], par, coef)
-        self.f = ca.Function(f"bracket_{kind}", [xs, fs, ts, par, coef], [ca.horzcat(ga, gb, da, db)])
-
-    def root(self, row: int, xs: NDArray, fs: NDArray, ta: float, h: float, par: float,
-             coef: NDArray) -> float:
-        """Root s in [0, 1] of guard ``row`` on the interval [ta, ta + h] (safeguarded Newton)."""
-        G = np.asarray(self.f(xs, fs, [ta, ta + h], par, coef))[row]
-        f0, f1, d0, d1 = G[0], G[1], G[2] * h, G[3] * h
-        f0 = max(f0, 0.0)
-        lo, hi = 0.0, 1.0
-        s = f0 / (f0 - f1) if f0 > f1 else 0.5
-        for _ in range(40):
-            (h00, h10, h01, h11), (g00, g10, g01, g11) = hermite.basis(s)
-            g = h00 * f0 + h10 * d0 + h01 * f1 + h11 * d1
-            dg = g00 * f0 + g10 * d0 + g01 * f1 + g11 * d1
-            if g >= 0:
-                lo = s
-            else:
-                hi = s
-            s_new = s - g / dg if dg != 0 else -1.0
-            if not lo <= s_new <= hi:
-                s_new = 0.5 * (lo + hi)
-            done = abs(s_new - s) * h < 1e-14 or (hi - lo) * h < 1e-14
-            s = s_new
-            if done:
-                break
-        return s
-
-
 @dataclass
 class _Trace:
-    """Samples collected so far (lists of per-segment arrays)."""
+    """Samples collected so far: per-chunk times (K,), states (K, 2n), algebraic unknowns
+    (K, nz) and the chunk's mode code."""
 
     t: list
     x: list
-    z: list  # padded to (n + 2) rows: a, N, F_f
+    z: list
     mode: list
 
-    def add(self, t, x, z, code, n):
-        K = np.size(t)
-        zz = np.zeros((K, n + 2))
-        zz[:, : z.shape[1]] = z
-        self.t.append(np.atleast_1d(t))
-        self.x.append(np.atleast_2d(x))
-        self.z.append(zz)
-        self.mode.append(np.full(K, code, dtype=np.int8))
+    def add(self, t, x, z, code):
+        self.t.append(t)
+        self.x.append(x)
+        self.z.append(z)
+        self.mode.append(code)
+
+    def arrays(self, n: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f) padded with 0, ``mode`` (M,)."""
+        if not self.t:
+            return np.zeros(0), np.zeros((0, 2 * n)), np.zeros((0, n + 2)), np.zeros(0, np.int8)
+        counts = [c.shape[0] for c in self.x]
+        mode = np.repeat(np.array(self.mode, dtype=np.int8), counts)
+        z = np.zeros((mode.size, n + 2))
+        for stuck in (False, True):  # chunks of one kind have the same width, in time order
+            chunks = [c for c, m in zip(self.z, self.mode, strict=True) if (m == 0) == stuck]
+            if chunks:
+                zk = np.concatenate(chunks)
+                z[mode == 0 if stuck else mode != 0, : zk.shape[1]] = zk
+        return np.concatenate(self.t), np.concatenate(self.x), z, mode
 
 
 class HybridRun:
@@ -162,9 +124,9 @@ class HybridRun:
         self.max_events = max_events
         self.h_out = h_out
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
-        self.locators = {k: _Locator(system, k) for k in ("slip", "stick")}
         self.events: list[tuple[float, str, str]] = []
         self.stats = {"integrator_calls": 0, "steps": 0, "segments": 0}
+        self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
 
     # ----------------------------------------------------------- mode logic
     def _z(self, mode: Mode, x: NDArray, t: float) -> NDArray:
@@ -201,21 +163,24 @@ class HybridRun:
         scale = max(abs(c[1]) for c in cand.values()) + 1e-300
         consistent = [s for s, (d, wd) in cand.items() if d * wd > -1e-9 * scale]
         strict = [s for s, (d, wd) in cand.items() if d * wd > 1e-9 * scale]
-        where = f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+
+        def where() -> str:
+            return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+
         if exit_dir == 0.0:
             zs = self.sys.consistent_z("stick", x, t, 0.0)
             N, Ff = zs[self.n], zs[self.n + 1]
             if len(strict) == 2:
                 raise Stop(Status.INCONSISTENT,
                            "kinematic constraint: both slip directions are consistent at zero sliding "
-                           f"velocity (Painleve paradox, spec section 2) {where}")
+                           f"velocity (Painleve paradox, spec section 2) {where()}")
             if abs(Ff) <= self.mu_s * abs(N) or not consistent:
                 if abs(Ff) <= self.mu_s * abs(N):
                     return Mode("stick", 0.0, float(np.sign(N) or 1.0))
                 raise Stop(Status.INCONSISTENT,
                            f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
                            f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
-                           f"accelerates away) {where}")
+                           f"accelerates away) {where()}")
             sigma = consistent[0] if len(consistent) == 1 else strict[0]
             return self._check_slip(self._slip(sigma, x, t), x, t)
         chosen = [s for s in consistent if cand[s][0] == exit_dir]
@@ -224,7 +189,7 @@ class HybridRun:
             what = "no slip mode in the direction of F_f*" if not chosen else "both slip directions"
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint at the end of stick: {what} consistent (spec section 2) "
-                       f"{where}")
+                       f"{where()}")
         return self._check_slip(self._slip(chosen[0], x, t), x, t)
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
@@ -240,18 +205,33 @@ class HybridRun:
                        f"state {_state_text(self.sys, x)}")
         return self._check_slip(fit[0], x, t)
 
-    def _coef(self, mode: Mode) -> NDArray:
-        if mode.kind == "slip":
-            return np.array([[mode.sigma * mode.sN, 0.0, 0.0], [0.0, mode.sN, 0.0]])
-        m = self.mu_s * mode.sN
-        return np.array([[0.0, m, -1.0], [0.0, m, 1.0]])
+    def _maps(self, mode: Mode) -> tuple[NDArray, ...]:
+        """Affine maps of a mode: state rate ``f = A x + At t + b`` and guards ``g = G x + Gt t + g0``.
 
-    def _guards(self, mode: Mode, x: NDArray, z: NDArray) -> NDArray:
-        """Guard values, shape (2, K), for states (2n, K) and algebraic unknowns (nz, K)."""
-        n = self.n
-        w = self.sys.sliding_velocity(x)
-        Ff = z[n + 1] if mode.kind == "stick" else np.zeros_like(w)
-        return self._coef(mode) @ np.vstack([w, z[n], Ff])
+        The guards are combinations of (w, N, F_f): in slip ``sgn(w0) w`` and ``sgn(N0) N``,
+        in stick ``mu_s |N| -+ F_f``.
+        """
+        maps = self._mode_maps.get(mode)
+        if maps is None:
+            sys, n = self.sys, self.n
+            zmap = sys.affine_z(mode.kind, mode.sigma)
+            if zmap is None:
+                raise Stop(Status.INCONSISTENT, f"mode {mode.name}: the hybrid backend needs modes that are "
+                                                "affine in the deviations (use backend='regularized')")
+            Mx, Mt, c = zmap
+            Lw, w0 = sys.sliding_map()
+            if mode.kind == "slip":
+                coef = np.array([[mode.sigma * mode.sN, 0.0, 0.0], [0.0, mode.sN, 0.0]])
+                Ff = (np.zeros(2 * n), 0.0, 0.0)
+            else:
+                m = self.mu_s * mode.sN
+                coef = np.array([[0.0, m, -1.0], [0.0, m, 1.0]])
+                Ff = (Mx[n + 1], Mt[n + 1], c[n + 1])
+            P = np.vstack([Lw, Mx[n], Ff[0]])
+            A, At, b = sys.rate_map(mode.kind, mode.sigma)
+            maps = self._mode_maps[mode] = (A, At, b, coef @ P, coef @ np.array([0.0, Mt[n], Ff[1]]),
+                                            coef @ np.array([w0, c[n], Ff[2]]))
+        return maps
 
     def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
         if mode.kind == "slip":
@@ -262,67 +242,71 @@ class HybridRun:
 
     # ------------------------------------------------------------ main loop
     def run(self, x0: NDArray, t_end: float, trace: _Trace) -> tuple[int, str]:
-        sys, n = self.sys, self.n
+        sys, h_out, stats = self.sys, self.h_out, self.stats
         t, x = 0.0, np.asarray(x0, dtype=float)
-        mode = None
         recent: deque[float] = deque(maxlen=self.zeno_count)
-        H_pred = {"slip": 64 * self.h_out, "stick": 64 * self.h_out}  # then 1.3 x the last one
+        H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
         try:
             mode = self.initial_mode(x, t)
+            A, At, b, G, Gt, g0 = self._maps(mode)
             z = self._z(mode, x, t)
-            trace.add(t, x[None, :], z[None, :], mode.code, n)
+            trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
             seg_start = t
             H = H_pred[mode.kind]
             while t < t_end * (1 - 1e-15):
                 H = min(H, t_end - t)
                 K = 8
-                while H / K > self.h_out:
+                while H > K * h_out:
                     K *= 2
+                f = A @ x + At * t + b
                 try:
-                    X, Z, st = sys.solve(mode.kind, K, x, z, t, H, mode.sigma)
+                    X, Z, st = sys.solve(mode.kind, K, x, z, t, H, mode.sigma, f)
                 except RuntimeError as exc:
                     text = str(exc).strip().splitlines()[-1]
                     raise Stop(Status.SOLVER_FAILED,
                                f"IDAS failed in mode {mode.name} on [{t:.9g}, {t + H:.9g}] s starting from "
                                f"state {_state_text(sys, x)}: {text}") from None
-                self.stats["integrator_calls"] += 1
-                self.stats["steps"] += int(st.get("nsteps", 0))
-                tg = t + H * np.arange(1, K + 1) / K
-                G = self._guards(mode, X, Z)
-                bad = np.nonzero((G < 0).any(axis=0))[0]
+                stats["integrator_calls"] += 1
+                stats["steps"] += st["nsteps"]
+                h = H / K
+                tg = t + h * np.arange(1, K + 1)
+                Gv = G @ X + np.outer(Gt, tg) + g0[:, None]
+                bad = np.flatnonzero(Gv.min(axis=0) < 0)
                 if bad.size == 0:
-                    trace.add(tg, X.T, Z.T, mode.code, n)
-                    t, x, z = float(tg[-1]), X[:, -1].copy(), Z[:, -1].copy()
+                    trace.add(tg, X.T, Z.T, mode.code)
+                    t, x, z = float(tg[-1]), X[:, -1], Z[:, -1]
                     H = 2 * H
                     continue
                 k = int(bad[0])
                 # bracket [k-1, k] (k = 0: the segment start)
-                xa, za, ta = (x, z, t) if k == 0 else (X[:, k - 1], Z[:, k - 1], float(tg[k - 1]))
-                ga = self._guards(mode, xa[:, None], za[:, None])[:, 0]
-                gb = G[:, k]
-                rows = np.nonzero(gb < 0)[0]
-                # the guard that crosses first (by the linear estimate)
-                s_lin = [ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0 for r in rows]
-                row = int(rows[int(np.argmin(s_lin))])
-                fa = sys.rates(xa[:, None], za[:, None])[:, 0]
-                fb = sys.rates(X[:, k:k + 1], Z[:, k:k + 1])[:, 0]
-                h = H / K
-                s = self.locators[mode.kind].root(row, np.column_stack([xa, X[:, k]]),
-                                                  np.column_stack([fa, fb]), ta, h, mode.sigma,
-                                                  self._coef(mode))
+                if k == 0:
+                    xa, ta, fa = x, t, f
+                else:
+                    xa, ta = X[:, k - 1], float(tg[k - 1])
+                    fa = A @ xa + At * ta + b
+                xb, tb = X[:, k], float(tg[k])
+                fb = A @ xb + At * tb + b
+                ga = Gv[:, k - 1] if k else G @ x + Gt * t + g0  # the guard that crosses first (linear):
+                gb = Gv[:, k]
+                rows = [r for r in (0, 1) if gb[r] < 0]
+                row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
+                # the affine guard along the cubic Hermite interpolant of the state is the Hermite
+                # interpolant of its values and rates: locate its root there
+                da, db = (G[row] @ fa + Gt[row]) * h, (G[row] @ fb + Gt[row]) * h
+                s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], da, db, 1e-14 / h)
                 te = ta + s * h
-                xe = hermite.interpolate(s, h, xa, X[:, k], fa, fb)
+                xe = hermite.interpolate(s, h, xa, xb, fa, fb)
                 ze = self._z(mode, xe, te)
                 if k > 0:
-                    trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code, n)
-                trace.add(te, xe[None, :], ze[None, :], mode.code, n)
+                    trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code)
+                trace.add(np.array([te]), xe[None, :], ze[None, :], mode.code)
                 new = self._after(mode, row, xe, te)
                 t, x = te, xe
                 z = self._z(new, x, t)
                 if new != mode:
                     self.events.append((te, mode.name, new.name))
-                    self.stats["segments"] += 1
-                    H_pred[mode.kind] = max(1.3 * (te - seg_start), 8 * self.h_out)
+                    stats["segments"] += 1
+                    H_pred[mode.kind] = max(HORIZON * (te - seg_start), 8 * h_out)
                     seg_start = te
                     recent.append(te)
                     if len(recent) == self.zeno_count and te - recent[0] < self.zeno_window:
@@ -334,11 +318,12 @@ class HybridRun:
                         raise Stop(Status.MAX_EVENTS,
                                    f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
                                    f"in mode {new.name}; raise max_events to continue")
-                    trace.add(t, x[None, :], z[None, :], new.code, n)
+                    trace.add(np.array([t]), x[None, :], z[None, :], new.code)
                     mode = new
+                    A, At, b, G, Gt, g0 = self._maps(mode)
                     H = H_pred[mode.kind]
                 else:
-                    H = max(H - (te - ta), 8 * self.h_out)
+                    H = max(H - (te - ta), 8 * h_out)
         except Stop as stop:
             return stop.status, stop.message
         return Status.SUCCESS, f"reached t_end = {t_end:g} s after {len(self.events)} mode switches"
@@ -358,13 +343,6 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, 
     run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out)
     trace = _Trace([], [], [], [])
     status, message = run.run(x0, t_end, trace)
-    n = system.n
-    if trace.t:
-        t = np.concatenate(trace.t)
-        x = np.concatenate(trace.x)
-        z = np.concatenate(trace.z)
-        mode = np.concatenate(trace.mode)
-    else:
-        t, x, z, mode = np.zeros(0), np.zeros((0, 2 * n)), np.zeros((0, n + 2)), np.zeros(0, np.int8)
+    t, x, z, mode = trace.arrays(system.n)
     return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
             "status": status, "message": message, "wall_s": time.perf_counter() - start}
