@@ -80,6 +80,12 @@ class System:
         self.L = _velocity_map(model, friction)
         #: reference normal force at steady sliding [N] (scale of the regularization)
         self.N0 = abs(float(d.N0))
+        lam = float(np.max(np.abs(model.linearize().eigenvalues)))
+        #: output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s
+        self.h_out = min(0.05 / lam, 1e-4)
+        #: IDAS's first step [s]: a tenth of the BDF1 estimate sqrt(2 rtol) / |lambda|_max (the
+        #: default, 1e-3 of the horizon in the absence of a start rate, costs ~5 more steps per call)
+        self.h0 = 0.1 * np.sqrt(2 * rtol) / lam
 
         res = model.residual()
         x, t, sigma = ca.SX.sym("x", 2 * n), ca.SX.sym("t"), ca.SX.sym("sigma")
@@ -273,6 +279,8 @@ def _build_integrator(system: System, kind: str, n_out: int) -> ca.Function:
         "abstol": system.atol, "reltol": system.rtol, "calc_ic": kind == "regularized",
         "max_num_steps": 200000, "disable_internal_warnings": True, "suppress_algebraic": True,
     }
+    # horizons of an n_out-point integrator are at most n_out h_out (the callers' rule)
+    opts["step0"] = min(system.h0 / (n_out * system.h_out), 0.1)
     grid = np.arange(1, n_out + 1) / n_out
     return ca.integrator(f"idas_{kind}_{n_out}", "idas", dae, 0.0, grid, opts)
 

@@ -43,6 +43,7 @@ def root_bracketed(f0: float, f1: float, d0: float, d1: float, tol: float) -> fl
     (bisection whenever a Newton step leaves the bracket), to ``tol`` in s. Plain floats:
     this runs once per event.
     """
+    f0, f1, d0, d1 = float(f0), float(f1), float(d0), float(d1)
     lo, hi = 0.0, 1.0
     s = f0 / (f0 - f1)
     for _ in range(60):

@@ -132,8 +132,9 @@ class HybridRun:
     def _z(self, mode: Mode, x: NDArray, t: float) -> NDArray:
         return self.sys.consistent_z(mode.kind, x, t, mode.sigma)
 
-    def _slip(self, sigma: float, x: NDArray, t: float) -> Mode:
-        z = self.sys.consistent_z("slip", x, t, sigma)
+    def _slip(self, sigma: float, x: NDArray, t: float, z: NDArray | None = None) -> Mode:
+        """Slip mode sigma with the sign of N at (x, t); ``z``: its consistent z if known."""
+        z = self.sys.consistent_z("slip", x, t, sigma) if z is None else z
         return Mode("slip", sigma, float(np.sign(z[self.n]) or 1.0))
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
@@ -145,13 +146,13 @@ class HybridRun:
                        f"<= 0, spec section 2, (7.38)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
         return mode
 
-    def _slip_candidates(self, x: NDArray, t: float) -> dict[float, tuple[float, float]]:
-        """For sigma = +-1: (sliding direction sigma sgn N, its acceleration w')."""
+    def _slip_candidates(self, x: NDArray, t: float) -> dict[float, tuple[float, float, NDArray]]:
+        """For sigma = +-1: (sliding direction sigma sgn N, its acceleration w', consistent z)."""
         n, L = self.n, self.sys.L
         out = {}
         for sigma in (1.0, -1.0):
             z = self.sys.consistent_z("slip", x, t, sigma)
-            out[sigma] = (sigma * (np.sign(z[n]) or 1.0), float(L @ z[:n]))
+            out[sigma] = (sigma * (np.sign(z[n]) or 1.0), float(L @ z[:n]), z)
         return out
 
     def decide_at_rest(self, x: NDArray, t: float, *, exit_dir: float = 0.0) -> Mode:
@@ -161,8 +162,8 @@ class HybridRun:
         """
         cand = self._slip_candidates(x, t)
         scale = max(abs(c[1]) for c in cand.values()) + 1e-300
-        consistent = [s for s, (d, wd) in cand.items() if d * wd > -1e-9 * scale]
-        strict = [s for s, (d, wd) in cand.items() if d * wd > 1e-9 * scale]
+        consistent = [s for s, (d, wd, _) in cand.items() if d * wd > -1e-9 * scale]
+        strict = [s for s, (d, wd, _) in cand.items() if d * wd > 1e-9 * scale]
 
         def where() -> str:
             return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
@@ -182,7 +183,7 @@ class HybridRun:
                            f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
                            f"accelerates away) {where()}")
             sigma = consistent[0] if len(consistent) == 1 else strict[0]
-            return self._check_slip(self._slip(sigma, x, t), x, t)
+            return self._check_slip(self._slip(sigma, x, t, cand[sigma][2]), x, t)
         chosen = [s for s in consistent if cand[s][0] == exit_dir]
         other = [s for s in strict if cand[s][0] != exit_dir]
         if not chosen or other:
@@ -190,7 +191,7 @@ class HybridRun:
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint at the end of stick: {what} consistent (spec section 2) "
                        f"{where()}")
-        return self._check_slip(self._slip(chosen[0], x, t), x, t)
+        return self._check_slip(self._slip(chosen[0], x, t, cand[chosen[0]][2]), x, t)
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
         w = float(self.sys.sliding_velocity(x)[0])

@@ -25,12 +25,6 @@ def default_ic(model: LeadScrewModel) -> dict[str, float]:
     return {name: -float(model.drive.Omega) / 2}
 
 
-def _sample_spacing(model: LeadScrewModel) -> float:
-    """Output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s."""
-    ev = model.linearize().eigenvalues
-    return min(0.05 / float(np.max(np.abs(ev))), 1e-4)
-
-
 def simulate(
     model: LeadScrewModel,
     *,
@@ -116,7 +110,7 @@ def simulate(
         x0[order[model.state_names.index(name)]] = float(value)
 
     system = get_system(model, friction, rtol, atol)
-    h_out = _sample_spacing(model)
+    h_out = system.h_out
     if backend == "hybrid":
         raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out)
     else:
