@@ -30,7 +30,7 @@ T_END, DISCARD = 4.0, 2.0
 #: the issue's accuracy criterion on the Poincare points [rad]
 POINCARE_TOL = 1e-4
 #: the common tolerance pairs (rtol, atol) compared
-TOLERANCES = ((1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-8), (1e-8, 1e-10))
+TOLERANCES = ((1e-3, 1e-5), (3e-4, 3e-6), (1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-8), (1e-8, 1e-10))
 
 
 def _affine(system, kind: str, sigma: float):
@@ -114,31 +114,34 @@ def _error(p, ref) -> float:
     return float(np.max(np.abs(p - ref))) if p.size == ref.size else float("inf")
 
 
-def _best(fn, repeats: int):
-    """(result, best wall time [s], best CPU time [s]) over ``repeats`` calls."""
-    wall = cpu = float("inf")
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
-        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
-    return out, wall, cpu
+def _timed(fn, *args):
+    """(result, wall time [s], CPU time [s]) of one call."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn(*args)
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
+def _hybrid(model, rtol: float, atol: float):
+    """The hybrid run and its Poincare points (both timed: DOP853 locates its points while running)."""
+    res = simulate(model, t_end=T_END, rtol=rtol, atol=atol)
+    return res, res.poincare(DISCARD)
 
 
 def run(repeats: int = 3) -> dict:
     model = get_model("threads", Drive(**CASE))
     ref = simulate(model, t_end=T_END, rtol=1e-11, atol=1e-13).poincare(DISCARD)
     dop = Dop853Run(model)
-    out = {"case": CASE, "t_end_s": T_END, "discard_s": DISCARD, "reference": "hybrid, rtol 1e-11, atol 1e-13",
-           "reference_poincare_points": int(ref.size), "poincare_tolerance_rad": POINCARE_TOL}
+    out = {"case": CASE, "t_end_s": T_END, "discard_s": DISCARD,
+           "reference": "hybrid, rtol 1e-11, atol 1e-13", "reference_poincare_points": int(ref.size),
+           "poincare_tolerance_rad": POINCARE_TOL}
     rows = {}
     for rtol, atol in TOLERANCES:
         simulate(model, t_end=0.1, rtol=rtol, atol=atol)  # build and cache the integrators (not timed)
         hyb_wall = hyb_cpu = dop_wall = dop_cpu = float("inf")
         for _ in range(repeats):  # alternate the two methods so that both see the same machine load
-            res, w, c = _best(lambda: simulate(model, t_end=T_END, rtol=rtol, atol=atol), 1)
-            p_hyb = res.poincare(DISCARD)
+            (res, p_hyb), w, c = _timed(_hybrid, model, rtol, atol)
             hyb_wall, hyb_cpu = min(hyb_wall, w), min(hyb_cpu, c)
-            (p_dop, n_dop), w, c = _best(lambda: dop.run(rtol, atol), 1)
+            (p_dop, n_dop), w, c = _timed(dop.run, rtol, atol)
             dop_wall, dop_cpu = min(dop_wall, w), min(dop_cpu, c)
         e_hyb, e_dop = _error(p_hyb, ref), _error(p_dop, ref)
         rows[f"rtol={rtol:g},atol={atol:g}"] = {
@@ -156,5 +159,5 @@ def run(repeats: int = 3) -> dict:
     if ok:  # the loosest common tolerance at which both meet the criterion
         best = rows[ok[0]]
         out["comparison_at"] = ok[0]
-        out["hybrid_s"], out["dop853_s"], out["speedup"] = best["hybrid_idas_s"], best["dop853_s"], best["speedup"]
+        out.update(hybrid_s=best["hybrid_idas_s"], dop853_s=best["dop853_s"], speedup=best["speedup"])
     return out

@@ -284,3 +284,38 @@ def test_cli_json_and_bad_ic(capsys):
     assert out["n_events"] > 40
     assert main(["simulate", "--ic", "y1dto=1"]) == 2
     assert "did you mean 'y1dot'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, friction", [("threads", "book"), ("supports", "exact"), ("3dof", "book")])
+def test_affine_mode_maps_equal_the_symbolic_dae(name, friction):
+    # Second method: the NumPy maps (z = Mx x + Mt t + c, x' = A x + At t + b) against the CasADi
+    # functions of the DAE they were taken from, at random states and times (exact: each mode is affine).
+    model = get_model(name, Drive(c=5e-5, cc=10.0, c1=10.0))
+    system = get_system(model, friction, 1e-8, 1e-10)
+    rng = np.random.default_rng(7)
+    for kind, par in (("slip", 1.0), ("slip", -1.0), ("stick", 0.0)):
+        A, At, b = system.rate_map(kind, par)
+        for _ in range(3):
+            x, t = rng.normal(size=2 * system.n) * 10.0, float(rng.uniform(0, 4))
+            z_ref = np.asarray(system._zc[kind](x, t, par)).ravel()
+            z = system.consistent_z(kind, x, t, par)
+            assert np.allclose(z, z_ref, rtol=1e-10, atol=1e-9 * np.abs(z_ref).max())
+            f = system.rates(x[:, None], z_ref[:, None])[:, 0]
+            assert np.allclose(A @ x + At * t + b, f, rtol=1e-10, atol=1e-9 * np.abs(f).max())
+    Lw, w0 = system.sliding_map()
+    x = rng.normal(size=2 * system.n)
+    assert Lw @ x + w0 == pytest.approx(system.sliding_velocity(x)[0], rel=1e-12)
+
+
+def test_buffered_integrator_equals_a_plain_call(fig710):
+    # Second method: the CasADi integrator called the ordinary way (DM in, DM out) on the same inputs.
+    system = get_system(fig710, "book", 1e-8, 1e-10)
+    x = np.array([0.01, -0.02, -20.0, 5.0])
+    z = system.consistent_z("slip", x, 0.0, 1.0)
+    f = system.rates(x[:, None], z[:, None])[:, 0]
+    X, Z, stats = system.solve("slip", 16, x, z, 0.1, 1e-3, 1.0)
+    out = system.integrator("slip", 16)(x0=x, z0=z, p=np.concatenate([[0.1, 1e-3, 1.0], f]))
+    tau = np.arange(1, 17) / 16
+    np.testing.assert_allclose(X, np.asarray(out["xf"]) + 1e-3 * tau * f[:, None], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(Z, np.asarray(out["zf"]), rtol=0, atol=1e-10)
+    assert stats["nsteps"] > 0

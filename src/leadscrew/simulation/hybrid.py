@@ -3,11 +3,15 @@
 A run is a sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1``
 (friction ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick
 (``w = 0`` held by the friction force ``F_f`` [N], an algebraic unknown). Each
-segment is one IDAS call over a predicted horizon with a dense output grid (spacing
-``h <= 0.05 / |lambda|_max``); the first sign change of a guard on that grid is
-located by safeguarded Newton iteration on the cubic Hermite interpolant of the
-states (values and rates at the grid points), with the algebraic unknowns solved
-consistently at each trial point. The interpolation error in time is about
+segment is one IDAS call over a predicted horizon (``HORIZON`` times the last
+segment of that mode) with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``).
+In deviation coordinates every mode of the chapter's models is affine, so the
+consistent algebraic unknowns, the state rate and the guards are exact affine maps
+of ``(x, t)`` taken once from the symbolic DAE (``System.affine_z``) and evaluated in
+NumPy. The first sign change of a guard on the grid is located by safeguarded
+Newton iteration on the cubic Hermite interpolant of the states (values and rates at
+the grid points); an affine guard along that interpolant is the Hermite interpolant
+of its own values and rates. The interpolation error in time is about
 ``(omega h)^4 / (384 omega)``, below 1e-10 s, so no extra integrator call is needed;
 the run restarts from the located state. CasADi's own integrator events are not used.
 
