@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
+import time
 
 import pytest
 
@@ -30,6 +32,12 @@ def _square(inputs: dict) -> dict:
 def _lenient(inputs: dict) -> dict:
     """x^2 + a for every x."""
     return {"y": inputs["x"] ** 2 + inputs["a"], "pid": os.getpid()}
+
+
+def _hangs_at_five(inputs: dict) -> dict:
+    if inputs["x"] == 5:
+        time.sleep(60)
+    return _square(inputs)
 
 
 def _interrupt_at_three(inputs: dict) -> dict:
@@ -99,6 +107,17 @@ def test_retry_failed_recomputes_only_the_failed_points(tmp_path):
     again = run_sweep(_lenient, _points([1, 13, 2]), store, workers=1, retry_failed=True, progress=False)
     assert [r.result["y"] for r in again] == [2.5, 170.5, 5.5]
     assert [r.run_id == store.run_id for r in again] == [False, True, False]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_hanging_point_times_out_and_the_sweep_goes_on(tmp_path, workers):
+    t0 = time.perf_counter()
+    recs = run_sweep(_hangs_at_five, _points([4, 5, 6]), SweepStore(tmp_path, SPEC), workers=workers,
+                     timeout_s=0.5, progress=False)
+    assert recs[1].error == "PointTimeout: the point ran longer than 0.5 s"
+    assert [recs[0].result["y"], recs[2].result["y"]] == [17.5, 37.5]
+    assert time.perf_counter() - t0 < 20   # far below the 60 s the point would take
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)  # no alarm left behind in this process
 
 
 def test_interrupt_keeps_finished_points(tmp_path):

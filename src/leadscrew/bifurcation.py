@@ -112,11 +112,11 @@ def _points(spec: dict) -> list[dict]:
 
 
 def _compute(spec: dict, out_dir: str | Path | None, *, workers: int | None, scheduler: Any,
-             retry_failed: bool, progress: bool) -> tuple[list, Path | None]:
+             retry_failed: bool, timeout_s: float | None, progress: bool) -> tuple[list, Path | None]:
     """Run (or resume) the sweep of ``spec``; records in point order and the kept directory."""
     desc = f"{spec['kind']} {' x '.join(name for name, _ in spec['axes'])}"
-    run = {"workers": workers, "scheduler": scheduler, "retry_failed": retry_failed, "progress": progress,
-           "desc": desc}
+    run = {"workers": workers, "scheduler": scheduler, "retry_failed": retry_failed, "timeout_s": timeout_s,
+           "progress": progress, "desc": desc}
     if out_dir is None:
         with tempfile.TemporaryDirectory(prefix="leadscrew-sweep-") as tmp:
             return run_sweep(_simulate_point, _points(spec), SweepStore(tmp, spec), **run), None
@@ -308,7 +308,8 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
                 discard: float = 2.0, ic: Mapping[str, float] | None = None, friction: str = "book",
                 rtol: float = 1e-8, atol: float = 1e-10, out_dir: str | Path | None = None,
                 workers: int | None = None, scheduler: Any = None, retry_failed: bool = False,
-                progress: bool = True, options: Mapping[str, Any] | None = None) -> BifurcationResult:
+                timeout_s: float | None = None, progress: bool = True,
+                options: Mapping[str, Any] | None = None) -> BifurcationResult:
     """Simulate the drive at every value of one parameter (Figs. 7.9, 7.11, 7.13).
 
     Parameters
@@ -341,6 +342,9 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
         Dask scheduler address (``tcp://host:8786``) or client, instead of local processes.
     retry_failed : bool
         Simulate again the points stored as failed (e.g. after a simulator fix).
+    timeout_s : float, optional, [s]
+        Wall-time limit of one point: a longer simulation is recorded as failed
+        (``PointTimeout``) and the sweep goes on (local workers only).
     progress : bool
         Progress bar on stderr.
     options : mapping, optional
@@ -371,7 +375,7 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
                          atol=atol, options=options)
     spec = _spec("bifurcation", model, [(param, _axis(model, param, values))], settings)
     records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
-                             progress=progress)
+                             timeout_s=timeout_s, progress=progress)
     return _bifurcation_result(spec, records, kept)
 
 
@@ -539,7 +543,7 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
                   t_end: float = 4.0, discard: float = 1.0, ic: Mapping[str, float] | None = None,
                   friction: str = "book", rtol: float = 1e-8, atol: float = 1e-10,
                   out_dir: str | Path | None = None, workers: int | None = None, scheduler: Any = None,
-                  retry_failed: bool = False, progress: bool = True,
+                  retry_failed: bool = False, timeout_s: float | None = None, progress: bool = True,
                   options: Mapping[str, Any] | None = None) -> AmplitudeMap:
     """Simulate the drive over a grid of two parameters (Fig. 7.15).
 
@@ -554,7 +558,7 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
         Simulated time (Fig. 7.15: 4 s).
     discard : float, [s]
         Transient discarded (Fig. 7.15: the first second).
-    ic, friction, rtol, atol, out_dir, workers, scheduler, retry_failed, progress, options
+    ic, friction, rtol, atol, out_dir, workers, scheduler, retry_failed, timeout_s, progress, options
         As in :func:`bifurcation`. Fig. 7.15 starts from y1' = y2' = -Omega/10.
 
     Returns
@@ -568,7 +572,7 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
                          atol=atol, options=options)
     spec = _spec("amplitude_map", model, [(yp, _axis(model, yp, yv)), (xp, _axis(model, xp, xv))], settings)
     records, kept = _compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
-                             progress=progress)
+                             timeout_s=timeout_s, progress=progress)
     return _map_result(spec, records, kept)
 
 

@@ -27,26 +27,56 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from typing import Any
 
 from .errors import ParameterError
 from .store import PointRecord, SweepStore
 
-__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "run_sweep"]
+__all__ = ["PointTimeout", "evaluate", "Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor",
+           "get_executor", "run_sweep"]
 
 PointFunction = Callable[[dict], dict]
 
 
-def evaluate(fn: PointFunction, inputs: dict) -> tuple[dict | None, str | None, float]:
+class PointTimeout(Exception):
+    """A point ran longer than the sweep's ``timeout_s``."""
+
+
+@contextmanager
+def _deadline(seconds: float | None) -> Iterator[None]:
+    """Raise PointTimeout in this code after ``seconds`` (main thread of a POSIX process only)."""
+    if not seconds or threading.current_thread() is not threading.main_thread() \
+            or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def on_alarm(signum: int, frame: Any) -> None:
+        raise PointTimeout(f"the point ran longer than {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
+             ) -> tuple[dict | None, str | None, float]:
     """Run ``fn(inputs)``; return ``(result, error, wall_s)``, the error as ``"Type: message"``.
 
     Any exception of the point function is caught here, in the worker, so that a failing
-    point is recorded and the sweep goes on. Interrupts and infrastructure failures are
-    not caught.
+    point is recorded and the sweep goes on; so is a run longer than ``timeout_s`` [s]
+    (enforced with SIGALRM where the point runs in a process's main thread: in this
+    process and in the local pool, not in Dask's worker threads). Interrupts and
+    infrastructure failures are not caught.
     """
     t0 = time.perf_counter()
     try:
-        result = fn(inputs)
+        with _deadline(timeout_s):
+            result = fn(inputs)
     except Exception as exc:  # noqa: BLE001 - a failing point is data, not a crash
         return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
     return result, None, time.perf_counter() - t0
@@ -197,18 +227,18 @@ def get_executor(*, workers: int | None = None, scheduler: Any = None) -> Execut
 
 
 class _Task:
-    """Picklable ``inputs -> evaluate(fn, inputs)`` (a module-level ``fn`` travels by name)."""
+    """Picklable ``inputs -> evaluate(fn, inputs, timeout_s)`` (a module-level ``fn`` travels by name)."""
 
-    def __init__(self, fn: PointFunction) -> None:
-        self.fn = fn
+    def __init__(self, fn: PointFunction, timeout_s: float | None) -> None:
+        self.fn, self.timeout_s = fn, timeout_s
 
     def __call__(self, inputs: dict) -> tuple[dict | None, str | None, float]:
-        return evaluate(self.fn, inputs)
+        return evaluate(self.fn, inputs, self.timeout_s)
 
 
 def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, workers: int | None = None,
-              scheduler: Any = None, retry_failed: bool = False, progress: bool = True,
-              desc: str = "sweep") -> list[PointRecord]:
+              scheduler: Any = None, retry_failed: bool = False, timeout_s: float | None = None,
+              progress: bool = True, desc: str = "sweep") -> list[PointRecord]:
     """Compute every point not yet in ``store``; return all records in the order of ``points``.
 
     Parameters
@@ -226,6 +256,9 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
         Dask scheduler address or client, instead of local processes.
     retry_failed : bool, optional
         Compute again the points stored as failed (after a fix, or a lost worker).
+    timeout_s : float, optional, [s]
+        A point running longer fails with ``PointTimeout`` and the sweep goes on
+        (this process and local pool only, see :func:`evaluate`).
     progress : bool, optional
         Show a progress bar on stderr (tqdm).
     desc : str, optional
@@ -252,7 +285,8 @@ def run_sweep(fn: PointFunction, points: Sequence[dict], store: SweepStore, *, w
     try:
         if todo:
             with get_executor(workers=workers, scheduler=scheduler) as ex:
-                for j, (result, error, wall_s) in ex.imap_unordered(_Task(fn), [points[i] for i in todo]):
+                task = _Task(fn, timeout_s)
+                for j, (result, error, wall_s) in ex.imap_unordered(task, [points[i] for i in todo]):
                     i = todo[j]
                     records[i] = store.put(points[i], result=result, error=error, wall_s=wall_s)
                     bar.update()

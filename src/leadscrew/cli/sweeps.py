@@ -40,6 +40,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="address of a running Dask scheduler (tcp://host:8786) to run the points on")
     p.add_argument("--retry-failed", action="store_true",
                    help="simulate again the points stored as failed (e.g. after a simulator fix)")
+    p.add_argument("--point-timeout", type=float, metavar="S",
+                   help="record a point that runs longer than S seconds as failed and go on (local workers)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_figure_options(p, data=False)
 
@@ -71,7 +73,8 @@ def _run_kwargs(args: argparse.Namespace) -> dict:
     ic = dict(parse_assignment(s, "--ic") for s in args.ic) or None
     return {"t_end": args.t_end, "discard": args.discard, "ic": ic, "friction": args.friction,
             "rtol": args.rtol, "atol": args.atol, "out_dir": args.out, "workers": args.workers,
-            "scheduler": args.scheduler, "retry_failed": args.retry_failed, "progress": not args.no_progress}
+            "scheduler": args.scheduler, "retry_failed": args.retry_failed,
+            "timeout_s": args.point_timeout, "progress": not args.no_progress}
 
 
 def _fmt(x: float) -> str:
