@@ -39,7 +39,7 @@ def run_case(fig: str, out_dir: Path, *, n: int, workers: int | None = None) -> 
     drive = Drive(m=1.0, c=c, cc=cc)
     return bifurcation(get_model("threads", drive), "kc", np.geomspace(1e4, 1e6, n), t_end=4.0, discard=2.0,
                        ic={"y1": 0.0, "y2": 0.0, "y1dot": -drive.Omega / 2, "y2dot": 0.0},
-                       out_dir=out_dir / f"{tag}_points", workers=workers)
+                       out_dir=out_dir / f"{tag}_points", workers=workers, timeout_s=120.0)
 
 
 def main(out_dir: Path, *, full: bool = False) -> dict:

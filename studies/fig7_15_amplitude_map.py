@@ -40,7 +40,8 @@ def run(out_dir: Path, *, n: int, workers: int | None = None) -> AmplitudeMap:
     d = drive()
     return amplitude_map(get_model("threads", d), ("c", np.geomspace(*C_RANGE, n)),
                          ("cc", np.geomspace(*CC_RANGE, n)), t_end=4.0, discard=1.0,
-                         ic=initial_condition(d), out_dir=Path(out_dir) / "fig7_15_points", workers=workers)
+                         ic=initial_condition(d), out_dir=Path(out_dir) / "fig7_15_points", workers=workers,
+                         timeout_s=120.0)
 
 
 def nearest(values: np.ndarray, x: float) -> int:

@@ -26,7 +26,7 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     out_dir = Path(out_dir)
     n = 200 if full else 40
     d = fig715.drive()
-    common = {"t_end": 4.0, "discard": 1.0, "ic": fig715.initial_condition(d)}
+    common = {"t_end": 4.0, "discard": 1.0, "ic": fig715.initial_condition(d), "timeout_s": 120.0}
     along_c = bifurcation(get_model("threads", d.replace(cc=fig715.ROW_CC)), "c",
                           np.geomspace(*fig715.C_RANGE, n), out_dir=out_dir / "fig7_16a_points", **common)
     along_cc = bifurcation(get_model("threads", d.replace(c=fig715.COLUMN_C)), "cc",
