@@ -178,8 +178,14 @@ def routh_hurwitz_threads(drive: Drive) -> RouthHurwitz:
     a2 = kb * D + d.k * mb + d.c * cb * (1 + ms * t)
     a1 = (d.c * kb + cb * d.k) * (1 + ms * t)
     a0 = d.k * kb * (1 + ms * t)
-    D4 = a3 * a2 - mb * d.I * a1
-    D5 = D4 * (d.c * kb + cb * d.k) - d.k * kb * a3**2
+    # the chapter writes (7.34) without the positive factor (1 + mu s tan lam)
+    return _routh_hurwitz(a4, a3, a2, a1, a0, factor=1 + ms * t)
+
+
+def _routh_hurwitz(a4, a3, a2, a1, a0, *, factor=1.0) -> RouthHurwitz:
+    """D1..D5 of a quartic: D4 = a3 a2 - a4 a1, D5 = (D4 a1 - a0 a3^2) / factor."""
+    D4 = a3 * a2 - a4 * a1
+    D5 = (D4 * a1 - a0 * a3**2) / factor
     coeffs = np.stack(np.broadcast_arrays(a4, a3, a2, a1, a0), axis=-1)
     return RouthHurwitz(coeffs, *np.broadcast_arrays(a4, a3, a2, D4, D5))
 
@@ -204,10 +210,7 @@ def routh_hurwitz_supports(drive: Drive) -> RouthHurwitz:
     a2 = d.k * (d.m + d.m1) + d.c * d.c1 + d.k1 * G0
     a1 = d.k * d.c1 + d.c * d.k1
     a0 = d.k * d.k1
-    D4 = a3 * a2 - a1 * a4
-    D5 = D4 * a1 - a0 * a3**2
-    coeffs = np.stack(np.broadcast_arrays(a4, a3, a2, a1, a0), axis=-1)
-    return RouthHurwitz(coeffs, *np.broadcast_arrays(a4, a3, a2, D4, D5))
+    return _routh_hurwitz(a4, a3, a2, a1, a0)
 
 
 def mtilde1(drive: Drive) -> NDArray:
