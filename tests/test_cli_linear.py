@@ -125,3 +125,13 @@ def test_console_entry_point_no_traceback():
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "mu" in bad.stderr
     good = subprocess.run([*exe, "eig", "--json"], capture_output=True, text=True)
     assert good.returncode == 0 and json.loads(good.stdout)["verdict"] == "unstable"
+
+
+def test_closed_pipe_is_quiet():
+    # `leadscrew info --json | head -1`: the reader leaves early; no BrokenPipeError traceback
+    proc = subprocess.Popen([sys.executable, "-m", "leadscrew", "info", "--model", "3dof", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.read(10)
+    proc.stdout.close()
+    assert proc.wait() == 141
+    assert proc.stderr.read() == b""

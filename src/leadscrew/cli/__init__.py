@@ -9,6 +9,7 @@ rule, never a traceback.
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import sys
 
@@ -51,3 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     except LeadscrewError as exc:
         print(f"leadscrew: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        # the reader (e.g. `| head`) closed the pipe: stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
