@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -128,10 +129,12 @@ def test_console_entry_point_no_traceback():
 
 
 def test_closed_pipe_is_quiet():
-    # `leadscrew info --json | head -1`: the reader leaves early; no BrokenPipeError traceback
-    proc = subprocess.Popen([sys.executable, "-m", "leadscrew", "info", "--model", "3dof", "--json"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    proc.stdout.read(10)
-    proc.stdout.close()
-    assert proc.wait() == 141
-    assert proc.stderr.read() == b""
+    # `leadscrew info --json | head -1`: the reader is gone; no BrokenPipeError traceback.
+    # The read end is closed before the child starts, so its first write fails for sure.
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    proc = subprocess.run([sys.executable, "-m", "leadscrew", "info", "--model", "3dof", "--json"],
+                          stdout=write_end, stderr=subprocess.PIPE)
+    os.close(write_end)
+    assert proc.returncode == 141
+    assert proc.stderr == b""
