@@ -56,7 +56,7 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
         upper = np.interp(res.values, res.linear.values, f_up)
         above = res.values[res.dominant_frequency_hz > 1.02 * upper]
         npts = res.distinct_points()
-        doubled = res.values[npts >= 4]
+        doubled = res.values[(npts >= 4) & (res.amplitude_rad > 1e-4)]  # a decaying transient has many
         entry = {
             "chapter_unstable_kc": chapter,
             "unstable_kc": unstable,
