@@ -5,8 +5,9 @@ frequencies about 148.2 and 194.6 Hz), initial deviation y1 = y2 = 0,
 y1' = y2' = -Omega/10, 4 s simulated and the first second discarded; log axes. The
 chapter's axis ranges are not in its text; we take c in 1e-5 ... 1e-3 N m s/rad and cc
 in 1 ... 1e3 N s/m, which hold both the narrow stable band (white line: linear stability
-boundary) and the unstable region around it. The dashed lines are those of Fig. 7.16
-(see ``fig7_16_bifurcation_lines.py``). Points are stored in ``out_dir/fig7_15_points``.
+boundary) and the unstable region around it. The dashed lines are the grid row and
+column nearest to the lines of Fig. 7.16 (cc = 10 N s/m, c = 1e-4 N m s/rad; see
+``fig7_16_bifurcation_lines.py``). Points are stored in ``out_dir/fig7_15_points``.
 """
 
 from __future__ import annotations
