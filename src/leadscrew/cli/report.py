@@ -1,0 +1,87 @@
+"""Command ``report``: will the drive chatter, why, and what fixes it, as one HTML page.
+
+::
+
+    leadscrew report [--design FILE.toml] [--model M] [--set NAME=VALUE ...] --out DIR
+                     [--uncertain NAME:LO:HI[:log] ...] [--tune NAME:LO:HI ...]
+                     [--no-simulation] [--t-end T] [--discard TD] [--json]
+
+writes ``DIR/report.html`` (self-contained: figures embedded, opens offline) and
+``DIR/summary.json`` (every number of the report). One line per stage goes to stderr;
+``--json`` prints the summary on stdout, otherwise the short answer is printed. Exit
+status 0, or 2 for invalid input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ..errors import ParameterError
+from ._common import add_drive_options, model_from_args, parse_grid, print_json
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``report`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subcommands of the top-level parser.
+    """
+    p = sub.add_parser("report", help="HTML design report: will it chatter, why, and what damping fixes it",
+                       description=__doc__.split("\n\n")[0])
+    add_drive_options(p)
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for report.html and summary.json")
+    p.add_argument("--uncertain", metavar="NAME:LO:HI[:log]", action="append", default=[],
+                   help="uncertainty box of the damper sizing, SI units (repeatable); default: mu within "
+                        "+-30 %% and kc (k1 for the support model) within a factor 3 of the design")
+    p.add_argument("--tune", metavar="NAME:LO:HI", action="append", default=[],
+                   help="damping coefficient to choose and its bounds, SI units (repeatable); default: the "
+                        "model's among c 0..0.05, cc 0..5000, c1 0..5000")
+    p.add_argument("--no-simulation", action="store_true", help="skip the stick-slip simulation")
+    p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default 4)")
+    p.add_argument("--discard", type=float, default=2.0, metavar="TD",
+                   help="transient left out of the simulation's numbers [s] (default 2)")
+    p.set_defaults(func=cmd_report)
+
+
+def _ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple] | None:
+    if not specs:
+        return None
+    out: dict[str, tuple] = {}
+    for text in specs:
+        g = parse_grid(text, option, with_n=False)
+        if g.log and not log:
+            raise ParameterError(option, f"a tuned range has no log form, got {text!r}")
+        if g.name in out:
+            raise ParameterError(option, f"{g.name} is given twice")
+        out[g.name] = (g.lo, g.hi, g.log) if log else (g.lo, g.hi)
+    return out
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from ..report import design_report
+
+    start = time.perf_counter()
+    model = model_from_args(args)
+    rep = design_report(model, uncertain=_ranges(args.uncertain, "--uncertain", log=True),
+                        tune=_ranges(args.tune, "--tune", log=False), simulation=not args.no_simulation,
+                        t_end=args.t_end, discard=args.discard, progress=True)
+    print("leadscrew report: figures and HTML", file=sys.stderr, flush=True)
+    html, summary = rep.save(args.out)
+    print(f"leadscrew report: wrote {html} and {summary} ({time.perf_counter() - start:.1f} s)",
+          file=sys.stderr, flush=True)
+    if args.json:
+        print_json(rep.summary())
+    else:
+        a = rep.answer
+        print(f"{rep.title}: steady sliding is {rep.verdict.upper()}")
+        print(f"Will it chatter? {a.chatter}")
+        print(f"Why? {a.why}")
+        print(f"What fixes it? {a.fix}")
+        print(f"Report: {html}")
+    return 0

@@ -1,0 +1,433 @@
+"""The design report as one self-contained HTML page.
+
+Figures are PNG images embedded as base64 ``data:`` URIs, the style sheet is inline and
+there is no external resource of any kind, so the file opens offline in any browser.
+Every image carries ``onload``/``onerror`` handlers that set ``data-loaded="1"`` (or
+``"0"``) on it, so a headless browser can tell from the DOM whether each figure
+rendered (the browser test relies on it).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import __version__
+from .params import DEFAULTS, DESCRIPTIONS, UNITS
+from .plotting import new_axes
+from .report import default_tuning, default_uncertainty, fmt, load_direction
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .report import DesignReport
+
+__all__ = ["render_html", "report_figures", "png_data_uri"]
+
+_CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 0;
+       color: #1d2329; background: #f4f5f7; line-height: 1.45; }
+main { max-width: 1120px; margin: 0 auto; padding: 24px 32px 48px; background: #fff; }
+h1 { font-size: 1.7em; margin: 0.2em 0 0.1em; }
+h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 2px solid #e1e4e8; padding-bottom: 4px; }
+.subtitle { color: #57606a; margin-top: 0; }
+.answer { border-radius: 8px; padding: 14px 20px; margin: 18px 0; border-left: 8px solid; }
+.answer.bad { background: #fff1f0; border-color: #cf222e; }
+.answer.good { background: #eefbf1; border-color: #1a7f37; }
+.answer.edge { background: #fff8e5; border-color: #bf8700; }
+.answer dt { font-weight: 700; margin-top: 8px; }
+.answer dd { margin: 2px 0 6px 0; }
+.verdict { font-weight: 700; text-transform: uppercase; }
+table { border-collapse: collapse; margin: 8px 0 12px; font-size: 0.92em; }
+th, td { border: 1px solid #d0d7de; padding: 3px 9px; text-align: left; vertical-align: top; }
+th { background: #f6f8fa; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+tr.grow td { background: #fff1f0; }
+.cols { display: flex; gap: 28px; flex-wrap: wrap; align-items: flex-start; }
+figure { margin: 12px 0 18px; }
+figure img { max-width: 100%; height: auto; border: 1px solid #e1e4e8; }
+figcaption { font-size: 0.9em; color: #424a53; max-width: 1000px; }
+.note { color: #57606a; font-size: 0.9em; }
+code { background: #f6f8fa; padding: 1px 4px; border-radius: 3px; }
+footer { margin-top: 2.5em; font-size: 0.85em; color: #57606a; }
+"""
+
+# Marks broken images even if a load event fired before the handlers could run.
+_SCRIPT = """
+window.addEventListener("load", function () {
+  document.querySelectorAll("img").forEach(function (img) {
+    if (!img.dataset.loaded) { img.dataset.loaded = (img.complete && img.naturalWidth > 0) ? "1" : "0"; }
+  });
+  document.body.dataset.imagesChecked = "1";
+});
+"""
+
+
+def png_data_uri(fig: Any, *, dpi: int = 100) -> str:
+    """A matplotlib figure as a ``data:image/png;base64,...`` URI.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    dpi : int, optional
+        Resolution.
+    """
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _mark_design(ax: Any, value: float) -> None:
+    ax.axvline(value, color="tab:red", ls=":", lw=1.6, label="design")
+
+
+def _number_modes_at(handle: Any, sw: Any, value: float) -> None:
+    """Label the branches "mode 1, 2, ..." by their natural frequency at the design, as the tables do."""
+    i = int(np.argmin(np.abs(sw.values - value)))
+    upper = [j for j in range(sw.eigenvalues.shape[1]) if j % 2 == 0]  # plot_sweep labels every other branch
+    order = sorted(upper, key=lambda j: abs(sw.eigenvalues[i, j]))
+    for rank, j in enumerate(order):
+        handle.lines[2 * j].set_label(f"mode {rank + 1}")
+
+
+def report_figures(report: DesignReport) -> dict[str, Any]:
+    """The report's figures, by name: "loci", "map", "simulation" (if run), "damping".
+
+    Parameters
+    ----------
+    report : DesignReport
+        The report.
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+    """
+    d = report.drive
+    figs: dict[str, Any] = {}
+    fig, axes = new_axes(nrows=2, ncols=2, figsize=(11.5, 6.8), sharex="col")
+    for col, (sw, value) in enumerate(((report.stiffness_sweep, float(getattr(d, report.stiffness))),
+                                       (report.mu_sweep, float(d.mu)))):
+        h = sw.plot(ax=axes[:, col])
+        _number_modes_at(h, sw, value)
+        for a in axes[:, col]:
+            _mark_design(a, value)
+        axes[0, col].legend(fontsize=8, loc="best")
+    axes[0, 0].set_title(f"(a) real parts against {report.stiffness}", loc="left", fontsize=10)
+    axes[1, 0].set_title("(b) frequencies", loc="left", fontsize=10)
+    axes[0, 1].set_title("(c) real parts against mu", loc="left", fontsize=10)
+    axes[1, 1].set_title("(d) frequencies", loc="left", fontsize=10)
+    fig.suptitle(f"{report.title}: eigenvalues along {report.stiffness} and mu (grey: unstable)", fontsize=11)
+    figs["loci"] = fig
+
+    m = report.stability_map
+    h = m.plot(title=f"{report.title}: stability of steady sliding", legend_loc="upper left")
+    ax = h.axes.flat[0]
+    iy, ix = report.design_index
+    ax.plot([m.x[ix]], [m.y[iy]], marker="*", ms=17, color="gold", mec="k", ls="", label="design", zorder=5)
+    handles, labels = ax.get_legend_handles_labels()
+    legend = ax.get_legend()
+    if legend is not None:
+        handles = list(legend.legend_handles) + handles[-1:]
+        labels = [t.get_text() for t in legend.get_texts()] + labels[-1:]
+    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")
+    h.figure.set_size_inches(8.0, 6.4)
+    figs["map"] = h.figure
+
+    if report.simulation is not None:
+        sim = report.simulation
+        fig, axes = new_axes(ncols=2, figsize=(11.5, 4.4))
+        sim.plot("phase", ax=axes.flat[0], discard=report.discard, lw=0.3,
+                 title=f"phase portrait, t >= {report.discard:g} s (stick: dashed line)")
+        sim.plot("spectrum", ax=axes.flat[1], discard=report.discard)
+        axes.flat[1].set_title(f"spectrum of y1, t >= {report.discard:g} s", fontsize=10)
+        figs["simulation"] = fig
+
+    if report.damping is not None:
+        figs["damping"] = report.damping.plot().figure
+    return figs
+
+
+def _e(text: Any) -> str:
+    return html.escape(str(text))
+
+
+def _f(x: Any, digits: int = 4) -> str:
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "&ndash;"
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    return _e(fmt(float(x), digits))
+
+
+def _unit(name: str) -> str:
+    return "" if UNITS[name] == "-" else UNITS[name]
+
+
+def _table(head: list[str], rows: list[list[str]], classes: list[str] | None = None) -> str:
+    out = ["<table><thead><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr></thead><tbody>"]
+    for i, row in enumerate(rows):
+        cls = f' class="{classes[i]}"' if classes and classes[i] else ""
+        out.append(f"<tr{cls}>" + "".join(row) + "</tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)
+
+
+def _num(x: Any, digits: int = 4) -> str:
+    return f'<td class="num">{_f(x, digits)}</td>'
+
+
+def _txt(x: Any) -> str:
+    return f"<td>{_e(x)}</td>"
+
+
+def _figure(uri: str, alt: str, caption: str) -> str:
+    return (f'<figure><img src="{uri}" alt="{_e(alt)}" onload="this.dataset.loaded=\'1\'" '
+            f'onerror="this.dataset.loaded=\'0\'"><figcaption>{caption}</figcaption></figure>')
+
+
+def _intervals(sw: Any) -> str:
+    if not sw.unstable:
+        return f"stable over the whole range of {sw.param}"
+    unit = "" if sw.unit == "-" else f" {sw.unit}"
+    first, last = sw.values[0], sw.values[-1]
+    parts = []
+    for lo, hi in sw.unstable:
+        if lo == first and hi == last:
+            parts.append("over the whole range")
+        elif hi == last:
+            parts.append(f"{sw.param} &gt; {_f(lo)}{unit} (to the end of the range)")
+        elif lo == first:
+            parts.append(f"{sw.param} &lt; {_f(hi)}{unit} (from the start of the range)")
+        else:
+            parts.append(f"{_f(lo)} &lt; {sw.param} &lt; {_f(hi)}{unit}")
+    return "unstable for " + "; ".join(parts)
+
+
+def render_html(report: DesignReport) -> str:
+    """The complete HTML page of a report.
+
+    Parameters
+    ----------
+    report : DesignReport
+        The report (:func:`leadscrew.report.design_report`).
+
+    Returns
+    -------
+    str
+        One self-contained HTML document.
+    """
+    d = report.drive
+    an = report.analysis
+    mech = report.mechanism
+    ans = report.answer
+    figs = {k: png_data_uri(f) for k, f in report_figures(report).items()}
+    kind = {"unstable": "bad", "marginal": "edge"}.get(an.verdict, "good")
+    out: list[str] = []
+    w = out.append
+    w("<!DOCTYPE html>")
+    w('<html lang="en"><head><meta charset="utf-8">')
+    w('<meta name="viewport" content="width=device-width, initial-scale=1">')
+    w(f"<title>leadscrew design report: {_e(report.title)}</title>")
+    w(f"<style>{_CSS}</style></head><body><main>")
+    w("<h1>Will this lead screw drive chatter?</h1>")
+    w(f'<p class="subtitle">Design report for the {_e(report.title)} model ("{_e(report.model)}"), '
+      "Chapter 7 of Vahid-Araghi &amp; Golnaraghi, <em>Friction-Induced Vibration in Lead Screw Drives</em>. "
+      "SI units throughout (lead angle in degrees).</p>")
+
+    w(f'<section class="answer {kind}" id="answer"><dl>')
+    w(f"<dt>Will it chatter?</dt><dd>{_e(ans.chatter)}</dd>")
+    w(f"<dt>Why?</dt><dd>{_e(ans.why)}</dd>")
+    w(f"<dt>What fixes it?</dt><dd>{_e(ans.fix)}</dd>")
+    w("</dl></section>")
+
+    # 1 the drive
+    w('<h2 id="drive">1. The drive</h2><div class="cols"><div>')
+    params = report.summary()["parameters"]
+    w(_table(["parameter", "value", "unit", "meaning"],
+             [[f"<td><code>{_e(n)}</code></td>", _num(p["value"], 6), _txt(p["unit"]), _txt(p["description"])]
+              for n, p in params.items()]))
+    w("</div><div>")
+    der = d.derived()
+    lock = "yes" if d.self_locking else "no"
+    rel = ">" if d.self_locking else "<="
+    w(f"<p><strong>Self-locking: {lock}</strong> (mu = {_f(d.mu)} {_e(rel)} tan(lam) = {_f(d.tan_lam)}: "
+      + ("the load alone cannot back-drive the screw" if d.self_locking
+         else "the load can back-drive the screw")
+      + f").<br><strong>Load direction:</strong> s = sgn(R Omega) = {d.s:+.0f}, {_e(load_direction(d))}.</p>")
+    meanings = {"xi0": ("xi0, eq. (7.3)", "-"), "kbar_c": ("kbar_c = rm^2 sin^2(lam) kc, (7.14)", "N m/rad"),
+                "cbar_c": ("cbar_c = rm^2 sin^2(lam) cc, (7.15)", "N m s/rad"),
+                "mbar": ("mbar = rm^2 tan^2(lam) m, (7.16)", "kg m^2"),
+                "G0": ("G0 = I - xi0 tan(lam) m rm^2, (7.23)", "kg m^2"),
+                "N0": ("contact force at steady sliding N0", "N"),
+                "u10": ("screw-angle offset u10, (7.2)", "rad"),
+                "delta0": ("thread compression N0 / kc", "m"), "u20": ("support offset u20 = R / k1", "m")}
+    rows = []
+    for k, (label, unit) in meanings.items():
+        if k == "delta0" and "kc" not in params or k == "u20" and "k1" not in params:
+            continue
+        rows.append([_txt(label), _num(der[k]), _txt(unit)])
+    w(_table(["derived quantity", "value", "unit"], rows))
+    w("</div></div>")
+
+    # 2 steady sliding
+    w('<h2 id="steady">2. Steady sliding: verdict and margins</h2>')
+    w(f'<p>Steady sliding is <span class="verdict">{_e(an.verdict)}</span> (exact Routh-Hurwitz test on the '
+      f"characteristic polynomial). Spectral abscissa (largest real part) {_f(an.spectral_abscissa)} 1/s"
+      + (": the growth rate of the unstable mode." if an.verdict == "unstable" else
+         ": every mode decays at least this fast." if an.verdict == "stable" else ".") + "</p>")
+    modes = report.modes()
+    und = {r["mode"]: r for r in report.summary()["undamped_modes"]}
+    w(_table(["mode", "Re &lambda; [1/s]", "Im &lambda; [1/s]", "damped frequency [Hz]",
+              "natural frequency [Hz]", "damping ratio", "undamped model [Hz]", "state"],
+             [[_num(r["mode"]), _num(r["eigenvalue"][0]), _num(r["eigenvalue"][1]), _num(r["frequency_hz"]),
+               _num(r["natural_frequency_hz"]), _num(r["damping_ratio"], 3),
+               _num(und[r["mode"]]["natural_frequency_hz"] if r["mode"] in und else None),
+               _txt("growing" if r["growing"] else "decaying")] for r in modes],
+             ["grow" if r["growing"] else "" for r in modes]))
+    w('<p class="note">The undamped column is the same model with c, cc and c1 set to zero: its '
+      f"steady sliding is {_e(report.undamped.verdict)}.</p>")
+
+    # 3 mechanism
+    w('<h2 id="mechanism">3. The mechanism</h2>')
+    w(f"<p>{_e(mech.explanation)}</p>")
+    if mech.names:
+        w("<p>Classification of the stability map at the design point: "
+          + "; ".join(_e(n) for n in mech.names) + ".</p>")
+    crit_rows = []
+    for k, v in mech.criteria.items():
+        if k == "undamped_verdict":
+            continue
+        if isinstance(v, list):
+            val = ", ".join(_f(x) for x in v)
+        else:
+            val = _f(v)
+        crit_rows.append([f"<td><code>{_e(k)}</code></td>", f'<td class="num">{val}</td>',
+                          _txt(_CRITERIA.get(k, ""))])
+    w(_table(["quantity", "value", "meaning"], crit_rows))
+
+    # 4 loci
+    stiff = report.stiffness
+    w(f'<h2 id="loci">4. Eigenvalue loci in {_e(stiff)} and mu</h2>')
+    w(_figure(figs["loci"], "eigenvalue loci",
+              f"Real parts and frequencies of the eigenvalues as {_e(stiff)} varies over a factor 100 either "
+              f"way (left) and mu from 0 to {_f(report.mu_sweep.values[-1], 3)} (right), the other "
+              "parameters "
+              f"at the design; dotted red line: the design. Along {_e(stiff)}: "
+              f"{_intervals(report.stiffness_sweep)}. "
+              f"Along mu: {_intervals(report.mu_sweep)}."))
+
+    # 5 map
+    m = report.stability_map
+    w('<h2 id="map">5. Stability map around the design</h2>')
+    w(_figure(figs["map"], "stability map",
+              f"Stability of steady sliding over {_e(m.x_name)} and mu ({m.shape[1]} x "
+              f"{m.shape[0]} points); hatched: unstable, by mechanism; solid line: the exact stability "
+              f"boundary; dashed: mu = tan(lam) (self-locking above); star: the design. "
+              f"{100 * m.unstable_fraction:.3g} % of the map is unstable."))
+
+    # 6 boundaries
+    w('<h2 id="boundaries">6. Distance to the nearest stability boundary</h2>')
+    state = "stable" if an.verdict == "stable" else "not stable"
+    w(f"<p>How far each parameter alone can move (the others fixed) before the verdict changes; the design "
+      f"is {state}, so crossing the nearest boundary makes it "
+      f"{'unstable' if an.verdict == 'stable' else 'stable'}. Factors are value / nominal; "
+      "&ndash; means no boundary within a factor 10<sup>4</sup> (or, for mu, below cot(lam)).</p>")
+    rows = []
+    for b in report.boundaries:
+        near = b.nearest()
+        rows.append([f"<td><code>{_e(b.param)}</code></td>", _txt(DESCRIPTIONS[b.param]),
+                     f'<td class="num">{_f(b.nominal)} {_e(_unit(b.param))}</td>',
+                     _num(b.lower), _num(b.lower_factor, 3), _num(b.upper), _num(b.upper_factor, 3),
+                     _txt(near[0] if near else "none")])
+    w(_table(["parameter", "meaning", "nominal", "boundary below", "factor", "boundary above", "factor",
+              "nearest"], rows))
+
+    # 7 stick-slip
+    w('<h2 id="simulation">7. Stick-slip vibration</h2>')
+    if report.simulation is not None:
+        sim = report.simulation
+        dsc = report.discard
+        w(f"<p>Nonlinear hybrid simulation (slip and stick modes, Sect. 7.4) from the chapter's initial "
+          f"condition (screw-rate deviation -Omega/2), {_f(sim.t[-1], 3)} s, the first {dsc:g} s "
+          f"discarded. Simulator: {_e(report.simulation_note.rstrip('.'))}.</p>")
+        w(_table(["quantity", "value"], [
+            [_txt("amplitude, largest |y1| [rad]"), _num(sim.amplitude(dsc))],
+            [_txt("averaged amplitude of y1 (Fig. 7.15) [rad]"), _num(sim.mean_amplitude(dsc))],
+            [_txt("dominant frequency [Hz]"), _num(sim.dominant_frequency(dsc))],
+            [_txt("fraction of time stuck [-]"), _num(sim.stick_fraction(dsc), 3)],
+            [_txt("mode switches"), _num(len(sim.events))],
+        ]))
+        w(_figure(figs["simulation"], "stick-slip phase portrait",
+                  "Left: phase portrait of the screw-angle deviation y1 (rad) and its rate; stick segments "
+                  "lie on the dashed line y1' = -Omega. Right: amplitude spectrum of y1, the dominant "
+                  "frequency marked."))
+    else:
+        w(f"<p>{_e(report.simulation_note)}</p>")
+
+    # 8 damping
+    w('<h2 id="damping">8. Recommended damping</h2>')
+    dd = report.damping
+    if dd is not None:
+        w("<p>Damping chosen to maximize the worst-case decay margin (every eigenvalue has real part at "
+          f"most -alpha) over the uncertainty box: <strong>{_e(report.box_text)}</strong>. The margin is "
+          "verified "
+          f"by a dense eigenvalue scan of the box, not only claimed by the optimizer. "
+          f"Status: {_e(dd.status)}.</p>")
+        rows = [[f"<td><code>{_e(k)}</code></td>", f'<td class="num">{_f(dd.nominal_damping[k])}</td>',
+                 f'<td class="num"><strong>{_f(v)}</strong></td>',
+                 _txt(f"{dd.tune_bounds[k][0]:g} .. {dd.tune_bounds[k][1]:g}"), _txt(UNITS[k])]
+                for k, v in dd.damping.items()]
+        rows.append([_txt("worst-case decay margin alpha [1/s]"), _num(dd.nominal_margin),
+                     f'<td class="num"><strong>{_f(dd.margin)}</strong></td>', _txt(""), _txt("1/s")])
+        rows.append([_txt("smallest damping ratio over the box"), _num(dd.nominal_scan.damping_ratio, 3),
+                     _num(dd.damping_ratio, 3), _txt(""), _txt("-")])
+        w(_table(["", "nominal", "recommended", "allowed range", "unit"], rows))
+        worst = ", ".join(f"{k} = {v:.4g}" for k, v in dd.worst_case.items())
+        w(f"<p>Worst case of the recommended design: {_e(worst)}. {_e(report.damping_note)}</p>")
+        w(_figure(figs["damping"], "damper sizing",
+                  "Decay margin alpha over the uncertainty box (blue: stable, red: unstable, black line: "
+                  "alpha = 0), nominal damping (left) and recommended damping (right); star: the worst "
+                  "case."))
+
+    w("<footer>")
+    total = sum(report.timings.values())
+    w(f"<p>leadscrew {_e(__version__)}; the analysis took {total:.1f} s. Every number of this page is in "
+      f"<code>summary.json</code> beside it. Reproduce with <code>{_e(_command(report))}</code>.</p>")
+    w("</footer></main>")
+    w(f"<script>{_SCRIPT}</script>")
+    w("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+_CRITERIA = {
+    "D1": "Routh-Hurwitz D1 = a4 (7.30 / 7.38); D1 <= 0 is the kinematic constraint (7.48)",
+    "D2": "D2 = a3 (7.31 / 7.39)",
+    "D3": "D3 = a2 (7.32 / 7.40)",
+    "D4": "D4 (7.33 / 7.41) must be > 0",
+    "D5": "D5 (7.34 / 7.42) must be > 0; D5 = 0 is the initial instability boundary (7.36 / 7.49)",
+    "undamped_flutter_kc": "kc range [N/m] in which the undamped thread model flutters (7.25)",
+    "undamped_a2": "a2 of the undamped frequency equation; a2 > 0 is (7.21)",
+    "undamped_discriminant": "a2^2 - 4 a0 a4; < 0 is undamped flutter (7.22)",
+    "undamped_natural_frequencies_hz": "natural frequencies of the undamped model [Hz]",
+}
+
+
+def _command(report: DesignReport) -> str:
+    """The ``leadscrew report`` command line that reproduces the report."""
+    from .models import get_model
+
+    d = report.drive
+    parts = ["leadscrew report", f"--model {report.model}"]
+    parts += [f"--set {k}={float(v)!r}" for k, v in d.as_dict().items() if float(v) != DEFAULTS[k]]
+    model = get_model(report.model, d)
+    if report.uncertain != default_uncertainty(model):
+        parts += [f"--uncertain {k}:{lo!r}:{hi!r}" + (":log" if log else "")
+                  for k, (lo, hi, log) in report.uncertain.items()]
+    if report.damping is not None and report.damping.tune_bounds != default_tuning(model):
+        parts += [f"--tune {k}:{lo!r}:{hi!r}" for k, (lo, hi) in report.damping.tune_bounds.items()]
+    if report.simulation is None and report.analysis.verdict == "unstable":
+        parts.append("--no-simulation")
+    return " ".join(parts + ["--out DIR"])

@@ -1,0 +1,241 @@
+"""The design report: its answers for the default drive checked against independent computations.
+
+The default drive (Table 7.1 with m = 5 kg, kc = 2e7 N/m, cc = 100 N s/m) is unstable in the
+thread model by mode coupling of its two modes near 140 and 200 Hz (README, spec section 5).
+Every number the report's ``summary.json`` states is recomputed here by a second route: the
+eigenvalues of the state matrix, the chapter's closed-form criteria, the exact verdict on
+either side of each boundary, a direct call of the damper sizing and a dense eigenvalue scan.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+
+import numpy as np
+import pytest
+
+from leadscrew import Drive, criteria, get_model, polynomials
+from leadscrew.cli import main
+from leadscrew.design import optimize_damping
+from leadscrew.maps import MECHANISMS, MODE_COUPLING
+from leadscrew.report import (
+    DEFAULT_TUNE_BOUNDS,
+    default_tuning,
+    default_uncertainty,
+    design_report,
+    fmt,
+)
+
+
+def _strict_json(text: str):
+    def refuse(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def report():
+    return design_report(get_model("threads"))
+
+
+@pytest.fixture(scope="module")
+def summary(report):
+    return _strict_json(report.to_json())
+
+
+def _verdict(drive: Drive) -> int:
+    return int(polynomials.classify(get_model("threads", drive).characteristic_polynomial()))
+
+
+def test_verdict_frequencies_and_damping_ratios_are_the_eigenvalues(summary):
+    model = get_model("threads")
+    ev = np.linalg.eigvals(model.state_matrix())  # second route: eigenvalues of A, not the analysis object
+    upper = np.sort_complex(ev[ev.imag > 0])
+    upper = upper[np.argsort(np.abs(upper))]
+    assert summary["verdict"] == "unstable" and summary["will_chatter"] is True
+    assert _verdict(model.drive) == polynomials.UNSTABLE
+    modes = summary["modes"]
+    assert [m["mode"] for m in modes] == [1, 2]
+    np.testing.assert_allclose([m["frequency_hz"] for m in modes], np.abs(upper.imag) / (2 * np.pi),
+                               rtol=1e-9)
+    np.testing.assert_allclose([m["damping_ratio"] for m in modes], -upper.real / np.abs(upper), rtol=1e-9)
+    assert summary["spectral_abscissa_per_s"] == pytest.approx(ev.real.max(), rel=1e-9)
+    # README / issue: the two lower modes near 140 and 200 Hz; measured 141.53 and 201.19 Hz
+    assert modes[0]["frequency_hz"] == pytest.approx(141.53, abs=0.01)
+    assert modes[1]["frequency_hz"] == pytest.approx(201.19, abs=0.01)
+    assert [m["growing"] for m in modes] == [False, True]
+    assert summary["spectral_abscissa_per_s"] == pytest.approx(91.677, abs=1e-3)
+
+
+def test_undamped_frequencies_are_the_spec_values(summary):
+    # spec section 5: m = 5, kc = 2e7, undamped: 147.9 and 195.0 Hz (chapter: about 148.2 and 194.6)
+    f = [m["natural_frequency_hz"] for m in summary["undamped_modes"]]
+    assert f == pytest.approx([147.9, 195.0], abs=0.06)
+    assert summary["mechanism"]["criteria"]["undamped_verdict"] == "marginal"
+
+
+def test_mechanism_is_mode_coupling_of_modes_1_and_2(summary):
+    mech = summary["mechanism"]
+    assert mech["flags"] == MODE_COUPLING and mech["names"] == [MECHANISMS[MODE_COUPLING]]
+    assert mech["unstable_modes"] == [2] and mech["partner_mode"] == 1
+    assert mech["frequency_hz"] == pytest.approx(201.19, abs=0.01)
+    # Independent: the closed forms (7.30)-(7.34). All coefficients positive, a Hurwitz minor
+    # negative: stability is lost through (7.33)-(7.34), the damped mode-coupling boundary (7.36).
+    d = Drive()
+    rh = criteria.routh_hurwitz_threads(d)
+    assert rh.D1 > 0 and rh.D2 > 0 and rh.D3 > 0 and rh.D4 < 0
+    assert mech["criteria"]["D4"] == pytest.approx(float(rh.D4), rel=1e-12)
+    # kc = 2e7 lies above the undamped flutter range (7.25): undamped, the modes do not merge
+    lo, hi = criteria.flutter_kc(d)
+    assert mech["criteria"]["undamped_flutter_kc"] == pytest.approx([float(lo), float(hi)], rel=1e-12)
+    assert float(hi) < d.kc and not criteria.undamped_threads(d).flutter
+    assert "Mode coupling" in mech["explanation"] and "D4 > 0 (7.33)" in mech["explanation"]
+    # the map's own classification at the design point
+    assert summary["stability_map"]["design_verdict"] == polynomials.UNSTABLE
+    assert summary["stability_map"]["design_mechanism"] == MODE_COUPLING
+    assert summary["stability_map"]["design"] == {"kc": 2e7, "mu": 0.218}
+
+
+def test_load_direction_and_self_locking(summary):
+    der = summary["derived"]
+    # Table 7.1: mu = 0.218 > tan(5.57 deg) = 0.0975; R Omega > 0 is the load acting along the
+    # nut's motion (Lemma 7.3 of the chapter calls R Omega < 0 "opposite to the nut translation")
+    assert der["self_locking"] is True and der["tan_lam"] == pytest.approx(0.09752, abs=1e-5)
+    assert der["s"] == 1.0 and der["load_along_motion"] is True
+    assert "in the direction of the nut's motion" in der["load_direction"]
+
+
+@pytest.mark.parametrize("param, side, value", [
+    ("kc", "lower", 5.50634e5),   # also the kc sweep's boundary (tests/test_sweep.py route)
+    ("mu", "lower", 0.138304),
+    ("cc", "upper", 1706.32),
+    ("m", "lower", 2.69385),
+])
+def test_boundaries_are_where_the_exact_verdict_changes(summary, param, side, value):
+    b = {row["param"]: row for row in summary["boundaries"]}[param]
+    assert b[side] == pytest.approx(value, rel=1e-5)
+    assert b[f"{side}_factor"] == pytest.approx(b[side] / b["nominal"], rel=1e-12)
+    # second route: the exact verdict on either side of the reported edge (relative 1e-6)
+    drive = Drive()
+    inside, outside = (1 + 1e-6, 1 - 1e-6) if side == "lower" else (1 - 1e-6, 1 + 1e-6)
+    assert _verdict(drive.replace(**{param: b[side] * inside})) == polynomials.UNSTABLE
+    assert _verdict(drive.replace(**{param: b[side] * outside})) == polynomials.STABLE
+
+
+def test_recommended_damping_and_its_margin(report, summary):
+    model = get_model("threads")
+    tune, box = default_tuning(model), default_uncertainty(model)
+    assert tune == {"c": DEFAULT_TUNE_BOUNDS["c"], "cc": DEFAULT_TUNE_BOUNDS["cc"]}
+    assert box == {"mu": (0.7 * 0.218, 1.3 * 0.218, False), "kc": (2e7 / 3, 6e7, True)}
+    direct = optimize_damping(model, tune, box)  # the same problem, called directly
+    damping = summary["damping"]
+    assert damping["damping"] == pytest.approx(direct.damping, rel=1e-9)
+    assert damping["margin"] == pytest.approx(direct.margin, rel=1e-9)
+    assert damping["margin"] == pytest.approx(33.56, abs=0.01)  # measured; cc at its bound 5000
+    assert damping["damping"]["cc"] == pytest.approx(5000.0)
+    # independent dense scan: eigenvalues of A over a 41 x 41 grid of the box, corners included
+    mu = np.linspace(*box["mu"][:2], 41)
+    kc = np.geomspace(*box["kc"][:2], 41)
+    grid = model.drive.replace(**damping["damping"], mu=mu[:, None], kc=kc[None, :])
+    alpha = -np.linalg.eigvals(get_model("threads", grid).state_matrix()).real.max(axis=-1)
+    assert alpha.min() >= damping["margin"] - 1e-6 * abs(damping["margin"])
+    assert alpha.min() == pytest.approx(damping["margin"], rel=1e-3)
+    assert damping["nominal_margin"] < 0  # the nominal damping is unstable somewhere in the box
+    assert "cc reached the upper bound" in summary["damping_note"]
+
+
+def test_simulation_is_run_for_the_unstable_drive(report, summary):
+    sim = summary["simulation"]
+    assert sim["success"] and sim["t_end_s"] == pytest.approx(4.0) and sim["discard_s"] == 2.0
+    assert sim["initial_condition"] == {"y1dot": -20.0}  # Sect. 7.4.1: y1' = -Omega/2
+    res = report.simulation
+    assert sim["amplitude_rad"] == pytest.approx(np.abs(res.y[res.t >= 2.0, 0]).max(), rel=1e-12)
+    assert 0 < sim["stick_fraction"] < 1
+    # the dominant frequency is the largest peak of an FFT of the uniformly resampled y1 (t >= 2 s)
+    t = np.linspace(2.0, 4.0, 2**14, endpoint=False)
+    y = np.interp(t, res.t, res.y[:, 0])
+    f = np.fft.rfftfreq(t.size, t[1] - t[0])
+    peak = f[1 + np.argmax(np.abs(np.fft.rfft((y - y.mean()) * np.hanning(t.size)))[1:])]
+    assert sim["dominant_frequency_hz"] == pytest.approx(peak, abs=1.0)  # FFT bin 0.5 Hz
+
+
+def test_answer_in_plain_language(summary):
+    a = summary["answer"]
+    assert a["will_chatter"] is True
+    assert a["chatter"].startswith("Yes.") and "201.2 Hz" in a["chatter"]
+    assert a["why"].startswith("Mode coupling") and "modes 1 and 2 (141.5 and 201.2 Hz)" in a["why"]
+    assert f"c = {fmt(summary['damping']['damping']['c'])} N m s/rad" in a["fix"]
+    assert "mu x0.634" in a["fix"] and "+-30 %" in a["fix"]
+
+
+def test_html_is_self_contained(report, tmp_path):
+    html, js = report.save(tmp_path)
+    text = html.read_text()
+    assert _strict_json(js.read_text()) == report.summary()
+    assert not re.search(r"(src|href)\s*=\s*[\"'](?!data:|#)", text), "external resource referenced"
+    assert "<link" not in text and "@import" not in text and "url(" not in text
+    images = re.findall(r'<img src="data:image/png;base64,([^"]+)"', text)
+    assert len(images) == 4  # loci, map, simulation, damping
+    for payload in images:
+        assert base64.b64decode(payload).startswith(b"\x89PNG\r\n\x1a\n")
+    assert len(re.findall(r"<img ", text)) == 4
+
+
+def test_stable_drive_needs_no_fix():
+    # Lemma 7.3: R Omega < 0 makes steady sliding stable; no simulation then
+    rep = design_report(get_model("threads", Drive(R=-100.0)))
+    s = _strict_json(rep.to_json())
+    assert s["verdict"] == "stable" and s["will_chatter"] is False and s["simulation"] is None
+    assert s["mechanism"]["flags"] == 0 and "Lemma 7.3" in s["mechanism"]["explanation"]
+    assert s["answer"]["chatter"].startswith("No")
+    assert "against the nut's motion" in s["derived"]["load_direction"]
+    assert s["damping"]["margin"] > 0
+
+
+def run(capsys, *argv):
+    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_writes_report_and_json(capsys, tmp_path):
+    code, out, err = run(capsys, "report", "--set", "m=4", "--no-simulation", "--json",
+                         "--uncertain", "mu:0.2:0.25", "--out", str(tmp_path))
+    assert code == 0, err
+    data = _strict_json(out)
+    assert data == _strict_json((tmp_path / "summary.json").read_text())
+    assert data["parameters"]["m"]["value"] == 4.0 and data["simulation"] is None
+    assert data["uncertain"] == {"mu": [0.2, 0.25, False]}
+    assert (tmp_path / "report.html").stat().st_size > 100_000
+    stages = [line for line in err.splitlines() if line.startswith("leadscrew report: ")]
+    assert len(stages) >= 5 and "wrote" in stages[-1]
+    assert "--uncertain mu:0.2:0.25" in (tmp_path / "report.html").read_text()
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (("--uncertain", "mu:0.3:0.1"), "LO < HI"),      # inverted box
+    (("--uncertain", "k1:1e6:1e8"), "k1"),           # not a parameter of the thread model
+    (("--tune", "c1:0:10"), "c1"),                   # no c1 in the thread model
+    (("--discard", "5"), "discard"),                 # discard >= t_end
+    (("--set", "mu=20"), "cot"),                     # outside the models' validity
+])
+def test_cli_invalid_input_is_one_line(capsys, tmp_path, extra, needle):
+    code, out, err = run(capsys, "report", "--no-simulation", "--out", str(tmp_path), *extra)
+    assert code == 2
+    lines = [line for line in err.splitlines() if not line.startswith("leadscrew report: ")]
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
+
+
+def test_cli_help_states_the_default_bounds(capsys):
+    code, out, _ = run(capsys, "report", "--help")
+    assert code == 0
+    text = " ".join(out.split())
+    for name, (lo, hi) in DEFAULT_TUNE_BOUNDS.items():
+        assert f"{name} {lo:g}..{hi:g}" in text
