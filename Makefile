@@ -15,8 +15,8 @@ $(BIN)/.installed: pyproject.toml
 
 demo: $(BIN)/.installed
 	@mkdir -p $(OUT)
+	$(BIN)/leadscrew report --out $(OUT)/report
 	@for m in threads supports 3dof; do \
-	  $(BIN)/leadscrew info --model $$m || exit 1; echo; \
 	  $(BIN)/leadscrew export --model $$m -o $(OUT)/$$m.mat || exit 1; \
 	  $(BIN)/leadscrew export --model $$m -o $(OUT)/$$m.json || exit 1; \
 	done
