@@ -3,8 +3,8 @@
 Baseline: ``scipy.integrate.solve_ivp`` with DOP853 at the same tolerances (rtol, atol),
 restarted at every mode switch (located by its terminal event functions), with the
 fastest right-hand side we can give it: the exact affine ``x' = A x + b`` of each mode
-(the modes are linear in deviation coordinates), extracted once from the same CasADi
-DAEs; its Poincare points are located by a non-terminal event on the section y1' = 0.
+(the modes are linear in deviation coordinates), the same maps the hybrid simulator
+uses for its guards; its Poincare points are located by a non-terminal event on the section y1' = 0.
 
 Accuracy: the two-sided Poincare points of the kept window (t >= 2 s) of each method
 against a reference run of the hybrid simulator at rtol = 1e-11, atol = 1e-13 (the two
@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import time
 
-import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from leadscrew import Drive, get_model
 from leadscrew.simulation import simulate
-from leadscrew.simulation.dae import get_system
+from leadscrew.simulation._dae import get_system
 
 CASE = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
 T_END, DISCARD = 4.0, 2.0
@@ -31,16 +30,6 @@ T_END, DISCARD = 4.0, 2.0
 POINCARE_TOL = 1e-4
 #: the common tolerance pairs (rtol, atol) compared
 TOLERANCES = ((1e-3, 1e-5), (3e-4, 3e-6), (1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-8), (1e-8, 1e-10))
-
-
-def _affine(system, kind: str, sigma: float):
-    """(A, b) with x' = A x + b in mode ``kind`` (exact: the modes are linear in x)."""
-    x = ca.SX.sym("x", 2 * system.n)
-    z = system._zc[kind](x, 0.0, sigma)
-    xdot = ca.vertcat(x[system.n:], z[: system.n] / ca.DM(system.T))
-    A = np.array(ca.DM(ca.evalf(ca.substitute(ca.jacobian(xdot, x), x, ca.DM.zeros(x.shape[0])))))
-    b = np.array(ca.DM(ca.evalf(ca.substitute(xdot, x, ca.DM.zeros(x.shape[0]))))).ravel()
-    return A, b
 
 
 class Dop853Run:
@@ -53,14 +42,10 @@ class Dop853Run:
         system = get_system(model, "book", 1e-8, 1e-10)
         n = self.n = system.n
         self.mu = system.mu
-        self.slip = {s: _affine(system, "slip", s) for s in (1.0, -1.0)}
-        self.stick = _affine(system, "stick", 0.0)
-        x = ca.SX.sym("x", 2 * n)
-        zs = system._zc["stick"](x, 0.0, 0.0)
-        self.cN = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n], x)))).ravel()
-        self.cF = np.array(ca.DM(ca.evalf(ca.jacobian(zs[n + 1], x)))).ravel()
-        self.N0 = float(ca.evalf(ca.substitute(zs[n], x, ca.DM.zeros(2 * n))))
-        self.F0 = float(ca.evalf(ca.substitute(zs[n + 1], x, ca.DM.zeros(2 * n))))
+        self.slip = {s: system.rate_map("slip", s) for s in (1.0, -1.0)}
+        self.stick = system.rate_map("stick", 0.0)
+        Mz, cz = system.affine_z("stick", 0.0)
+        self.cN, self.cF, self.N0, self.F0 = Mz[n], Mz[n + 1], float(cz[n]), float(cz[n + 1])
         self.Omega = float(model.drive.Omega)
 
     def run(self, rtol: float, atol: float) -> tuple[np.ndarray, int]:

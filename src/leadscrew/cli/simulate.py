@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from ..errors import ParameterError
 from ._common import add_drive_options, add_figure_options, model_from_args, parse_assignment, print_json
@@ -11,6 +12,13 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` command to the CLI.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the ``leadscrew`` parser.
+    """
     p = sub.add_parser("simulate",
                        help="nonlinear stick-slip simulation: frequency, amplitude, Poincare points")
     add_drive_options(p)
@@ -26,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
     p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default 1e-10)")
     p.add_argument("--backend", choices=["hybrid", "regularized"], default="hybrid")
+    p.add_argument("--max-wall", type=float, default=600.0, metavar="S",
+                   help="stop the run after this wall time [s] (default 600)")
     p.add_argument("--plot", choices=["phase", "time", "spectrum"], default="phase",
                    help="figure written by -o (default: the phase portrait)")
     p.add_argument("--save", metavar="FILE.npz", help="write the arrays of the run")
@@ -44,18 +54,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if not 0 <= args.discard < args.t_end:
         raise ParameterError("--discard", f"must lie in [0, t_end = {args.t_end:g}) s, got {args.discard:g}")
     res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
-                   atol=args.atol, backend=args.backend)
+                   atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)
     s = res.summary(args.discard)
     if args.output:
         res.plot(args.plot, discard=args.discard).savefig(args.output)
     if args.save:
         res.save(args.save)
-    if args.json:
-        keys = ("dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events", "wall_s")
-        print_json({**{k: s[k] for k in keys}, "success": s["success"], "message": s["message"]})
+    if args.json:  # NaN (no frequency of a decayed motion, an empty window) is not JSON: null
+        keys = ("dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events", "wall_s",
+                "decayed", "success", "message")
+        print_json({k: None if isinstance(s[k], float) and math.isnan(s[k]) else s[k] for k in keys})
     else:
         print(f"{model.title}: {res.message}")
-        print(f"  dominant frequency {s['dominant_frequency_hz']:.5g} Hz, "
+        freq = ("none (decayed to steady sliding)" if s["decayed"]
+                else f"{s['dominant_frequency_hz']:.5g} Hz")
+        print(f"  dominant frequency {freq}, "
               f"max |y1| {s['amplitude_rad']:.5g} rad, "
               f"stuck {100 * s['stick_fraction']:.3g} % of t >= {args.discard:g} s")
         print(f"  {s['n_events']} mode switches, {len(s['poincare'])} Poincare points, "

@@ -6,8 +6,7 @@ mode switches) or the smooth-friction cross-check and returns a
 fraction of the motion.
 """
 
-from .hybrid import MODE_NAMES, Status
-from .result import Event, SimulationResult
+from .result import MODE_NAMES, Event, SimulationResult, Status
 from .run import BACKENDS, default_ic, simulate
 
 __all__ = ["simulate", "SimulationResult", "Event", "Status", "MODE_NAMES", "BACKENDS", "default_ic"]

@@ -12,9 +12,43 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..params import Drive, unknown_name_error
-from . import hermite
+from . import _hermite as hermite
 
-__all__ = ["SimulationResult", "Event"]
+__all__ = ["SimulationResult", "Event", "Status", "MODE_NAMES"]
+
+#: Mode codes stored per sample: the slip mode sigma (+1, -1), or 0 when stuck.
+MODE_NAMES = {1: "slip+", -1: "slip-", 0: "stick"}
+
+#: A motion whose kept window varies by at most this many absolute tolerances (atol) has
+#: decayed: what is left is integration error, with no frequency to measure.
+DECAYED_ATOLS = 100.0
+
+
+class Status:
+    """Termination codes of a run (:attr:`SimulationResult.status`).
+
+    Attributes
+    ----------
+    SUCCESS : int
+        0: ``t_end`` reached.
+    MAX_EVENTS : int
+        1: ``max_events`` mode switches reached.
+    BUDGET : int
+        2: the step budget ``max_steps`` or the wall-time budget ``max_wall_s`` spent.
+    SOLVER_FAILED : int
+        -1: IDAS failed.
+    INCONSISTENT : int
+        -2: a kinematic-constraint inconsistency (no or more than one consistent mode).
+    ZENO : int
+        -3: an accumulation of mode switches (Zeno-like chattering).
+    """
+
+    SUCCESS = 0
+    MAX_EVENTS = 1
+    BUDGET = 2
+    SOLVER_FAILED = -1
+    INCONSISTENT = -2
+    ZENO = -3
 
 
 class Event(NamedTuple):
@@ -39,34 +73,42 @@ class SimulationResult:
         Model name ("threads", "supports", "3dof").
     drive : Drive
         The simulated drive.
+    coordinates : tuple of str
+        Names of the physical coordinates, the columns of ``q``, ``v`` and ``a``
+        ("theta" [rad], "x", "x1" [m]).
     state_names : tuple of str
         Names of the columns of ``y`` (the model's deviation coordinates).
-    t : ndarray, shape (M,)
-        Sample times [s].
+    t : ndarray, shape (M,), [s]
+        Sample times.
     y, ydot : ndarray, shape (M, n_states)
         Deviations from steady sliding (the chapter's y) and their rates [rad, rad/s
         or m, m/s; rates per s].
     q, v, a : ndarray, shape (M, n)
-        Physical coordinates (``coordinates``), rates and accelerations.
-    N : ndarray, shape (M,)
-        Normal contact force [N].
-    friction : ndarray, shape (M,)
-        Thread friction force F_f [N] (``mu sigma N`` in slip, the stick force when stuck).
+        Physical coordinates (``coordinates``) [rad or m], their rates [per s] and
+        accelerations [per s^2].
+    N : ndarray, shape (M,), [N]
+        Normal contact force.
+    friction : ndarray, shape (M,), [N]
+        Thread friction force F_f (``mu sigma N`` in slip, the stick force when stuck).
     mode : ndarray of int8, shape (M,)
-        +1 slip+, -1 slip- (the slip mode sigma), 0 stick.
+        +1 slip+, -1 slip- (the slip mode sigma), 0 stick (:data:`MODE_NAMES`).
     events : tuple of Event
         The mode switches (time [s], from, to).
     stats : dict
-        Solver statistics (integrator calls, steps, segments) and options.
+        Solver statistics (integrator calls, IDAS steps, segments, samples) and the
+        options of the run (friction, mu_s, rtol, atol).
     success : bool
         True when the run reached ``t_end``.
     status : int
-        0 success, 1 max_events reached, -1 solver failure, -2 kinematic-constraint
-        inconsistency, -3 accumulation of events.
+        A :class:`Status` code: 0 success, 1 max_events reached, 2 step or wall-time
+        budget spent, -1 solver failure, -2 kinematic-constraint inconsistency, -3
+        accumulation of events.
     message : str
         What happened; on failure when, in which mode and at which state.
-    wall_s : float
-        Wall time of the run [s].
+    wall_s : float, [s]
+        Wall time of the run.
+    backend : str
+        "hybrid" (located mode switches) or "regularized" (smooth friction law).
     """
 
     model: str
@@ -151,10 +193,17 @@ class SimulationResult:
     def spectrum(self, discard: float = 2.0, *, of: str = "y1") -> tuple[NDArray, NDArray]:
         """Amplitude spectrum of ``of`` over the kept window (Hann window, uniform resampling).
 
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        of : str, optional
+            The state analysed (default y1 [rad]).
+
         Returns
         -------
-        f_hz : ndarray, shape (K,)
-            Frequencies [Hz].
+        f_hz : ndarray, shape (K,), [Hz]
+            Frequencies.
         amplitude : ndarray, shape (K,)
             Single-sided amplitude (units of ``of``), mean removed.
         """
@@ -171,8 +220,41 @@ class SimulationResult:
         X = np.fft.rfft(yu * win)
         return np.fft.rfftfreq(tu.size, dt), 2 * np.abs(X) / win.sum()
 
+    def decayed(self, discard: float = 2.0, *, of: str = "y1") -> bool:
+        """True when the motion of ``of`` has decayed to steady sliding in the kept window.
+
+        Decayed means that ``of`` varies by at most ``DECAYED_ATOLS`` = 100 absolute
+        tolerances of the run (peak to peak): what is left is integration error.
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        of : str, optional
+            The state tested (default y1 [rad]).
+        """
+        keep = self._kept(discard)
+        values = self.y[keep, self._index(of)]
+        floor = DECAYED_ATOLS * float(self.stats.get("atol", 0.0))
+        return bool(values.size) and float(np.ptp(values)) <= floor
+
     def dominant_frequency(self, discard: float = 2.0, *, of: str = "y1") -> float:
-        """Frequency of the largest spectral peak [Hz] (parabolic interpolation on log amplitude)."""
+        """Frequency of the largest peak of :meth:`spectrum` [Hz] (parabolic interpolation on log amplitude).
+
+        A motion that still decays in the kept window (stable steady sliding) gives
+        the frequency of its decaying oscillation (the peak is broadened by the decay);
+        one that has decayed to the integration error (:meth:`decayed`) has no
+        frequency: NaN (printed as null by ``leadscrew simulate --json``).
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        of : str, optional
+            The state analysed (default y1 [rad]).
+        """
+        if self.decayed(discard, of=of):
+            return float("nan")
         f, A = self.spectrum(discard, of=of)
         if f.size < 3 or not np.any(A[1:] > 0):
             return float("nan")
@@ -185,7 +267,13 @@ class SimulationResult:
         return float(f[i])
 
     def amplitude(self, discard: float = 2.0) -> float:
-        """Largest |y1| in the kept window [rad]."""
+        """Largest |y1| in the kept window [rad] (NaN when the window holds no sample).
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        """
         keep = self._kept(discard)
         return float(np.max(np.abs(self.y[keep, 0]))) if keep.any() else float("nan")
 
@@ -193,12 +281,23 @@ class SimulationResult:
         """Averaged amplitude of y1 (Fig. 7.15) [rad]: mean |y1| at its extrema (y1' = 0) after discard.
 
         Falls back to :meth:`amplitude` when y1 has no extremum in the window.
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Extrema before this time are left out (transient).
         """
         peaks = self.poincare(discard)
         return float(np.mean(np.abs(peaks))) if peaks.size else self.amplitude(discard)
 
     def stick_fraction(self, discard: float = 2.0) -> float:
-        """Fraction of the kept time spent stuck [-]."""
+        """Fraction of the kept time spent stuck [-] (NaN for an empty window).
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Time before this is left out (transient).
+        """
         t = self.t
         dt = np.diff(t)
         lo = np.maximum(t[:-1], discard)
@@ -207,13 +306,28 @@ class SimulationResult:
         return float(span[self.mode[:-1] == 0].sum() / total) if total > 0 else float("nan")
 
     def summary(self, discard: float = 2.0) -> dict[str, Any]:
-        """The numbers of the CLI's JSON (and the sweeps) for one kept window."""
+        """The numbers of the CLI's JSON (and the sweeps) for one kept window.
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Start of the kept window (the transient before it is left out).
+
+        Returns
+        -------
+        dict
+            ``dominant_frequency_hz`` [Hz] (NaN when :meth:`decayed`),
+            ``amplitude_rad``, ``mean_amplitude_rad`` [rad], ``poincare`` (list of y1
+            [rad] at y1' = 0), ``stick_fraction`` [-], ``decayed``, ``n_events``,
+            ``wall_s`` [s], ``success``, ``status``, ``message``.
+        """
         return {
             "dominant_frequency_hz": self.dominant_frequency(discard),
             "amplitude_rad": self.amplitude(discard),
             "mean_amplitude_rad": self.mean_amplitude(discard),
             "poincare": self.poincare(discard).tolist(),
             "stick_fraction": self.stick_fraction(discard),
+            "decayed": self.decayed(discard),
             "n_events": len(self.events),
             "wall_s": self.wall_s,
             "success": self.success,
@@ -228,13 +342,20 @@ class SimulationResult:
         Parameters
         ----------
         kind : {"time", "phase", "spectrum"}
+            Which figure: :func:`~leadscrew.plotting.simulation.plot_time`,
+            :func:`~leadscrew.plotting.simulation.plot_phase` or
+            :func:`~leadscrew.plotting.simulation.plot_spectrum`.
         ax : matplotlib axes, optional
+            Axes to draw on (a pair for "time"); default a new figure.
         discard : float, [s]
             Leave out samples before this time.
+        **kw
+            Passed on to the plot function (line properties; ``title`` for "phase").
 
         Returns
         -------
         PlotHandle
+            Figure, axes and lines.
         """
         from ..plotting import simulation as plots
 
@@ -244,7 +365,19 @@ class SimulationResult:
         return funcs[kind](self, ax=ax, discard=discard, **kw)
 
     def save(self, path: str | Path) -> Path:
-        """Write the arrays and the metadata to ``path`` (.npz); returns the path."""
+        """Write the arrays and the metadata to a compressed NumPy archive.
+
+        Parameters
+        ----------
+        path : str or Path
+            File name; ``.npz`` is appended when missing (NumPy's rule).
+
+        Returns
+        -------
+        Path
+            The file written. Arrays carry their unit in the name (``t_s``, ``N_N``,
+            ``friction_N``, ``event_time_s``); ``meta`` holds the JSON metadata.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         meta = {"model": self.model, "drive": self.drive.as_dict(), "state_names": self.state_names,

@@ -9,9 +9,9 @@ import numpy as np
 from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ..params import unknown_name_error
-from .dae import FRICTION_LAWS, get_system
-from .hybrid import integrate_hybrid
-from .regularized import integrate_regularized
+from ._dae import FRICTION_LAWS, get_system
+from ._hybrid import integrate_hybrid
+from ._regularized import integrate_regularized
 from .result import Event, SimulationResult
 
 __all__ = ["simulate", "BACKENDS", "default_ic"]
@@ -20,7 +20,18 @@ BACKENDS = ("hybrid", "regularized")
 
 
 def default_ic(model: LeadScrewModel) -> dict[str, float]:
-    """The chapter's initial condition (Sect. 7.4.1): screw rate deviation -Omega/2, the rest zero."""
+    """The chapter's initial condition (Sect. 7.4.1): screw rate deviation -Omega/2, the rest zero.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model (its name picks the state: ``y1dot``, or ``y2`` for the 3-DOF model).
+
+    Returns
+    -------
+    dict of str to float
+        ``{state name: -Omega / 2}`` [rad/s].
+    """
     name = "y2" if model.name == "3dof" else "y1dot"
     return {name: -float(model.drive.Omega) / 2}
 
@@ -37,6 +48,8 @@ def simulate(
     max_events: int = 100_000,
     backend: str = "hybrid",
     regularization: float = 1e-3,
+    max_steps: int = 10_000_000,
+    max_wall_s: float | None = 600.0,
 ) -> SimulationResult:
     """Simulate the nonlinear stick-slip dynamics of a drive (Sect. 7.4).
 
@@ -64,6 +77,13 @@ def simulate(
     regularization : float
         Width eps of the smooth law tanh(N w / (eps |N_0|)) [units of the sliding
         velocity: rad/s for ``"book"``, m/s for ``"exact"``]; regularized backend only.
+    max_steps : int
+        Budget of IDAS steps of a hybrid run (the Fig. 7.10 run takes ~1e5): when it is
+        spent the run stops (status 2, :attr:`Status.BUDGET`) with a message saying
+        when and where, and the part computed is returned.
+    max_wall_s : float or None, [s]
+        Wall-time budget of a hybrid run, checked after every IDAS call (each covers
+        at most ~16 periods of the fastest mode); None for no limit.
 
     Returns
     -------
@@ -100,6 +120,10 @@ def simulate(
             raise ParameterError(name, f"must be positive, got {value!r}")
     if int(max_events) < 1:
         raise ParameterError("max_events", f"must be at least 1, got {max_events!r}")
+    if int(max_steps) < 1:
+        raise ParameterError("max_steps", f"must be at least 1, got {max_steps!r}")
+    if max_wall_s is not None and not max_wall_s > 0:
+        raise ParameterError("max_wall_s", f"must be a positive time in s or None, got {max_wall_s!r}")
     ic = default_ic(model) if ic is None else ic
     n = model.dof
     order = model._state_order
@@ -112,7 +136,9 @@ def simulate(
     system = get_system(model, friction, rtol, atol)
     h_out = system.h_out
     if backend == "hybrid":
-        raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out)
+        raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out,
+                               max_steps=int(max_steps),
+                               max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
     else:
         raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out)
     return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))

@@ -1,10 +1,10 @@
-"""Cubic Hermite interpolation on one interval (values and rates at both ends)."""
+"""Cubic Hermite interpolation on one interval (values and rates at both ends). Internal module."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["basis", "interpolate", "roots", "root_bracketed"]
+__all__: list[str] = []
 
 
 def basis(s):

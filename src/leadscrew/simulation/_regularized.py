@@ -3,6 +3,7 @@
 The cross-check of the hybrid simulator: as the regularization width ``eps`` (in
 units of the sliding velocity, rad/s for the book's law) shrinks, its solution
 approaches the hybrid one (stick becomes a very slow creep, |w| of order eps).
+Internal module (the public entry is :func:`leadscrew.simulation.simulate`).
 """
 
 from __future__ import annotations
@@ -12,16 +13,16 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
-from .dae import System
-from .hybrid import Status
+from ._dae import System
+from .result import Status
 
-__all__ = ["integrate_regularized"]
+__all__: list[str] = []
 
 
 def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: float, h_out: float) -> dict:
     """Integrate the regularized DAE from deviation state ``x0`` (stacked order) to ``t_end`` [s].
 
-    Returns the same dictionary as :func:`~leadscrew.simulation.hybrid.integrate_hybrid`;
+    Returns the same dictionary as ``_hybrid.integrate_hybrid``;
     the mode of a sample is 0 (stick) where |w| <= eps, else sgn(N w).
     """
     start = time.perf_counter()
@@ -30,10 +31,10 @@ def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: flo
     while t_end / K > h_out:
         K *= 2
     w0 = float(system.sliding_velocity(x0)[0])
-    z0 = system.consistent_z("slip", x0, 0.0, float(np.sign(w0 * system.v_ss[0]) or 1.0))
+    z0 = system.consistent_z("slip", x0, float(np.sign(w0 * system.N_ss) or 1.0))
     status, message = Status.SUCCESS, f"reached t_end = {t_end:g} s (regularized, eps = {eps:g})"
     try:
-        X, Z, st = system.solve("regularized", K, x0, z0, 0.0, t_end, eps)
+        X, Z, steps = system.solve("regularized", K, x0, z0, t_end, eps)
         t = np.concatenate([[0.0], t_end * np.arange(1, K + 1) / K])
         x = np.vstack([x0[None, :], X.T])
         z = np.vstack([z0[None, :], Z.T])
@@ -41,7 +42,7 @@ def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: flo
         status = Status.SOLVER_FAILED
         message = f"IDAS failed (regularized, eps = {eps:g}) from t = 0: {str(exc).strip().splitlines()[-1]}"
         t, x, z = np.zeros(1), x0[None, :], z0[None, :]
-        st = {}
+        steps = 0
     w = system.sliding_velocity(x.T)
     N = z[:, n]
     sigma = np.tanh(N * w / (eps * system.N0))
@@ -50,5 +51,5 @@ def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: flo
     zz[:, n + 1] = system.mu * sigma * N
     mode = np.where(np.abs(w) <= eps, 0, np.sign(N * w)).astype(np.int8)
     return {"t": t, "x": x, "z": zz, "mode": mode, "events": [],
-            "stats": {"integrator_calls": 1, "steps": int(st.get("nsteps", 0))},
+            "stats": {"integrator_calls": 1, "steps": int(steps)},
             "status": status, "message": message, "wall_s": time.perf_counter() - start}

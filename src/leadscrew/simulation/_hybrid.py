@@ -1,19 +1,21 @@
 """Hybrid stick-slip integration: modes, mode switches and event location around IDAS.
 
-A run is a sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1``
-(friction ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick
-(``w = 0`` held by the friction force ``F_f`` [N], an algebraic unknown). Each
-segment is one IDAS call over a predicted horizon (``HORIZON`` times the last
-segment of that mode) with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``).
-In deviation coordinates every mode of the chapter's models is affine, so the
-consistent algebraic unknowns, the state rate and the guards are exact affine maps
-of ``(x, t)`` taken once from the symbolic DAE (``System.affine_z``) and evaluated in
-NumPy. The first sign change of a guard on the grid is located by safeguarded
-Newton iteration on the cubic Hermite interpolant of the states (values and rates at
-the grid points); an affine guard along that interpolant is the Hermite interpolant
-of its own values and rates. The interpolation error in time is about
-``(omega h)^4 / (384 omega)``, below 1e-10 s, so no extra integrator call is needed;
-the run restarts from the located state. CasADi's own integrator events are not used.
+Internal module (the public entry is :func:`leadscrew.simulation.simulate`). A run is a
+sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1`` (friction
+``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick (``w = 0`` held
+by the friction force ``F_f`` [N], an algebraic unknown). A segment is integrated by
+IDAS calls over predicted horizons (``HORIZON`` times the last segment of that mode,
+doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
+with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
+coordinates every mode of the chapter's models is affine, so the consistent algebraic
+unknowns, the state rate and the guards are exact affine maps of ``x`` taken once
+from the DAE (``System.affine_z``) and evaluated in NumPy. The first sign change of a
+guard on the grid is located by safeguarded Newton iteration on the cubic Hermite
+interpolant of the states (values and rates at the grid points); an affine guard
+along that interpolant is the Hermite interpolant of its own values and rates. The
+interpolation error in time is about ``(omega h)^4 / (384 omega)``, below 1e-10 s, so
+no extra integrator call is needed; the run restarts from the located state.
+CasADi's own integrator events are not used.
 
 Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) N``
 (the contact force changes sign, which flips sigma); in stick
@@ -21,7 +23,8 @@ Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) 
 stick law of spec section 2 (stick while ``|F_f*| <= mu_s |N|``, else slip in the
 direction in which the state accelerates); a switch with no consistent mode or with
 two consistent slip modes (the kinematic-constraint paradox) stops the run, as does
-a slip mode whose accelerations are not determined by the state.
+a slip mode whose accelerations are not determined by the state, an accumulation of
+switches, a solver failure and the step or wall-time budget.
 """
 
 from __future__ import annotations
@@ -33,30 +36,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import hermite
-from .dae import System
+from . import _hermite as hermite
+from ._dae import System
+from .result import MODE_NAMES, Status
 
-__all__ = ["Mode", "integrate_hybrid", "Status", "Stop", "MODE_NAMES"]
+__all__: list[str] = []
 
-#: Mode codes stored per sample: the slip mode sigma (+1, -1), or 0 when stuck.
-MODE_NAMES = {1: "slip+", -1: "slip-", 0: "stick"}
-
-#: horizon of a segment's IDAS call as a multiple of the duration of the last segment in that mode
+#: horizon of a segment's first IDAS call as a multiple of the duration of the last segment in that mode
 HORIZON = 1.1
-
-
-class Status:
-    """Termination codes of a run (``SimulationResult.status``)."""
-
-    SUCCESS = 0
-    MAX_EVENTS = 1
-    SOLVER_FAILED = -1
-    INCONSISTENT = -2
-    ZENO = -3
+#: output intervals per IDAS call at most (2048 h_out = 102 / |lambda|_max, ~16 periods of the fastest
+#: mode): a long segment (a decaying motion without switches) continues over several calls
+MAX_OUTPUTS = 2048
 
 
 class Stop(Exception):
-    """Internal: ends a run early with a status and a message."""
+    """Ends a run early with a status code (:class:`Status`) and a message."""
 
     def __init__(self, status: int, message: str) -> None:
         super().__init__(message)
@@ -73,10 +67,12 @@ class Mode:
 
     @property
     def code(self) -> int:
+        """The mode code stored per sample (+1, -1, 0)."""
         return int(self.sigma)
 
     @property
     def name(self) -> str:
+        """"slip+", "slip-" or "stick"."""
         return MODE_NAMES[self.code]
 
 
@@ -121,28 +117,26 @@ class HybridRun:
     """One hybrid run (state of the segment loop); see :func:`integrate_hybrid`."""
 
     def __init__(self, system: System, *, mu_s: float, max_events: int, h_out: float,
-                 zeno_count: int = 20, zeno_window: float = 1e-7) -> None:
+                 zeno_count: int = 20, zeno_window: float = 1e-7, max_steps: int = 10**7,
+                 max_wall_s: float = np.inf) -> None:
         self.sys = system
         self.n = system.n
         self.mu_s = mu_s
         self.max_events = max_events
         self.h_out = h_out
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
+        self.max_steps, self.max_wall_s = max_steps, max_wall_s
         self.events: list[tuple[float, str, str]] = []
         self.stats = {"integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
 
     # ----------------------------------------------------------- mode logic
-    def _z(self, mode: Mode, x: NDArray, t: float) -> NDArray:
-        return self.sys.consistent_z(mode.kind, x, t, mode.sigma)
-
-    def _slip(self, sigma: float, x: NDArray, t: float, z: NDArray | None = None) -> Mode:
-        """Slip mode sigma with the sign of N at (x, t); ``z``: its consistent z if known."""
-        z = self.sys.consistent_z("slip", x, t, sigma) if z is None else z
+    def _slip(self, sigma: float, z: NDArray) -> Mode:
+        """Slip mode sigma with the sign of N from its consistent ``z``."""
         return Mode("slip", sigma, float(np.sign(z[self.n]) or 1.0))
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
-        ratio = self.sys.determinant_ratio(x, t, mode.sigma)
+        ratio = self.sys.determinant_ratio(mode.sigma)
         if not ratio > 1e-9:
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint: in mode {mode.name} the accelerations are not determined "
@@ -150,12 +144,12 @@ class HybridRun:
                        f"<= 0, spec section 2, (7.38)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
         return mode
 
-    def _slip_candidates(self, x: NDArray, t: float) -> dict[float, tuple[float, float, NDArray]]:
+    def _slip_candidates(self, x: NDArray) -> dict[float, tuple[float, float, NDArray]]:
         """For sigma = +-1: (sliding direction sigma sgn N, its acceleration w', consistent z)."""
         n, L = self.n, self.sys.L
         out = {}
         for sigma in (1.0, -1.0):
-            z = self.sys.consistent_z("slip", x, t, sigma)
+            z = self.sys.consistent_z("slip", x, sigma)
             out[sigma] = (sigma * (np.sign(z[n]) or 1.0), float(L @ z[:n]), z)
         return out
 
@@ -164,7 +158,7 @@ class HybridRun:
 
         ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
         """
-        cand = self._slip_candidates(x, t)
+        cand = self._slip_candidates(x)
         scale = max(abs(c[1]) for c in cand.values()) + 1e-300
         consistent = [s for s, (d, wd, _) in cand.items() if d * wd > -1e-9 * scale]
         strict = [s for s, (d, wd, _) in cand.items() if d * wd > 1e-9 * scale]
@@ -173,21 +167,21 @@ class HybridRun:
             return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
 
         if exit_dir == 0.0:
-            zs = self.sys.consistent_z("stick", x, t, 0.0)
+            zs = self.sys.consistent_z("stick", x, 0.0)
             N, Ff = zs[self.n], zs[self.n + 1]
             if len(strict) == 2:
                 raise Stop(Status.INCONSISTENT,
                            "kinematic constraint: both slip directions are consistent at zero sliding "
                            f"velocity (Painleve paradox, spec section 2) {where()}")
-            if abs(Ff) <= self.mu_s * abs(N) or not consistent:
-                if abs(Ff) <= self.mu_s * abs(N):
-                    return Mode("stick", 0.0, float(np.sign(N) or 1.0))
+            if abs(Ff) <= self.mu_s * abs(N):
+                return Mode("stick", 0.0, float(np.sign(N) or 1.0))
+            if not consistent:
                 raise Stop(Status.INCONSISTENT,
                            f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
                            f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
                            f"accelerates away) {where()}")
             sigma = consistent[0] if len(consistent) == 1 else strict[0]
-            return self._check_slip(self._slip(sigma, x, t, cand[sigma][2]), x, t)
+            return self._check_slip(self._slip(sigma, cand[sigma][2]), x, t)
         chosen = [s for s in consistent if cand[s][0] == exit_dir]
         other = [s for s in strict if cand[s][0] != exit_dir]
         if not chosen or other:
@@ -195,13 +189,14 @@ class HybridRun:
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint at the end of stick: {what} consistent (spec section 2) "
                        f"{where()}")
-        return self._check_slip(self._slip(chosen[0], x, t, cand[chosen[0]][2]), x, t)
+        return self._check_slip(self._slip(chosen[0], cand[chosen[0]][2]), x, t)
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
+        """The mode at the start: from the sign of the sliding velocity, or the stick law at w = 0."""
         w = float(self.sys.sliding_velocity(x)[0])
         if w == 0.0:
             return self.decide_at_rest(x, t)
-        modes = [self._slip(s, x, t) for s in (1.0, -1.0)]
+        modes = [self._slip(s, self.sys.consistent_z("slip", x, s)) for s in (1.0, -1.0)]
         fit = [m for m in modes if m.sigma * m.sN == np.sign(w)]
         if len(fit) != 1:
             raise Stop(Status.INCONSISTENT,
@@ -211,7 +206,8 @@ class HybridRun:
         return self._check_slip(fit[0], x, t)
 
     def _maps(self, mode: Mode) -> tuple[NDArray, ...]:
-        """Affine maps of a mode: state rate ``f = A x + At t + b`` and guards ``g = G x + Gt t + g0``.
+        """Affine maps of a mode: ``(A, b, Mz, cz, G, g0)`` with the state rate ``f = A x + b``,
+        the consistent ``z = Mz x + cz`` and the guards ``g = G x + g0``.
 
         The guards are combinations of (w, N, F_f): in slip ``sgn(w0) w`` and ``sgn(N0) N``,
         in stick ``mu_s |N| -+ F_f``.
@@ -219,23 +215,18 @@ class HybridRun:
         maps = self._mode_maps.get(mode)
         if maps is None:
             sys, n = self.sys, self.n
-            zmap = sys.affine_z(mode.kind, mode.sigma)
-            if zmap is None:
-                raise Stop(Status.INCONSISTENT, f"mode {mode.name}: the hybrid backend needs modes that are "
-                                                "affine in the deviations (use backend='regularized')")
-            Mx, Mt, c = zmap
+            Mx, c = sys.affine_z(mode.kind, mode.sigma)
             Lw, w0 = sys.sliding_map()
             if mode.kind == "slip":
                 coef = np.array([[mode.sigma * mode.sN, 0.0, 0.0], [0.0, mode.sN, 0.0]])
-                Ff = (np.zeros(2 * n), 0.0, 0.0)
+                Ff = (np.zeros(2 * n), 0.0)
             else:
                 m = self.mu_s * mode.sN
                 coef = np.array([[0.0, m, -1.0], [0.0, m, 1.0]])
-                Ff = (Mx[n + 1], Mt[n + 1], c[n + 1])
+                Ff = (Mx[n + 1], c[n + 1])
             P = np.vstack([Lw, Mx[n], Ff[0]])
-            A, At, b = sys.rate_map(mode.kind, mode.sigma)
-            maps = self._mode_maps[mode] = (A, At, b, coef @ P, coef @ np.array([0.0, Mt[n], Ff[1]]),
-                                            coef @ np.array([w0, c[n], Ff[2]]))
+            A, b = sys.rate_map(mode.kind, mode.sigma)
+            maps = self._mode_maps[mode] = (A, b, Mx, c, coef @ P, coef @ np.array([w0, c[n], Ff[1]]))
         return maps
 
     def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
@@ -245,69 +236,86 @@ class HybridRun:
             return self._check_slip(Mode("slip", -mode.sigma, -mode.sN), x, t)
         return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
 
+    def _budget(self, mode: Mode, t: float, x: NDArray, start: float) -> None:
+        """Stop when the step or wall-time budget is spent."""
+        steps, wall = self.stats["steps"], time.perf_counter() - start
+        if steps > self.max_steps or wall > self.max_wall_s:
+            what = (f"{steps} IDAS steps > max_steps = {self.max_steps}" if steps > self.max_steps
+                    else f"wall time {wall:.3g} s > max_wall_s = {self.max_wall_s:g} s")
+            raise Stop(Status.BUDGET, f"budget spent ({what}) at t = {t:.9g} s in mode {mode.name}, state "
+                                      f"{_state_text(self.sys, x)}; raise the budget to continue")
+
     # ------------------------------------------------------------ main loop
     def run(self, x0: NDArray, t_end: float, trace: _Trace) -> tuple[int, str]:
+        """Integrate from ``x0`` at t = 0 to ``t_end`` [s], appending samples to ``trace``.
+
+        Returns the status code and the message.
+        """
+        start = time.perf_counter()
         sys, h_out, stats = self.sys, self.h_out, self.stats
         t, x = 0.0, np.asarray(x0, dtype=float)
         recent: deque[float] = deque(maxlen=self.zeno_count)
         H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
+        H_max = MAX_OUTPUTS * h_out
+        solve = sys.solve
         try:
             mode = self.initial_mode(x, t)
-            A, At, b, G, Gt, g0 = self._maps(mode)
-            z = self._z(mode, x, t)
+            A, b, Mz, cz, G, g0 = self._maps(mode)
+            z = Mz @ x + cz
             trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
             seg_start = t
             H = H_pred[mode.kind]
             while t < t_end * (1 - 1e-15):
-                H = min(H, t_end - t)
+                H = min(H, t_end - t, H_max)
                 K = 8
                 while H > K * h_out:
                     K *= 2
-                f = A @ x + At * t + b
+                f = A @ x + b
                 try:
-                    X, Z, st = sys.solve(mode.kind, K, x, z, t, H, mode.sigma, f)
+                    X, Z, steps = solve(mode.kind, K, x, z, H, mode.sigma, f)
                 except RuntimeError as exc:
                     text = str(exc).strip().splitlines()[-1]
                     raise Stop(Status.SOLVER_FAILED,
                                f"IDAS failed in mode {mode.name} on [{t:.9g}, {t + H:.9g}] s starting from "
                                f"state {_state_text(sys, x)}: {text}") from None
                 stats["integrator_calls"] += 1
-                stats["steps"] += st["nsteps"]
+                stats["steps"] += steps
                 h = H / K
                 tg = t + h * np.arange(1, K + 1)
-                Gv = G @ X + np.outer(Gt, tg) + g0[:, None]
+                Gv = G @ X
+                Gv += g0[:, None]
                 bad = np.flatnonzero(Gv.min(axis=0) < 0)
                 if bad.size == 0:
                     trace.add(tg, X.T, Z.T, mode.code)
                     t, x, z = float(tg[-1]), X[:, -1], Z[:, -1]
                     H = 2 * H
+                    self._budget(mode, t, x, start)
                     continue
                 k = int(bad[0])
                 # bracket [k-1, k] (k = 0: the segment start)
                 if k == 0:
-                    xa, ta, fa = x, t, f
+                    xa, ta, fa, ga = x, t, f, G @ x + g0
                 else:
-                    xa, ta = X[:, k - 1], float(tg[k - 1])
-                    fa = A @ xa + At * ta + b
-                xb, tb = X[:, k], float(tg[k])
-                fb = A @ xb + At * tb + b
-                ga = Gv[:, k - 1] if k else G @ x + Gt * t + g0  # the guard that crosses first (linear):
-                gb = Gv[:, k]
+                    xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
+                    fa = A @ xa + b
+                xb, gb = X[:, k], Gv[:, k]
+                fb = A @ xb + b
+                # the guard that crosses first (linear estimate)
                 rows = [r for r in (0, 1) if gb[r] < 0]
                 row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
                 # the affine guard along the cubic Hermite interpolant of the state is the Hermite
                 # interpolant of its values and rates: locate its root there
-                da, db = (G[row] @ fa + Gt[row]) * h, (G[row] @ fb + Gt[row]) * h
-                s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], da, db, 1e-14 / h)
+                Gr = G[row]
+                s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h,
+                                           1e-14 / h)
                 te = ta + s * h
                 xe = hermite.interpolate(s, h, xa, xb, fa, fb)
-                ze = self._z(mode, xe, te)
+                ze = Mz @ xe + cz
                 if k > 0:
                     trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code)
                 trace.add(np.array([te]), xe[None, :], ze[None, :], mode.code)
                 new = self._after(mode, row, xe, te)
                 t, x = te, xe
-                z = self._z(new, x, t)
                 if new != mode:
                     self.events.append((te, mode.name, new.name))
                     stats["segments"] += 1
@@ -323,29 +331,30 @@ class HybridRun:
                         raise Stop(Status.MAX_EVENTS,
                                    f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
                                    f"in mode {new.name}; raise max_events to continue")
-                    trace.add(np.array([t]), x[None, :], z[None, :], new.code)
                     mode = new
-                    A, At, b, G, Gt, g0 = self._maps(mode)
+                    A, b, Mz, cz, G, g0 = self._maps(mode)
+                    z = Mz @ x + cz
+                    trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
                     H = H_pred[mode.kind]
                 else:
+                    z = ze
                     H = max(H - (te - ta), 8 * h_out)
+                self._budget(mode, t, x, start)
         except Stop as stop:
             return stop.status, stop.message
         return Status.SUCCESS, f"reached t_end = {t_end:g} s after {len(self.events)} mode switches"
 
 
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
-                     h_out: float) -> dict:
+                     h_out: float, max_steps: int = 10**7, max_wall_s: float = np.inf) -> dict:
     """Run the hybrid simulation from deviation state ``x0`` (stacked order) to ``t_end`` [s].
 
-    Returns
-    -------
-    dict
-        ``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f), ``mode`` (M,) codes,
-        ``events``, ``stats``, ``status``, ``message``, ``wall_s``.
+    Returns a dict: ``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f), ``mode``
+    (M,) codes, ``events``, ``stats``, ``status``, ``message``, ``wall_s``.
     """
     start = time.perf_counter()
-    run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out)
+    run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out, max_steps=max_steps,
+                    max_wall_s=max_wall_s)
     trace = _Trace([], [], [], [])
     status, message = run.run(x0, t_end, trace)
     t, x, z, mode = trace.arrays(system.n)

@@ -1,0 +1,398 @@
+"""The models' equations of motion as CasADi DAEs in deviation coordinates, per friction mode.
+
+Internal module (nothing here is public API). Everything is built from
+:meth:`LeadScrewModel.residual` (the equations are never rewritten). The differential
+states are the deviations from steady sliding stacked as ``x = (y_q, y_v)``
+(positions, then rates; ``q = q_ss(t) + T y_q``), so that tolerances act on the
+chapter's coordinates. The algebraic unknowns ``z`` are the accelerations ``a`` and
+the normal force ``N`` [N] and, when stuck, the stick friction ``F_f`` [N]:
+
+* slip: ``z = (a, N)``, residual ``res(t, q, v, a, N, 0, sigma) = 0`` with the slip
+  mode ``sigma = +1`` or ``-1`` a parameter (friction ``mu * sigma * N``);
+* stick: ``z = (a, N, F_f)``, the residual with the friction force ``F_f`` as an
+  unknown plus the constraint that the sliding velocity stays zero (its rate is zero);
+* regularized: ``z = (a, N)`` with the smooth ``sigma = tanh(N w / (eps |N_0|))``.
+
+With T0 = F0 = 0 the residual is affine in ``(x, t, a, N)`` and bilinear in
+``(sigma, N)``; in deviation coordinates it does not depend on ``t`` (steady sliding
+is a solution at every time; checked to rounding). The DAEs are therefore written
+with the residual's exact coefficients, taken once from the symbolic residual, and
+relative to the steady-sliding values ``z_ss`` (``a = 0``, ``N = N_ss``):
+
+    r = Rx x + Rz (z - z_ss) + g (F_f - mu sigma_ss N_ss).
+
+Evaluating the model's residual on the physical coordinates instead cancels terms
+that grow with time (the motor angle ``Omega t``): at t ~ 1 s the rounding noise in
+the accelerations exceeded the absolute tolerance and IDAS stalled (IDA_TOO_MUCH_WORK)
+on a decayed, steady motion. Here a state at steady sliding is exactly an equilibrium.
+
+Time is scaled, ``t = t0 + H tau`` with ``tau`` in [0, 1], so one integrator object
+serves every segment (horizon ``H`` [s] a parameter). The DAEs are index 1: ``z``
+follows from ``x`` by an exact affine map (:meth:`System.consistent_z`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+from ..models import LeadScrewModel
+
+__all__: list[str] = []
+
+#: Sliding direction of the friction law: the book's (screw rotation) or the exact one.
+FRICTION_LAWS = ("book", "exact")
+
+
+def _velocity_map(model: LeadScrewModel, friction: str) -> NDArray:
+    """Row L with sliding velocity w = L @ v (v the physical rates).
+
+    ``book``: w = theta' [rad/s]. ``exact``: w = rm theta' cos(lam) + (x' - x1') sin(lam)
+    [m/s] (spec section 2), with x and x1 from the model's output map.
+    """
+    n = model.dof
+    if friction == "book":
+        L = np.zeros(n)
+        L[model.coordinates.index("theta")] = 1.0
+        return L
+    d = model.drive
+    q = ca.SX.sym("q", n)
+    out = model.output_function()(q, ca.SX.zeros(n), ca.SX.zeros(n), 0.0)
+    J = np.array(ca.DM(ca.jacobian(out, q)))
+    names = model.output_names
+    lam = np.radians(d.lam_deg)
+    x1 = J[names.index("x1")] if "x1" in names else np.zeros(n)
+    return d.rm * np.cos(lam) * J[names.index("theta")] + np.sin(lam) * (J[names.index("x")] - x1)
+
+
+def _numeric(expr: ca.SX, wrt: ca.SX) -> tuple[NDArray, NDArray]:
+    """Jacobian of an affine expression and its value at zero, as arrays."""
+    zero = ca.DM.zeros(wrt.shape[0])
+    J = np.array(ca.evalf(ca.substitute(ca.jacobian(expr, wrt), wrt, zero)))
+    c = np.array(ca.evalf(ca.substitute(expr, wrt, zero))).ravel()
+    return J, c
+
+
+class System:
+    """Exact affine DAEs, consistent algebraic states and IDAS integrators of one model.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        A single (not batched) drive's model with T0 = F0 = 0.
+    friction : {"book", "exact"}
+        Sliding direction of the friction law.
+    rtol, atol : float
+        IDAS tolerances (relative; absolute on the deviation coordinates [rad, rad/s
+        or m, m/s] and the algebraic unknowns).
+    """
+
+    def __init__(self, model: LeadScrewModel, friction: str, rtol: float, atol: float) -> None:
+        if friction not in FRICTION_LAWS:
+            raise ParameterError("friction", f"must be one of {FRICTION_LAWS}, got {friction!r}")
+        d = model.drive
+        self.n = model.dof
+        self.model, self.friction, self.rtol, self.atol = model, friction, rtol, atol
+        self.mu = float(d.mu)
+        self.T = np.asarray(model.deviation_scale(), dtype=float)
+        q0, self.v_ss = (np.asarray(a, dtype=float) for a in model.steady_sliding(0.0))
+        self.q0 = q0
+        self.L = _velocity_map(model, friction)
+        self._coefficients(model)
+        lam = float(np.max(np.abs(model.linearize().eigenvalues)))
+        #: output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s
+        self.h_out = min(0.05 / lam, 1e-4)
+        #: IDAS's first step [s]: a tenth of the BDF1 estimate sqrt(2 rtol) / |lambda|_max (the
+        #: default, 1e-3 of the horizon in the absence of a start rate, costs ~5 more steps per call)
+        self.h0 = 0.1 * np.sqrt(2 * rtol) / lam
+        #: (kind, par) -> (Mx, c) with consistent z = Mx x + c
+        self._affine: dict[tuple[str, float], tuple[NDArray, NDArray]] = {}
+        self._det: dict[float, float] = {}
+        self._segments: dict[tuple[str, int], _Segment] = {}
+
+    def _coefficients(self, model: LeadScrewModel) -> None:
+        """Exact coefficients ``Rx, Rz, g`` and the steady-sliding reference ``z_ss`` of the residual."""
+        n, mu = self.n, self.mu
+        res = model.residual()
+        x, t, sigma = ca.SX.sym("x", 2 * n), ca.SX.sym("t"), ca.SX.sym("sigma")
+        a, N = ca.SX.sym("a", n), ca.SX.sym("N")
+        q = ca.DM(self.q0) + ca.DM(self.v_ss) * t + ca.DM(self.T) * x[:n]
+        v = ca.DM(self.v_ss) + ca.DM(self.T) * x[n:]
+        r = res(t, q, v, a, N, ca.DM.zeros(3), sigma)
+        r0 = ca.substitute(r, sigma, ca.SX(0.0))  # frictionless; friction enters as g F_f, F_f = mu sigma N
+        w = ca.vertcat(x, t, a, N)
+        if not (ca.is_linear(r0, w) and ca.is_linear(r, sigma)):
+            raise ParameterError("model", f"the {model.name!r} residual must be affine in the state and "
+                                 "bilinear in (sigma, N) for simulate() (T0 = F0 = 0)")
+        J, r_c = _numeric(r0, w)
+        Jf, cf = _numeric(ca.jacobian(r, sigma), w)  # d r/d sigma = mu N g
+        if np.any(Jf[:, :-1] != 0) or np.any(cf != 0):
+            raise ParameterError("model", f"the {model.name!r} friction force must be mu sigma N")
+        g = Jf[:, -1] / mu if mu > 0 else np.zeros(n + 1)
+        Rx, Rt, Rz = J[:, : 2 * n], J[:, 2 * n], J[:, 2 * n + 1:]
+        # time invariance in deviation coordinates: d r/dt = (explicit) + (d r/d q) v_ss cancels
+        qp, vp = ca.SX.sym("qp", n), ca.SX.sym("vp", n)
+        rp = res(t, qp, vp, a, N, ca.DM.zeros(3), 0.0)
+        Jp = np.array(ca.evalf(ca.jacobian(rp, ca.vertcat(t, qp))))
+        scale = np.abs(Jp) @ np.concatenate([[1.0], np.abs(self.v_ss)])
+        if np.any(np.abs(Rt) > 1e-9 * scale + 1e-300):
+            raise ParameterError("model", f"steady sliding of the {model.name!r} model is not a solution at "
+                                 f"every time (d res/dt = {Rt} in deviation coordinates)")
+        # steady sliding: a = 0, N = N_ss, friction mu sigma_ss N_ss with sigma_ss = sgn(N_ss w_ss)
+        w_ss = float(self.L @ self.v_ss)
+        for s in (1.0, -1.0):
+            N_ss = float(np.linalg.solve(Rz + mu * s * np.outer(g, _unit(n + 1, n)), -r_c)[n])
+            if np.sign(N_ss * w_ss) == s:
+                break
+        else:
+            raise ParameterError("model", f"no slip mode is consistent with steady sliding (w = {w_ss:g})")
+        self.sigma_ss, self.N_ss = s, N_ss
+        self.z_ss = _unit(n + 1, n) * N_ss
+        gap = r_c + Rz @ self.z_ss + g * mu * s * N_ss
+        if np.any(np.abs(gap) > 1e-9 * (np.abs(r_c) + np.abs(Rz) @ np.abs(self.z_ss)) + 1e-300):
+            raise ParameterError("model", f"steady sliding of the {model.name!r} model does not have zero "
+                                 f"acceleration (residual {gap})")
+        self.Rx, self.Rz, self.g = Rx, Rz, g
+        #: reference normal force at steady sliding [N] (scale of the regularization)
+        self.N0 = abs(N_ss)
+
+    # --------------------------------------------------------------- numerics
+    def affine_z(self, kind: str, par: float) -> tuple[NDArray, NDArray]:
+        """``(Mx, c)`` with the consistent algebraic unknowns ``z = Mx x + c`` in mode (kind, par).
+
+        ``kind`` "slip" (``par`` = sigma = +1 or -1; z = (a, N)) or "stick" (z = (a, N, F_f)).
+        """
+        key = (kind, float(par))
+        aff = self._affine.get(key)
+        if aff is None:
+            n, mu, g, Rx, Rz = self.n, self.mu, self.g, self.Rx, self.Rz
+            s_ss, N_ss = self.sigma_ss, self.N_ss
+            if kind == "slip":
+                Jz = Rz + mu * par * np.outer(g, _unit(n + 1, n))
+                Mx = -np.linalg.solve(Jz, Rx)
+                c = self.z_ss - np.linalg.solve(Jz, g * mu * (par - s_ss) * N_ss)
+            else:
+                Jz = np.zeros((n + 2, n + 2))
+                Jz[: n + 1, : n + 1], Jz[: n + 1, n + 1], Jz[n + 1, :n] = Rz, g, self.L
+                Mx = -np.linalg.solve(Jz, np.vstack([Rx, np.zeros(2 * n)]))
+                c = np.concatenate([self.z_ss, [mu * s_ss * N_ss]])  # steady sliding is a stuck equilibrium
+            aff = self._affine[key] = (Mx, c)
+        return aff
+
+    def consistent_z(self, kind: str, x: NDArray, par: float) -> NDArray:
+        """Algebraic unknowns consistent with the state ``x`` (2n,) in mode (kind, par)."""
+        Mx, c = self.affine_z(kind, par)
+        return Mx @ x + c
+
+    def rate_map(self, kind: str, par: float) -> tuple[NDArray, NDArray]:
+        """``(A, b)`` with the state rate ``dx/dt = A x + b`` in mode (kind, par)."""
+        Mx, c = self.affine_z(kind, par)
+        n, T = self.n, self.T
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:] = Mx[:n] / T[:, None]
+        return A, np.concatenate([np.zeros(n), c[:n] / T])
+
+    def sliding_map(self) -> tuple[NDArray, float]:
+        """``(Lw, w0)`` with the sliding velocity ``w = Lw @ x + w0``."""
+        return np.concatenate([np.zeros(self.n), self.L * self.T]), float(self.L @ self.v_ss)
+
+    def determinant_ratio(self, sigma: float) -> float:
+        """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one (a constant).
+
+        Not positive: the accelerations are not determined by the state in that mode
+        (the kinematic constraint of spec section 2, (7.38) for the support model).
+        """
+        ratio = self._det.get(sigma)
+        if ratio is None:
+            n = self.n
+            Jz = self.Rz + self.mu * sigma * np.outer(self.g, _unit(n + 1, n))
+            ratio = self._det[sigma] = float(np.linalg.det(Jz) / np.linalg.det(self.Rz))
+        return ratio
+
+    def sliding_velocity(self, x: NDArray) -> NDArray:
+        """Sliding velocity w for states ``x`` of shape (2n,) or (2n, K)."""
+        v = self.v_ss[:, None] + self.T[:, None] * np.reshape(x, (2 * self.n, -1))[self.n:]
+        return self.L @ v
+
+    def rates(self, x: NDArray, z: NDArray) -> NDArray:
+        """dx/dt [per s] from states and algebraic unknowns, shapes (2n, K)."""
+        return np.concatenate([x[self.n:], z[: self.n] / self.T[:, None]], axis=0)
+
+    # ------------------------------------------------------------ integrators
+    def dae(self, kind: str) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        """``(x, z, par, alg)``: symbols and algebraic residual of mode ``kind`` for IDAS.
+
+        ``par`` is sigma for "slip" (unused for "stick") and the width eps for
+        "regularized". The model's residual is evaluated at t = 0 (it is time-invariant
+        in deviation coordinates, checked in ``__init__``), on the physical coordinates
+        ``q = q_ss(0) + T y_q``, ``v = v_ss + T y_v``: near stick they are small, so its
+        rounding noise is far below the tolerances; at the motor angle ``Omega t`` of a
+        long run it was not.
+        """
+        n = self.n
+        res = self.model.residual()
+        x, par = ca.SX.sym("x", 2 * n), ca.SX.sym("par")
+        z = ca.SX.sym("z", n + 2 if kind == "stick" else n + 1)
+        a, N = z[:n], z[n]
+        q = ca.DM(self.q0) + ca.DM(self.T) * x[:n]
+        v = ca.DM(self.v_ss) + ca.DM(self.T) * x[n:]
+        if kind == "slip":
+            alg = res(0.0, q, v, a, N, ca.DM.zeros(3), par)
+        elif kind == "stick":
+            r0 = res(0.0, q, v, a, N, ca.DM.zeros(3), 0.0)
+            alg = ca.vertcat(r0 + ca.DM(self.g) * z[n + 1], ca.dot(ca.DM(self.L), a))
+        else:
+            w = ca.dot(ca.DM(self.L), v)
+            alg = res(0.0, q, v, a, N, ca.DM.zeros(3), ca.tanh(N * w / (par * self.N0)))
+        return x, z, par, alg
+
+    def integrator(self, kind: str, n_out: int) -> ca.Function:
+        """IDAS integrator of mode ``kind`` with ``n_out`` equally spaced outputs (see :meth:`solve`)."""
+        return self._segment(kind, n_out).F
+
+    def _segment(self, kind: str, n_out: int) -> _Segment:
+        key = (kind, n_out)
+        seg = self._segments.get(key)
+        if seg is None:
+            nz = self.n + 2 if kind == "stick" else self.n + 1
+            seg = self._segments[key] = _Segment(_build_integrator(self, kind, n_out), 2 * self.n, nz, n_out)
+        return seg
+
+    def solve(self, kind: str, n_out: int, x: NDArray, z: NDArray, H: float, par: float,
+              f: NDArray | None = None) -> tuple[NDArray, NDArray, int]:
+        """Integrate mode ``kind`` from ``(x, z)`` over ``H`` [s].
+
+        Returns states (2n, n_out) and algebraic unknowns (nz, n_out) at ``H k / n_out``
+        after the start, k = 1..n_out, and the number of IDAS steps. ``f``: the state
+        rate at the start if known. Raises RuntimeError when IDAS fails.
+        """
+        if f is None:
+            f = self.rates(x[:, None], z[:, None])[:, 0]
+        seg = self._segment(kind, n_out)
+        U, Z, steps = seg.run(H, par, x, f, z)
+        return U + (H * seg.tau)[None, :] * f[:, None], Z, steps
+
+
+def _unit(size: int, i: int) -> NDArray:
+    e = np.zeros(size)
+    e[i] = 1.0
+    return e
+
+
+class _Quiet:
+    """Stand-in for ``sys.stderr`` during an IDAS call: holds what SUNDIALS prints.
+
+    CasADi routes SUNDIALS' own messages ("mxstep steps taken before reaching tout")
+    to Python's ``sys.stderr``; the run's message already says what failed, so they are
+    dropped on failure and passed on otherwise (a write from elsewhere is not lost).
+    """
+
+    def __init__(self) -> None:
+        self.parts: list[str] = []
+
+    def write(self, text: str) -> int:
+        self.parts.append(text)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+class _Segment:
+    """An IDAS integrator evaluated through a CasADi function buffer on fixed NumPy arrays.
+
+    A plain call of a CasADi Function from Python converts every argument and result
+    (tens of microseconds each, more than a short IDAS run); the buffer reads and
+    writes the arrays in place.
+    """
+
+    def __init__(self, F: ca.Function, nx: int, nz: int, n_out: int) -> None:
+        self.F = F
+        self.x0, self.z0, self.p = np.zeros(nx), np.zeros(nz), np.zeros(2 + nx)
+        self.xf, self.zf = np.zeros(nx * n_out), np.zeros(nz * n_out)
+        self.shape_x, self.shape_z = (nx, n_out), (nz, n_out)
+        self.tau = np.arange(1, n_out + 1) / n_out
+        self.buffer, self.eval = F.buffer()
+        for i, a in enumerate((self.x0, self.z0, self.p)):
+            self.buffer.set_arg(i, memoryview(a))
+        self.buffer.set_res(0, memoryview(self.xf))
+        self.buffer.set_res(1, memoryview(self.zf))
+
+    def run(self, H: float, par: float, x: NDArray, f: NDArray, z: NDArray) -> tuple[NDArray, NDArray, int]:
+        """``u`` (nx, n_out; a view of the buffer), algebraic unknowns (nz, n_out), IDAS steps."""
+        p = self.p
+        p[0], p[1] = H, par
+        p[2:] = f
+        self.x0[:] = x
+        self.z0[:] = z
+        quiet, stderr = _Quiet(), sys.stderr
+        sys.stderr = quiet
+        try:
+            self.eval()
+        finally:
+            sys.stderr = stderr
+        if quiet.parts:  # written during a successful call: not a failure report, pass it on
+            stderr.write("".join(quiet.parts))
+        return (self.xf.reshape(self.shape_x, order="F"), self.zf.reshape(self.shape_z, order="F").copy(),
+                self.buffer.stats()["nsteps"])
+
+
+def _build_integrator(system: System, kind: str, n_out: int) -> ca.Function:
+    """IDAS on ``u = x - (t - t0) f_s``, the state less the linear drift of its start rate.
+
+    With ``f_s`` (the rate at the start ``t0``, a parameter) the start values
+    ``u = x_s, u' = 0`` are consistent, so IDAS needs no IDACalcIC (which CasADi would
+    start from a zero state derivative and which fails on large rates) when ``z0`` is
+    consistent; the regularized DAE, whose ``z`` is implicit, still calls it for ``z``.
+    Near the start ``u`` is close to ``x``, so the error weights ``rtol |u| + atol``
+    are those of the state itself. Parameters ``p = (H, par, f_s)``.
+    """
+    x, z, par, alg = system.dae(kind)
+    n = system.n
+    nx = 2 * n
+    tau, p, u = ca.SX.sym("tau"), ca.SX.sym("p", 2 + nx), ca.SX.sym("u", nx)
+    fs = p[2:]
+    rate = ca.vertcat(x[n:], z[:n] / ca.DM(system.T))
+    rate_u, alg_u = ca.substitute([rate, alg], [x, par], [u + p[0] * tau * fs, p[1]])
+    dae = {"x": u, "z": z, "p": p, "t": tau, "ode": p[0] * (rate_u - fs), "alg": alg_u}
+    opts = {
+        "abstol": system.atol, "reltol": system.rtol, "calc_ic": kind == "regularized",
+        "max_num_steps": MAX_STEPS_PER_CALL if kind != "regularized" else 10 * MAX_STEPS_PER_CALL,
+        "disable_internal_warnings": True, "suppress_algebraic": True,
+    }
+    # horizons of an n_out-point integrator are at most n_out h_out (the callers' rule)
+    opts["step0"] = min(system.h0 / (n_out * system.h_out), 0.1)
+    grid = np.arange(1, n_out + 1) / n_out
+    return ca.integrator(f"idas_{kind}_{n_out}", "idas", dae, 0.0, grid, opts)
+
+
+#: IDAS steps allowed in one call (a call spans at most MAX_OUTPUTS h_out, ~16 periods of the fastest
+#: mode, which takes ~10^3 steps at rtol 1e-8: far more means the solver is stalling)
+MAX_STEPS_PER_CALL = 100_000
+
+
+def _drive_key(model: LeadScrewModel) -> tuple:
+    return (type(model).__name__,) + tuple(sorted(model.drive.as_dict().items()))
+
+
+_SYSTEMS: dict[tuple, System] = {}
+
+
+def get_system(model: LeadScrewModel, friction: str, rtol: float, atol: float) -> System:
+    """The :class:`System` of a model, cached per model class, drive and options.
+
+    Building the DAEs and IDAS objects costs far more than a short run, so repeated
+    :func:`~leadscrew.simulation.simulate` calls on the same design reuse them.
+    """
+    key = _drive_key(model) + (friction, float(rtol), float(atol))
+    system = _SYSTEMS.get(key)
+    if system is None:
+        if len(_SYSTEMS) >= 64:
+            _SYSTEMS.pop(next(iter(_SYSTEMS)))
+        system = _SYSTEMS[key] = System(model, friction, rtol, atol)
+    return system
