@@ -118,7 +118,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     print("Derived:")
     lock = "yes" if der["self_locking"] else "no"
     print(f"  self-locking (mu > tan lam = {d.tan_lam:.4g}): {lock}")
-    direction = "load opposes the motion (R Omega > 0)" if d.s > 0 else "load aids the motion (R Omega < 0)"
+    direction = ("load acts along the nut's motion (R Omega > 0)"
+                 if d.s > 0 else "load opposes it (R Omega < 0)")
     print(f"  s = sgn(R Omega) = {der['s']:+.0f}: {direction}")
     for k in ("xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0", "u10", "u20", "N0", "delta0"):
         print(f"  {k:8s} = {der[k]:.6g}")
