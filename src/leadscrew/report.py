@@ -42,7 +42,14 @@ from .design import DAMPING_COEFFICIENTS, DampingDesign, UncertaintyBox, optimiz
 from .errors import ParameterError
 from .linear import ModalAnalysis
 from .locus import parameter_loop
-from .maps import MECHANISMS, StabilityMap, stability_map
+from .maps import (
+    KINEMATIC_CONSTRAINT,
+    MECHANISMS,
+    MODE_COUPLING,
+    NEGATIVE_SQUARED_FREQUENCY,
+    StabilityMap,
+    stability_map,
+)
 from .models import LeadScrewModel, get_model
 from .params import DEFAULTS, DESCRIPTIONS, UNITS, Drive
 from .simulation import SimulationResult, default_ic, simulate
@@ -124,8 +131,6 @@ class Mechanism:
     @property
     def mode_coupling(self) -> bool:
         """True when the map classifies the design as mode coupling (flutter)."""
-        from .maps import MODE_COUPLING
-
         return bool(self.flags & MODE_COUPLING)
 
 
@@ -324,7 +329,7 @@ class DesignReport:
             "undamped_modes": _modes(self.undamped),
             "mechanism": {
                 "flags": m.flags, "names": list(m.names), "unstable_modes": list(m.unstable_modes),
-                "partner_mode": m.partner_mode, "frequency_hz": _num(m.frequency_hz),
+                "partner_mode": m.partner_mode, "frequency_hz": m.frequency_hz,
                 "growth_rate_per_s": m.growth_rate, "criteria": m.criteria, "explanation": m.explanation,
             },
             "loci": {self.stiffness: self.stiffness_sweep.summary(), "mu": self.mu_sweep.summary()},
@@ -334,8 +339,7 @@ class DesignReport:
                 "design": {map_.x_name: float(map_.x[ix]), map_.y_name: float(map_.y[iy])},
                 "design_verdict": int(map_.verdict[iy, ix]), "design_mechanism": int(map_.mechanism[iy, ix]),
             },
-            "boundaries": [{k: _num(v) if isinstance(v, float) else v for k, v in vars(b).items()}
-                           for b in self.boundaries],
+            "boundaries": [vars(b) for b in self.boundaries],
             "simulation": sim,
             "simulation_note": self.simulation_note,
             "damping": damping,
@@ -390,22 +394,18 @@ class DesignReport:
 
 
 # ---------------------------------------------------------------------------------------- helpers
-def _num(x: float) -> float | None:
-    return None if x is None or not np.isfinite(x) else float(x)
-
-
 def _jsonable(obj: Any) -> Any:
-    """Plain JSON data, NaN and infinity as None (strict JSON)."""
+    """Plain JSON data (:func:`leadscrew.cli._common.to_jsonable`), NaN and infinity as None."""
     from .cli._common import to_jsonable
 
-    obj = to_jsonable(obj)
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
+    def strict(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: strict(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [strict(v) for v in x]
+        return None if isinstance(x, float) and not np.isfinite(x) else x
+
+    return strict(to_jsonable(obj))
 
 
 def load_direction(drive: Drive) -> str:
@@ -576,7 +576,7 @@ def _criteria(model: LeadScrewModel, undamped: ModalAnalysis) -> dict[str, Any]:
     if model.name == "threads":
         lo, hi = criteria.flutter_kc(d)
         und = criteria.undamped_threads(d)
-        out |= {"undamped_flutter_kc": [_num(float(lo)), _num(float(hi))],
+        out |= {"undamped_flutter_kc": [float(lo), float(hi)],
                 "undamped_a2": float(und.a2), "undamped_discriminant": float(und.discriminant)}
     out["undamped_natural_frequencies_hz"] = [r["natural_frequency_hz"] for r in _modes(undamped)]
     out["undamped_verdict"] = undamped.verdict
@@ -586,8 +586,6 @@ def _criteria(model: LeadScrewModel, undamped: ModalAnalysis) -> dict[str, Any]:
 def _explain(model: LeadScrewModel, an: ModalAnalysis, flags: int, modes: list[int], partner: int | None,
              crit: dict[str, Any]) -> str:
     """The mechanism in words, from the map's flags and the closed-form criteria."""
-    from .maps import KINEMATIC_CONSTRAINT, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
-
     d = model.drive
     rows = {r["mode"]: r for r in _modes(an)}
     lock = (f"the drive is self-locking (mu = {fmt(d.mu)} > tan(lam) = {fmt(d.tan_lam)})" if d.self_locking
@@ -629,7 +627,7 @@ def _explain(model: LeadScrewModel, an: ModalAnalysis, flags: int, modes: list[i
         if model.name == "threads":
             lo, hi = crit["undamped_flutter_kc"]
             fu = crit["undamped_natural_frequencies_hz"]
-            if lo is None:
+            if np.isnan(lo):
                 text += " Without damping the thread model has no flutter range in kc (7.25)."
             elif lo < d.kc < hi:
                 text += (f" Without damping the model flutters for {fmt(lo)} < kc < {fmt(hi)} N/m (7.25), "

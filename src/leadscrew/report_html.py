@@ -224,6 +224,7 @@ def render_html(report: DesignReport) -> str:
     mech = report.mechanism
     ans = report.answer
     figs = {k: png_data_uri(f) for k, f in report_figures(report).items()}
+    summary = report.summary()
     kind = {"unstable": "bad", "marginal": "edge"}.get(an.verdict, "good")
     out: list[str] = []
     w = out.append
@@ -245,7 +246,7 @@ def render_html(report: DesignReport) -> str:
 
     # 1 the drive
     w('<h2 id="drive">1. The drive</h2><div class="cols"><div>')
-    params = report.summary()["parameters"]
+    params = summary["parameters"]
     w(_table(["parameter", "value", "unit", "meaning"],
              [[f"<td><code>{_e(n)}</code></td>", _num(p["value"], 6), _txt(p["unit"]), _txt(p["description"])]
               for n, p in params.items()]))
@@ -279,7 +280,7 @@ def render_html(report: DesignReport) -> str:
       + (": the growth rate of the unstable mode." if an.verdict == "unstable" else
          ": every mode decays at least this fast." if an.verdict == "stable" else ".") + "</p>")
     modes = report.modes()
-    und = {r["mode"]: r for r in report.summary()["undamped_modes"]}
+    und = {r["mode"]: r for r in summary["undamped_modes"]}
     w(_table(["mode", "Re &lambda; [1/s]", "Im &lambda; [1/s]", "damped frequency [Hz]",
               "natural frequency [Hz]", "damping ratio", "undamped model [Hz]", "state"],
              [[_num(r["mode"]), _num(r["eigenvalue"][0]), _num(r["eigenvalue"][1]), _num(r["frequency_hz"]),
