@@ -206,7 +206,9 @@ def run(capsys, *argv):
 
 
 def test_cli_writes_report_and_json(capsys, tmp_path):
-    code, out, err = run(capsys, "report", "--set", "m=4", "--no-simulation", "--json",
+    design = tmp_path / "drive.toml"
+    Drive(m=4.0).save(design)
+    code, out, err = run(capsys, "report", "--design", str(design), "--no-simulation", "--json",
                          "--uncertain", "mu:0.2:0.25", "--out", str(tmp_path))
     assert code == 0, err
     data = _strict_json(out)
