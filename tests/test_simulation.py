@@ -145,11 +145,11 @@ def test_results_converge_as_tolerances_tighten(fig710):
         assert len(r.events) == len(ref.events)
         errs.append(abs(r.y[-1, 0] - ref.y[-1, 0]) + abs(r.events[-1].time - ref.events[-1].time))
     errs = np.array(errs)
-    # observed (2025): 3.3e-6, 2.4e-7, 8.2e-9, 1.4e-8; below 1e-7 the error of y1 at the end, carried
+    # observed: 3.3e-6, 2.4e-7, 1.9e-8, 1.4e-8; below 1e-7 the error of y1 at the end, carried
     # through 14 switches, no longer shrinks steadily: decreasing overall, never growing by 2x
     assert errs[-1] < 1e-2 * errs[0] and np.all(errs[1:] < 2 * errs[:-1])
     order = np.polyfit(np.log10(rtols), np.log10(errs), 1)[0]
-    assert 0.5 < order < 1.5  # observed 0.86
+    assert 0.5 < order < 1.5  # observed 0.82
 
 
 def test_fig7_10_is_a_stick_slip_limit_cycle_above_the_upper_eigenfrequency(fig710):

@@ -12,14 +12,23 @@ __all__ = ["plot_time", "plot_phase", "plot_spectrum"]
 
 
 def plot_time(res: Any, ax: Any = None, *, discard: float = 0.0, **kw: Any) -> PlotHandle:
-    """y1 [rad] and the normal force N [N] against time, stick intervals shaded.
+    """y1 [rad] and the normal force N [N] against time, stick intervals drawn bold.
 
     Parameters
     ----------
     res : SimulationResult
+        The run to draw.
     ax : pair of matplotlib axes, optional
+        Axes for y1 and N; default a new figure with two rows.
     discard : float, [s]
         Start of the plotted window.
+    **kw
+        Line properties of the y1 curve.
+
+    Returns
+    -------
+    PlotHandle
+        Figure, axes and lines.
     """
     fig, axes = new_axes(ax, nrows=2, figsize=(7.0, 5.0))
     a0, a1 = axes.flat[0], axes.flat[1]
@@ -43,6 +52,24 @@ def plot_phase(res: Any, ax: Any = None, *, discard: float = 0.0, title: str | N
     """Phase portrait y1' [rad/s] against y1 [rad] in the style of Figs. 7.10, 7.12 and 7.14.
 
     Stick segments lie on the line y1' = -Omega (dashed).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run to draw.
+    ax : matplotlib axes, optional
+        Default a new figure.
+    discard : float, [s]
+        Leave out the transient before this time.
+    title : str, optional
+        Axes title; default the drive's m, c, cc, kc and the window.
+    **kw
+        Line properties of the trajectory (default thin black).
+
+    Returns
+    -------
+    PlotHandle
+        Figure, axes and lines.
     """
     fig, ax_ = new_axes(ax, figsize=(5.5, 4.5))
     a = ax_.flat[0]
@@ -61,7 +88,24 @@ def plot_phase(res: Any, ax: Any = None, *, discard: float = 0.0, title: str | N
 
 
 def plot_spectrum(res: Any, ax: Any = None, *, discard: float = 2.0, **kw: Any) -> PlotHandle:
-    """Amplitude spectrum of y1 over the kept window, the dominant frequency marked."""
+    """Amplitude spectrum of y1 over the kept window, the dominant frequency marked.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run to analyse (:meth:`~leadscrew.simulation.SimulationResult.spectrum`).
+    ax : matplotlib axes, optional
+        Default a new figure.
+    discard : float, [s]
+        Start of the analysed window.
+    **kw
+        Line properties of the spectrum.
+
+    Returns
+    -------
+    PlotHandle
+        Figure, axes and lines.
+    """
     fig, ax_ = new_axes(ax, figsize=(6.0, 4.0))
     a = ax_.flat[0]
     f, A = res.spectrum(discard)

@@ -15,19 +15,17 @@ the normal force ``N`` [N] and, when stuck, the stick friction ``F_f`` [N]:
 
 With T0 = F0 = 0 the residual is affine in ``(x, t, a, N)`` and bilinear in
 ``(sigma, N)``; in deviation coordinates it does not depend on ``t`` (steady sliding
-is a solution at every time; checked to rounding). The DAEs are therefore written
-with the residual's exact coefficients, taken once from the symbolic residual, and
-relative to the steady-sliding values ``z_ss`` (``a = 0``, ``N = N_ss``):
-
-    r = Rx x + Rz (z - z_ss) + g (F_f - mu sigma_ss N_ss).
-
-Evaluating the model's residual on the physical coordinates instead cancels terms
-that grow with time (the motor angle ``Omega t``): at t ~ 1 s the rounding noise in
-the accelerations exceeded the absolute tolerance and IDAS stalled (IDA_TOO_MUCH_WORK)
-on a decayed, steady motion. Here a state at steady sliding is exactly an equilibrium.
+is a solution at every time; checked to rounding when a :class:`System` is built).
+IDAS therefore gets the model's residual at ``t = 0``, on ``q = q_ss(0) + T y_q``:
+at the motor angle ``Omega t`` of a long run the rounding noise of its terms reached
+the absolute tolerance of the accelerations, and IDAS stalled (IDA_TOO_MUCH_WORK) on
+a decayed, steady motion. The NumPy side (guards, rates, consistent ``z``) uses the
+residual's exact coefficients, taken once, relative to steady sliding (``a = 0``,
+``N = N_ss``): ``r = Rx x + Rz (z - z_ss) + g (F_f - mu sigma_ss N_ss)``, so a state
+at steady sliding is exactly an equilibrium there.
 
 Time is scaled, ``t = t0 + H tau`` with ``tau`` in [0, 1], so one integrator object
-serves every segment (horizon ``H`` [s] a parameter). The DAEs are index 1: ``z``
+per output count serves every segment (horizon ``H`` [s] a parameter). The DAEs are index 1: ``z``
 follows from ``x`` by an exact affine map (:meth:`System.consistent_z`).
 """
 
@@ -103,7 +101,7 @@ class System:
         self.q0 = q0
         self.L = _velocity_map(model, friction)
         self._coefficients(model)
-        lam = float(np.max(np.abs(model.linearize().eigenvalues)))
+        lam = self.lam_max = float(np.max(np.abs(model.linearize().eigenvalues)))
         #: output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s
         self.h_out = min(0.05 / lam, 1e-4)
         #: IDAS's first step [s]: a tenth of the BDF1 estimate sqrt(2 rtol) / |lambda|_max (the
@@ -360,7 +358,14 @@ def _build_integrator(system: System, kind: str, n_out: int) -> ca.Function:
     rate = ca.vertcat(x[n:], z[:n] / ca.DM(system.T))
     rate_u, alg_u = ca.substitute([rate, alg], [x, par], [u + p[0] * tau * fs, p[1]])
     dae = {"x": u, "z": z, "p": p, "t": tau, "ode": p[0] * (rate_u - fs), "alg": alg_u}
+    # absolute tolerances: atol on the states, N and F_f; on the accelerations (physical, T times those of
+    # the deviations) atol |lambda|_max T, the rate change of atol over the fastest time scale. z is not in
+    # the error test: this keeps Newton's test on the accelerations, whose rounding noise from the
+    # coordinates of the residual reaches ~1e-11 rad/s^2, at a resolution the states' tolerance implies
+    atol_z = np.full(z.shape[0], system.atol)
+    atol_z[:n] *= system.lam_max * system.T
     opts = {
+        "abstolv": np.concatenate([np.full(nx, system.atol), atol_z]).tolist(),
         "abstol": system.atol, "reltol": system.rtol, "calc_ic": kind == "regularized",
         "max_num_steps": MAX_STEPS_PER_CALL if kind != "regularized" else 10 * MAX_STEPS_PER_CALL,
         "disable_internal_warnings": True, "suppress_algebraic": True,
