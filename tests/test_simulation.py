@@ -56,9 +56,12 @@ def test_first_stick_time_matches_the_matrix_exponential(fig710):
     A = fig710.linearize().A
     y0 = np.array([0, 0, -20.0, 0])
     rate = lambda t: (expm(A * t) @ y0)[2] + 40.0  # noqa: E731
-    grid = np.linspace(0, 0.045, 4501)
-    vals = np.array([rate(t) for t in grid])
-    k = int(np.nonzero(vals < 0)[0][0])
+    grid = np.linspace(0, 0.045, 4501)  # bracket on a grid: y_k+1 = exp(A dt) y_k, then brentq on expm
+    step, y, vals = expm(A * (grid[1] - grid[0])), y0, []
+    for _ in grid:
+        vals.append(y[2] + 40.0)
+        y = step @ y
+    k = int(np.nonzero(np.array(vals) < 0)[0][0])
     t_exact = brentq(rate, grid[k - 1], grid[k], xtol=1e-15)
     first = simulate(fig710, t_end=0.045, rtol=1e-10, atol=1e-12).events[0]
     assert (first.from_mode, first.to_mode) == ("slip+", "stick")
@@ -331,3 +334,70 @@ def test_buffered_integrator_equals_a_plain_call(fig710):
     np.testing.assert_allclose(X, np.asarray(out["xf"]) + 1e-3 * tau * f[:, None], rtol=0, atol=1e-14)
     np.testing.assert_allclose(Z, np.asarray(out["zf"]), rtol=0, atol=1e-10)
     assert steps > 0
+
+
+#: Points of the Fig. 7.9 sweep (m = 1, kc over geomspace(1e4, 1e6, 25), t_end 4 s, default ic) that
+#: failed or stalled before: (c, cc, kc, kind). Unstable range at c = 4e-4, cc = 1e2: 2.18e5 .. 6.64e5
+#: (spec section 5); the decaying runs near its ends are stable.
+FIG_7_9_POINTS = [
+    (4e-4, 1e2, 1e4, "decayed"),  # IDA_TOO_MUCH_WORK at t ~ 0.7 s on the decayed motion
+    (4e-4, 1e2, 2.15443e5, "decaying"),  # just below the lower boundary
+    (4e-4, 1e2, 6.81292e5, "decaying"),  # just above the upper boundary
+    (4e-4, 1e2, 3.16228e5, "stick-slip"),
+    (5e-5, 10.0, 1.21153e4, "decaying"),  # 357681 IDAS steps (2.4 s) before, IDA_CONV_FAIL at t ~ 3.8 s later
+]
+
+
+@pytest.mark.parametrize("c, cc, kc, kind", FIG_7_9_POINTS)
+def test_fig7_9_sweep_points_succeed_within_a_step_budget(c, cc, kc, kind):
+    model = get_model("threads", Drive(m=1.0, c=c, cc=cc, kc=kc))
+    res = simulate(model, t_end=4.0)
+    assert res.success, res.message
+    ev = model.linearize().eigenvalues
+    if kind == "stick-slip":
+        assert ev.real.max() > 0 and len(res.events) > 100 and res.stick_fraction(2.0) > 0.05
+        return
+    # stable (linear eigenvalues, second method): no switch, a cost like that of any smooth run; the
+    # stalled runs took 2e5 - 8e5 steps, these take 3e3 - 4e4 (~16 periods of the fastest mode per call)
+    assert ev.real.max() < 0 and not res.events and res.stats["steps"] < 60_000
+    if kind == "decayed":
+        # y1 ~ 1e-17 after 2 s (decay rate 50.7 1/s from 0.04 rad): no frequency; JSON prints null
+        assert res.decayed(2.0) and np.isnan(res.dominant_frequency(2.0)) and res.amplitude(2.0) < 1e-12
+    else:
+        # still measurable: the spectral peak is a damped frequency of the linear model, within half the
+        # 0.5 Hz bin of the 2 s window (observed 0.002 Hz off the least damped mode near the boundaries;
+        # 0.08 Hz off the upper mode at cc = 10, which decays by e^-15 over the window)
+        assert not res.decayed(2.0)
+        f_lin = np.abs(ev.imag) / (2 * np.pi)
+        assert np.abs(f_lin - res.dominant_frequency(2.0)).min() < 0.25
+
+
+def test_cli_prints_null_frequency_for_a_decayed_run(capsys):
+    from leadscrew.cli import main
+
+    assert main(["simulate", "--set", "m=1", "--set", "c=4e-4", "--set", "kc=1e4", "--json"]) == 0
+    captured = capsys.readouterr()
+
+    def refuse(name):
+        raise AssertionError(f"{name} is not JSON")
+
+    out = json.loads(captured.out, parse_constant=refuse)
+    assert out["success"] and out["decayed"] and out["dominant_frequency_hz"] is None
+    assert captured.err == ""  # no SUNDIALS "mxstep steps taken" print
+
+
+def test_budgets_stop_the_run_with_the_part_computed(fig710):
+    res = simulate(fig710, t_end=4.0, max_steps=2000)
+    assert res.status == Status.BUDGET and not res.success
+    assert "max_steps = 2000" in res.message and "in mode" in res.message
+    assert 0 < res.t[-1] < 0.1 and res.stats["steps"] > 2000  # checked after each IDAS call
+    res = simulate(fig710, t_end=4.0, max_wall_s=1e-9)
+    assert res.status == Status.BUDGET and "max_wall_s" in res.message and res.t[-1] < 4.0
+
+
+def test_solver_failure_is_reported_without_sundials_prints(fig710, capsys):
+    # rtol 1e-12 is below what IDAS reaches in double precision here: its error test fails
+    res = simulate(fig710, t_end=0.3, rtol=1e-12, atol=1e-14)
+    assert res.status == Status.SOLVER_FAILED and "IDAS failed in mode slip+" in res.message
+    assert res.t.size > 0 and res.t[-1] > 0  # the part computed is returned
+    assert capsys.readouterr().err == ""
