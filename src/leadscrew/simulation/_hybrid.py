@@ -129,11 +129,12 @@ class HybridRun:
         self.events: list[tuple[float, str, str]] = []
         self.stats = {"integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
+        self._rest_map: tuple[NDArray, NDArray] | None = None
 
     # ----------------------------------------------------------- mode logic
-    def _slip(self, sigma: float, z: NDArray) -> Mode:
-        """Slip mode sigma with the sign of N from its consistent ``z``."""
-        return Mode("slip", sigma, float(np.sign(z[self.n]) or 1.0))
+    def _slip(self, sigma: float, N: float) -> Mode:
+        """Slip mode sigma with the sign of its consistent normal force N."""
+        return Mode("slip", sigma, float(np.sign(N) or 1.0))
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
         ratio = self.sys.determinant_ratio(mode.sigma)
@@ -144,22 +145,29 @@ class HybridRun:
                        f"<= 0, spec section 2, (7.38)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
         return mode
 
-    def _slip_candidates(self, x: NDArray) -> dict[float, tuple[float, float, NDArray]]:
-        """For sigma = +-1: (sliding direction sigma sgn N, its acceleration w', consistent z)."""
-        n, L = self.n, self.sys.L
-        out = {}
-        for sigma in (1.0, -1.0):
-            z = self.sys.consistent_z("slip", x, sigma)
-            out[sigma] = (sigma * (np.sign(z[n]) or 1.0), float(L @ z[:n]), z)
-        return out
+    def _rest_values(self, x: NDArray) -> list[float]:
+        """At zero sliding velocity: N and w' of slip+, of slip-, and N, F_f* of stick (one affine map)."""
+        if self._rest_map is None:
+            sys, n = self.sys, self.n
+            rows, consts = [], []
+            for kind, par in (("slip", 1.0), ("slip", -1.0)):
+                Mx, c = sys.affine_z(kind, par)
+                rows += [Mx[n], sys.L @ Mx[:n]]
+                consts += [c[n], sys.L @ c[:n]]
+            Mx, c = sys.affine_z("stick", 0.0)
+            self._rest_map = (np.vstack(rows + [Mx[n], Mx[n + 1]]), np.array(consts + [c[n], c[n + 1]]))
+        R, r0 = self._rest_map
+        return (R @ x + r0).tolist()
 
     def decide_at_rest(self, x: NDArray, t: float, *, exit_dir: float = 0.0) -> Mode:
         """Next mode where the sliding velocity is zero (spec section 2, stick law).
 
         ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
         """
-        cand = self._slip_candidates(x)
-        scale = max(abs(c[1]) for c in cand.values()) + 1e-300
+        Np, wdp, Nm, wdm, N, Ff = self._rest_values(x)
+        # per slip mode sigma: (sliding direction sigma sgn N, its acceleration w', N)
+        cand = {1.0: ((1.0 if Np >= 0 else -1.0), wdp, Np), -1.0: ((-1.0 if Nm >= 0 else 1.0), wdm, Nm)}
+        scale = max(abs(wdp), abs(wdm)) + 1e-300
         consistent = [s for s, (d, wd, _) in cand.items() if d * wd > -1e-9 * scale]
         strict = [s for s, (d, wd, _) in cand.items() if d * wd > 1e-9 * scale]
 
@@ -167,8 +175,6 @@ class HybridRun:
             return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
 
         if exit_dir == 0.0:
-            zs = self.sys.consistent_z("stick", x, 0.0)
-            N, Ff = zs[self.n], zs[self.n + 1]
             if len(strict) == 2:
                 raise Stop(Status.INCONSISTENT,
                            "kinematic constraint: both slip directions are consistent at zero sliding "
@@ -196,7 +202,7 @@ class HybridRun:
         w = float(self.sys.sliding_velocity(x)[0])
         if w == 0.0:
             return self.decide_at_rest(x, t)
-        modes = [self._slip(s, self.sys.consistent_z("slip", x, s)) for s in (1.0, -1.0)]
+        modes = [self._slip(s, self.sys.consistent_z("slip", x, s)[self.n]) for s in (1.0, -1.0)]
         fit = [m for m in modes if m.sigma * m.sN == np.sign(w)]
         if len(fit) != 1:
             raise Stop(Status.INCONSISTENT,
