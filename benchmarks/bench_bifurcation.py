@@ -1,13 +1,20 @@
 """The Fig. 7.9 sweep (100 values of kc, 4 s simulated each) on one worker and on two.
 
 Target (issue 5): at most 30 s on the 2-core machine, and a speed-up of at least 1.8 from
-one worker to two, measured in the same run. One worker runs in this process (no pool
-overhead, the fairest baseline); two workers are spawned processes, so their start-up
-(importing CasADi, building the integrators) counts against the speed-up.
+one worker to two, measured in the same run. Each timing runs in a fresh Python process
+(after its imports), so that no run profits from integrators another one built. One
+worker runs in that process (no pool, the fairest baseline); two workers are spawned
+processes, so their start-up (importing leadscrew and CasADi) counts against the
+speed-up. Other load on the two cores only slows a run, so the best of interleaved
+repeats is reported.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -19,27 +26,40 @@ from leadscrew.bifurcation import bifurcation
 N_VALUES = 100
 
 
-def _timed(workers: int) -> tuple[float, object]:
+def _timed(workers: int) -> dict:
+    """Run the sweep here; wall time [s], failures and a digest of the stable JSON."""
     model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = bifurcation(model, "kc", np.geomspace(1e4, 1e6, N_VALUES), t_end=4.0, discard=2.0,
                           out_dir=tmp, workers=workers, progress=False)
-        return time.perf_counter() - t0, res
+        wall = time.perf_counter() - t0
+    digest = hashlib.sha256(json.dumps(res.to_dict(), sort_keys=True).encode()).hexdigest()
+    return {"wall_s": wall, "failed": len(res.failed), "digest": digest}
 
 
-def run() -> dict:
-    t1, r1 = _timed(1)
-    t2, r2 = _timed(2)
-    same = all(np.array_equal(a, b) for a, b in zip(r1.poincare, r2.poincare, strict=True)) and \
-        np.array_equal(r1.dominant_frequency_hz, r2.dominant_frequency_hz, equal_nan=True)
+def _timed_fresh(workers: int) -> dict:
+    code = ("import json, sys; from benchmarks.bench_bifurcation import _timed; "
+            f"print(json.dumps(_timed({workers})))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def run(repeats: int = 2) -> dict:
+    one, two = [], []
+    for _ in range(repeats):
+        one.append(_timed_fresh(1))
+        two.append(_timed_fresh(2))
+    t1, t2 = min(r["wall_s"] for r in one), min(r["wall_s"] for r in two)
     return {
         "n_values": N_VALUES,
         "one_worker_s": round(t1, 2),
         "two_workers_s": round(t2, 2),
         "speedup": round(t1 / t2, 3),
+        "all_one_worker_s": [round(r["wall_s"], 2) for r in one],
+        "all_two_workers_s": [round(r["wall_s"], 2) for r in two],
         "target_two_workers_s": 30.0,
         "target_speedup": 1.8,
-        "failed_points": len(r2.failed),
-        "identical_results": bool(same),
+        "failed_points": two[0]["failed"],
+        "identical_results": len({r["digest"] for r in one + two}) == 1,
     }

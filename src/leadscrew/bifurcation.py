@@ -20,7 +20,7 @@ import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,7 +30,9 @@ from .executors import run_sweep
 from .models import LeadScrewModel, get_model
 from .params import UNITS, Drive
 from .store import SweepStore
-from .sweep import EigenSweep, check_parameter, sweep
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .sweep import EigenSweep
 
 __all__ = ["BifurcationResult", "AmplitudeMap", "bifurcation", "amplitude_map", "load_sweep"]
 
@@ -87,6 +89,8 @@ def _settings(model: LeadScrewModel, *, t_end: float, discard: float, ic: Mappin
 
 def _axis(model: LeadScrewModel, param: str, values: ArrayLike) -> list[float]:
     """Checked, strictly increasing values of a swept parameter."""
+    from .sweep import check_parameter  # imported here: workers need none of it (nor SciPy's optimize)
+
     check_parameter(model, param)
     v = np.asarray(values, dtype=float)
     if v.ndim != 1 or v.size < 1 or np.any(np.diff(v) <= 0):
@@ -150,6 +154,8 @@ def _fine(values: NDArray, n: int) -> NDArray:
 
 def _linear_sweep(model: LeadScrewModel, param: str, values: NDArray) -> EigenSweep:
     """Eigenvalues of the linear model on a fine grid spanning ``values``."""
+    from .sweep import sweep
+
     return sweep(model, param, _fine(values, _LINEAR_POINTS))
 
 
