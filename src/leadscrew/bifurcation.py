@@ -239,9 +239,14 @@ class BifurcationResult:
     def distinct_points(self, rtol: float = 2e-3) -> NDArray[np.int_]:
         """Number of distinct Poincare values at each parameter value, shape (n,).
 
-        Values closer than ``rtol`` times the amplitude count as one. A period-1 cycle
-        whose y1 has one maximum and one minimum gives 2, a period-doubled one 4, a
-        chaotic motion many; 0 where the point failed or never crossed the section.
+        A period-1 cycle whose y1 has one maximum and one minimum gives 2, a
+        period-doubled one 4, a chaotic motion many; 0 where the point failed or never
+        crossed the section.
+
+        Parameters
+        ----------
+        rtol : float, [-]
+            Values closer than ``rtol`` times the amplitude count as one.
         """
         out = np.zeros(self.values.size, dtype=int)
         for i, p in enumerate(self.poincare):
@@ -299,7 +304,14 @@ class BifurcationResult:
 
         (a) Poincare bifurcation diagram, y1 against the parameter; (b) dominant
         frequency (black) against the damped eigenfrequencies (dashed grey); (c) real
-        parts of the eigenvalues. See :func:`leadscrew.plotting.bifurcation.plot_bifurcation`.
+        parts of the eigenvalues.
+
+        Parameters
+        ----------
+        ax : array of 3 matplotlib Axes, optional
+            Axes for the panels; a new figure when omitted.
+        **kwargs
+            Passed to :func:`leadscrew.plotting.bifurcation.plot_bifurcation`.
 
         Returns
         -------
@@ -474,11 +486,23 @@ class AmplitudeMap:
         return _line_result(model, param, values, cols, self.settings, self.out_dir)
 
     def row(self, i: int) -> BifurcationResult:
-        """Bifurcation diagram in ``x_param`` along row ``i`` (y = ``y_values[i]``), Fig. 7.16a."""
+        """Bifurcation diagram in ``x_param`` along row ``i`` (y = ``y_values[i]``), Fig. 7.16a.
+
+        Parameters
+        ----------
+        i : int
+            Row index into ``y_values``.
+        """
         return self._line((i, slice(None)), self.x_param, self.x_values, **{self.y_param: self.y_values[i]})
 
     def column(self, j: int) -> BifurcationResult:
-        """Bifurcation diagram in ``y_param`` along column ``j`` (x = ``x_values[j]``), Fig. 7.16b."""
+        """Bifurcation diagram in ``y_param`` along column ``j`` (x = ``x_values[j]``), Fig. 7.16b.
+
+        Parameters
+        ----------
+        j : int
+            Column index into ``x_values``.
+        """
         return self._line((slice(None), j), self.y_param, self.y_values, **{self.x_param: self.x_values[j]})
 
     def to_dict(self) -> dict[str, Any]:
@@ -523,7 +547,14 @@ class AmplitudeMap:
     def plot(self, ax: Any = None, *, row: int | None = None, column: int | None = None, **kwargs: Any):
         """The map of Fig. 7.15 (log axes, colour = averaged amplitude [rad]).
 
-        ``row`` and ``column`` mark the lines of :meth:`plot_lines` (dashed).
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw into; a new figure when omitted.
+        row, column : int, optional
+            Grid row / column to mark dashed (the lines of :meth:`plot_lines`).
+        **kwargs
+            Passed to :func:`leadscrew.plotting.bifurcation.plot_amplitude_map`.
 
         Returns
         -------
@@ -535,6 +566,15 @@ class AmplitudeMap:
 
     def plot_lines(self, row: int, column: int, ax: Any = None, **kwargs: Any):
         """Poincare bifurcation diagrams along ``row`` and ``column`` (Fig. 7.16a, b).
+
+        Parameters
+        ----------
+        row, column : int
+            Grid row (``x_param`` varies) and column (``y_param`` varies).
+        ax : array of 2 matplotlib Axes, optional
+            Axes to draw into; a new figure when omitted.
+        **kwargs
+            Passed to :func:`leadscrew.plotting.bifurcation.plot_poincare_lines`.
 
         Returns
         -------
@@ -564,8 +604,13 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
         Simulated time (Fig. 7.15: 4 s).
     discard : float, [s]
         Transient discarded (Fig. 7.15: the first second).
-    ic, friction, rtol, atol, out_dir, workers, scheduler, retry_failed, timeout_s, progress, options
-        As in :func:`bifurcation`. Fig. 7.15 starts from y1' = y2' = -Omega/10.
+    ic : mapping of str to float, optional
+        Initial deviation by state name [rad, rad/s]; Fig. 7.15 starts from
+        y1' = y2' = -Omega/10.
+    friction, rtol, atol, out_dir, workers, scheduler, retry_failed, progress, options
+        As in :func:`bifurcation`.
+    timeout_s : float, optional, [s]
+        Wall-time limit of one point, as in :func:`bifurcation`.
 
     Returns
     -------
@@ -605,6 +650,13 @@ def _map_result(spec: dict, records: Sequence, out_dir: Path | None) -> Amplitud
 def load_sweep(out_dir: str | Path) -> BifurcationResult | AmplitudeMap:
     """Read a bifurcation sweep or amplitude map back from its directory (no simulation).
 
+    Parameters
+    ----------
+    out_dir : str or Path
+        The sweep's output directory.
+
+    Notes
+    -----
     Points not computed yet (an interrupted sweep) appear as failed with the error
     "not computed"; run the sweep again with the same directory to finish it.
 

@@ -72,6 +72,15 @@ def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
     (enforced with SIGALRM where the point runs in a process's main thread: in this
     process and in the local pool, not in Dask's worker threads). Interrupts and
     infrastructure failures are not caught.
+
+    Parameters
+    ----------
+    fn : callable
+        The point function ``fn(inputs) -> dict``.
+    inputs : dict
+        The point's inputs.
+    timeout_s : float, optional, [s]
+        Wall-time limit.
     """
     t0 = time.perf_counter()
     try:
@@ -99,7 +108,15 @@ class Executor(ABC):
 
     @abstractmethod
     def imap_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        """Yield ``(index, fn(items[index]))`` as each call finishes."""
+        """Yield ``(index, fn(items[index]))`` as each call finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            Picklable function of one item.
+        items : sequence
+            Picklable items.
+        """
 
     def close(self) -> None:  # noqa: B027 - most executors hold nothing to release
         """Release processes and connections."""

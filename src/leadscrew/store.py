@@ -38,7 +38,13 @@ def _canonical(data: Any) -> str:
 
 
 def point_key(inputs: Mapping[str, Any]) -> str:
-    """SHA-256 (hex) of a point's full inputs, in canonical JSON."""
+    """SHA-256 (hex) of a point's full inputs, in canonical JSON.
+
+    Parameters
+    ----------
+    inputs : mapping
+        JSON-able inputs; key order does not matter, every float bit does.
+    """
     return hashlib.sha256(_canonical(dict(inputs)).encode()).hexdigest()
 
 
@@ -73,8 +79,8 @@ class PointRecord:
     run_id : str
         Identifier of the sweep invocation that computed it (a resumed sweep keeps
         the records of earlier runs untouched).
-    wall_s : float
-        Wall time of the computation [s].
+    wall_s : float, [s]
+        Wall time of the computation.
     """
 
     key: str
@@ -137,6 +143,11 @@ class SweepStore:
     def read_spec(out_dir: str | Path) -> dict:
         """The ``spec`` stored in ``out_dir``.
 
+        Parameters
+        ----------
+        out_dir : str or Path
+            The sweep's output directory.
+
         Raises
         ------
         ParameterError
@@ -155,7 +166,13 @@ class SweepStore:
         return self.points_dir / f"{key}.json"
 
     def get(self, inputs: Mapping[str, Any]) -> PointRecord | None:
-        """The stored record of the point with these inputs, or None."""
+        """The stored record of the point with these inputs, or None.
+
+        Parameters
+        ----------
+        inputs : mapping
+            The point's full inputs.
+        """
         path = self._path(point_key(inputs))
         if not path.exists():
             return None
@@ -163,7 +180,19 @@ class SweepStore:
 
     def put(self, inputs: Mapping[str, Any], *, result: dict | None = None, error: str | None = None,
             wall_s: float = float("nan")) -> PointRecord:
-        """Write one finished point durably (temporary file, fsync, atomic rename)."""
+        """Write one finished point durably (temporary file, fsync, atomic rename).
+
+        Parameters
+        ----------
+        inputs : mapping
+            The point's full inputs (hashed into its key).
+        result : dict, optional
+            JSON-able result of a point that succeeded.
+        error : str, optional
+            Why it failed; exactly one of ``result`` and ``error`` is given.
+        wall_s : float, [s]
+            Wall time of the computation.
+        """
         if (result is None) == (error is None):
             raise ValueError("give exactly one of result and error")
         record = PointRecord(key=point_key(inputs), inputs=json.loads(_canonical(dict(inputs))),

@@ -47,6 +47,13 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``bifurcation`` and ``amplitude-map`` commands.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the ``leadscrew`` command.
+    """
     p = sub.add_parser("bifurcation",
                        help="Poincare bifurcation diagram in one parameter (Figs. 7.9, 7.11, 7.13)")
     add_drive_options(p)
