@@ -9,6 +9,15 @@ problem is solved by scenario exchange: IPOPT solves the smooth scenario NLP of
 :mod:`leadscrew.design.nlp`; a dense eigenvalue scan of the box with local
 refinement (:func:`leadscrew.design.box.worst_case`) finds the worst point of the
 result; it joins the scenarios until the verified worst case meets the claim.
+
+The NLP is local and the worst-case margin is not concave in the damping (on the
+support model it has one maximum at small c and another on the upper bound of c), so
+the result is safeguarded: the returned design is never worse, by the verified scan,
+than the start design (the best of a coarse grid) or the nominal damping (when it lies
+within the bounds). A box that reaches the kinematic constraint (7.48), ``D1 <= 0``,
+which no damping removes, and a problem in which no damping within the bounds reaches
+a positive margin are reported as infeasible, with the best margin reachable and the
+mechanism at its worst case.
 """
 
 from __future__ import annotations
@@ -23,22 +32,35 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..maps import KINEMATIC_CONSTRAINT, MECHANISMS, stability_map
 from ..models import LeadScrewModel
 from ..params import Drive
-from .box import UncertaintyBox, WorstCase, worst_case, worst_case_map
+from .box import UncertaintyBox, WorstCase, _grid_values, default_scan_points, worst_case, worst_case_map
 from .nlp import ScenarioNLP, scenario_data
 
-__all__ = ["DampingDesign", "optimize_damping", "DAMPING_COEFFICIENTS", "OBJECTIVES"]
+__all__ = ["DampingDesign", "optimize_damping", "DAMPING_COEFFICIENTS", "OBJECTIVES", "STATUSES"]
 
 #: The damping coefficients that can be tuned (those of the models that have them).
 DAMPING_COEFFICIENTS = ("c", "cc", "c1")
 #: The objectives of :func:`optimize_damping`.
 OBJECTIVES = ("max-margin", "min-damping")
+#: The outcomes of :func:`optimize_damping` (:attr:`DampingDesign.status`).
+STATUSES: dict[str, str] = {
+    "converged": "the verified worst case meets the claim of the scenario NLP (and the requirement)",
+    "infeasible": "no damping within the bounds reaches the required margin (for max-margin: a "
+                  "positive one); the design is the best found",
+    "fallback": "the scenario NLP ended at a design worse than the start design, the nominal one or "
+                "an earlier iterate, which is returned instead",
+    "max-iterations": "no agreement of claimed and verified margin within max_iter NLPs",
+    "stalled": "the worst point was already a scenario: the NLP solution is inaccurate",
+}
 
 #: Absolute part of the agreement tolerance between claimed and verified margin [1/s].
 MARGIN_ATOL = 1e-3
 #: Values of u (scaled tuned coefficient) of the coarse grid that picks the start point.
 _START_GRID = np.array([0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 0.6, 1.0])
+#: Relative difference of verified margins below which the NLP's design is kept (scan noise).
+_KEEP_RTOL = 1e-9
 #: Step of the finite-difference sensitivities, as a fraction of each range.
 _FD_STEP = 1e-3
 
@@ -58,11 +80,16 @@ class DampingDesign:
     success : bool
         True when the verified worst case meets the claim (and the requirement).
     status : str
-        "converged", "infeasible" (the required margin cannot be reached within the
-        bounds), "max-iterations" or "stalled" (the worst point was already a
-        scenario: the NLP solution is inaccurate).
+        One of :data:`STATUSES`: "converged", "infeasible" (the required margin, for
+        max-margin a positive one, cannot be reached within the bounds), "fallback"
+        (the NLP ended worse than the start or nominal design, returned instead),
+        "max-iterations" or "stalled" (the worst point was already a scenario: the NLP
+        solution is inaccurate).
     message : str
         What happened and, on failure, what to change.
+    mechanism : str
+        What destabilizes steady sliding at the worst case when the verified margin is
+        not positive (:data:`leadscrew.maps.MECHANISMS` descriptions), else "".
     damping : dict of str to float
         Recommended damping coefficients, SI units (c [N m s/rad], cc, c1 [N s/m]).
     tune_bounds : dict of str to (float, float)
@@ -88,6 +115,14 @@ class DampingDesign:
     nominal_margin : float, [1/s]
         Worst-case margin of the nominal damping over the same box.
     nominal_worst_case : dict of str to float
+        Where the nominal margin is attained.
+    start_damping : dict of str to float
+        The start design: the best, over the box's 3**d grid, of a coarse grid of
+        designs (9 values per tuned coefficient, from its lower bound to its upper bound,
+        denser near the lower one) and the nominal damping when it lies within the bounds.
+    start_margin : float, [1/s]
+        Its verified worst-case margin (dense scan); ``margin`` is never below it,
+        nor below ``nominal_margin`` when the nominal damping lies within the bounds.
     iterations : int
         Number of scenario NLPs solved (all phases).
     scenarios : ndarray, shape (S, d)
@@ -104,7 +139,8 @@ class DampingDesign:
     sensitivity : dict of str to float
         Derivative of :attr:`sensitivity_of` with respect to each bound, keys ``"NAME.lo"`` and
         ``"NAME.hi"``, per unit of the parameter: forward differences of the scenario
-        NLP with the final scenarios (those on a moved face move with it).
+        NLP with the final scenarios (those on a moved face move with it). Empty
+        when the design is not the NLP's (fallback, kinematic constraint).
     sensitivity_of : str
         "margin" [1/s] (max-margin, or an infeasible min-damping problem) or "cost".
     scan : WorstCase
@@ -121,6 +157,7 @@ class DampingDesign:
     success: bool
     status: str
     message: str
+    mechanism: str
     damping: dict[str, float]
     tune_bounds: dict[str, tuple[float, float]]
     box: UncertaintyBox
@@ -134,6 +171,8 @@ class DampingDesign:
     nominal_damping: dict[str, float]
     nominal_margin: float
     nominal_worst_case: dict[str, float]
+    start_damping: dict[str, float]
+    start_margin: float
     iterations: int
     scenarios: NDArray[np.float64]
     history_damping: NDArray[np.float64]
@@ -148,8 +187,8 @@ class DampingDesign:
     wall_s: float = 0.0
 
     def summary(self) -> dict[str, Any]:
-        """Plain-data summary (the JSON of ``leadscrew optimize``)."""
-        return {
+        """Plain-data summary (the JSON of ``leadscrew optimize``; strict JSON: NaN becomes None)."""
+        out = {
             "damping": dict(self.damping),
             "margin": self.margin,
             "worst_case": dict(self.worst_case),
@@ -160,6 +199,7 @@ class DampingDesign:
             "success": self.success,
             "status": self.status,
             "message": self.message,
+            "mechanism": self.mechanism,
             "claimed_margin": self.claimed_margin,
             "required_margin": self.required_margin,
             "damping_ratio": self.damping_ratio,
@@ -167,11 +207,15 @@ class DampingDesign:
             "cost": self.cost,
             "nominal_damping": dict(self.nominal_damping),
             "nominal_margin": self.nominal_margin,
+            "start_damping": dict(self.start_damping),
+            "start_margin": self.start_margin,
             "tune_bounds": {k: list(v) for k, v in self.tune_bounds.items()},
             "uncertain": {k: list(v) for k, v in self.box.as_dict().items()},
             "sensitivity": dict(self.sensitivity),
             "sensitivity_of": self.sensitivity_of,
         }
+        return {k: {kk: _finite(vv) for kk, vv in v.items()} if isinstance(v, dict) else _finite(v)
+                for k, v in out.items()}
 
     def plot(self, ax: Any = None, **kwargs: Any):
         """Margin over the uncertainty box, nominal damping beside the recommended one.
@@ -190,6 +234,53 @@ class DampingDesign:
         from ..plotting.damping import plot_design
 
         return plot_design(self, ax=ax, **kwargs)
+
+
+def _finite(value: Any) -> Any:
+    """None for a non-finite float (strict JSON), the value otherwise."""
+    if isinstance(value, float | np.floating) and not np.isfinite(value):
+        return None
+    return value
+
+
+def _fmt(values: Mapping[str, float]) -> str:
+    return ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
+
+
+def _mass_determinant(model: LeadScrewModel, values: Mapping[str, Any]) -> NDArray:
+    """det M of the linear model at some parameter values: independent of the damping.
+
+    For the support model it is ``r_m^2 tan^2(lam) D1`` (7.38), the quantity of the
+    kinematic constraint (7.48); the other models' mass matrices are always positive.
+    """
+    return np.linalg.det(type(model)(model.drive.replace(**values)).second_order()[0])
+
+
+def _kinematic_point(model: LeadScrewModel, box: UncertaintyBox, n: int) -> dict[str, float] | None:
+    """The box point of smallest det M when the kinematic constraint D1 <= 0 is reached on the scan grid."""
+    det = _mass_determinant(model, _grid_values(box, n))
+    det = np.broadcast_to(det, (n,) * box.ndim)
+    k = int(np.argmin(det))
+    if det.flat[k] > 0:
+        return None
+    idx = np.unravel_index(k, det.shape)
+    return {name: float(ax[j]) for name, ax, j in zip(box.names, box.axes(n), idx, strict=True)}
+
+
+def _mechanism(model: LeadScrewModel, design: Mapping[str, float], point: Mapping[str, float]) -> str:
+    """What destabilizes steady sliding at one point: the stability map's mechanism flags, in words."""
+    drive = model.drive.replace(**design, **point)
+    k, c = float(drive.k), float(drive.c)  # every model has them; a 2 x 2 map whose first point is this one
+    grid = stability_map(type(model)(drive), ("k", [k, k * (1 + 1e-9)]), ("c", [c, c + 1e-9 * max(c, 1e-6)]),
+                         workers=1)
+    flags = int(grid.mechanism[0, 0])
+    if not flags:
+        return "marginal stability: eigenvalues on the imaginary axis"
+    text = "; ".join(desc for flag, desc in MECHANISMS.items() if flags & flag)
+    if flags & KINEMATIC_CONSTRAINT:
+        text += (" (D1 = I(m + m1) - m m1 xi0 r_m^2 tan(lam) contains no damping coefficient: no damping "
+                 "removes it; narrow the box in mu or change the masses or the lead angle)")
+    return text
 
 
 def _check_tune(model: LeadScrewModel, tune: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
@@ -303,6 +394,7 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     lo = np.array([bounds[n][0] for n in names])
     span = np.array([bounds[n][1] for n in names]) - lo
     hi = lo + span
+    scan_n = default_scan_points(box.ndim) if scan_points is None else scan_points
 
     def design(u):
         return {n: float(v) for n, v in zip(names, lo + span * np.asarray(u), strict=True)}
@@ -310,67 +402,138 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     def cost(u):
         return float(sum(w[n] * v / h for (n, v), h in zip(design(u).items(), hi, strict=True)))
 
-    # Start point: the best design of a coarse grid against the box corners and centre.
-    grids = np.meshgrid(*([_START_GRID] * len(names)), indexing="ij")
-    cand = {n: lo[i] + span[i] * g for i, (n, g) in enumerate(zip(names, grids, strict=True))}
-    a_map, z_map = worst_case_map(model, box, cand, n=3)
-    score = a_map if min_damping_ratio is None else np.where(z_map >= min_damping_ratio, a_map, -np.inf)
-    best = np.unravel_index(np.argmax(score), score.shape)
-    u = np.array([g[best] for g in grids])
-    a0 = float(a_map[best])
-
-    omega_ref = float(np.median(1.0 / scenario_data(model, box, box.corners(), bounds)[-1]))
-    history: list[tuple] = []
-    scenarios = box.corners()
+    def point(wc):
+        return {n: float(v) for n, v in zip(box.names, wc.point, strict=True)}
 
     def log(msg):
         if progress:
             print(f"optimize_damping: {msg}", file=sys.stderr, flush=True)
 
+    def tol(alpha):  # agreement tolerance of a margin [1/s]
+        return rtol * abs(alpha) + MARGIN_ATOL
+
+    def meets_zeta(wc):
+        return min_damping_ratio is None or wc.damping_ratio >= min_damping_ratio * (1 - rtol) - 1e-9
+
+    def key(wc):  # ranking of verified designs: the damping-ratio requirement first, then the margin
+        return (meets_zeta(wc), wc.margin)
+
+    def worse(a, b):  # a is worse than b beyond the refinement's noise
+        return key(a)[0] < key(b)[0] or (key(a)[0] == key(b)[0]
+                                         and a.margin < b.margin - _KEEP_RTOL * max(1.0, abs(b.margin)))
+
+    # The nominal damping and the start design, both verified by the dense scan.
+    nominal = {n: float(getattr(model.drive, n)) for n in names}
+    u_nominal = (np.array([nominal[n] for n in names]) - lo) / span
+    nominal_inside = bool(np.all((u_nominal >= 0) & (u_nominal <= 1)))
+    nominal_scan = worst_case(model, box, nominal, n=scan_n)
+    u, a0 = _start_design(model, box, lo, span, names, u_nominal if nominal_inside else None,
+                          min_damping_ratio)
+    start_scan = worst_case(model, box, design(u), n=scan_n)
+    u_start = u
+    log(f"start design {design(u)}: worst case {start_scan.margin:.6g} 1/s "
+        f"(nominal damping {nominal_scan.margin:.6g} 1/s)")
+    # References of the never-worse guarantee: (label, u, verified worst case).
+    pool = [("the start design (best of the coarse grid)", u_start, start_scan)]
+    if nominal_inside:
+        pool.append(("the nominal damping", u_nominal, nominal_scan))
+
+    history: list[tuple] = []
+    scenarios = box.corners()
+    kinematic = _kinematic_point(model, box, scan_n)
+
     def exchange(nlp, phase, u, alpha, alpha_fixed=None):
-        nonlocal scenarios
+        nonlocal scenarios, kinematic
         status, sol, wc = "max-iterations", None, None
         for _ in range(max_iter):
             data = scenario_data(model, box, scenarios, bounds)
             sol = nlp.solve(data, u, alpha, alpha_fixed=alpha_fixed)
-            wc = worst_case(model, box, design(sol.u), n=scan_points)
-            history.append((phase, lo + span * sol.u, sol.alpha, wc.margin, wc.point))
+            wc = worst_case(model, box, design(sol.u), n=scan_n)
+            history.append((phase, sol.u, sol.alpha, wc))
             log(f"{phase} iteration {len(history)}: damping {design(sol.u)}, claimed {sol.alpha:.6g} 1/s, "
-                f"verified {wc.margin:.6g} 1/s at {dict(zip(box.names, wc.point, strict=True))} "
-                f"({len(scenarios)} scenarios, IPOPT {sol.status})")
-            ok_a = wc.margin >= sol.alpha - (rtol * abs(sol.alpha) + MARGIN_ATOL)
-            ok_z = min_damping_ratio is None or wc.damping_ratio >= min_damping_ratio * (1 - rtol) - 1e-9
-            if ok_a and ok_z:
+                f"verified {wc.margin:.6g} 1/s at {point(wc)} ({len(scenarios)} scenarios, "
+                f"IPOPT {sol.status})")
+            ok_a = wc.margin >= sol.alpha - tol(sol.alpha)
+            if ok_a and meets_zeta(wc):
                 return "converged", sol, wc
-            new = ([] if ok_a else [wc.point]) + ([] if ok_z else [wc.damping_ratio_point])
+            new = ([] if ok_a else [wc.point]) + ([] if meets_zeta(wc) else [wc.damping_ratio_point])
             known = box.to_unit(scenarios)
             new = [p for p in new if np.min(np.abs(known - box.to_unit(p)).max(axis=1)) > 1e-7]
             if not new:
                 status = "stalled"
                 break
+            det = [_mass_determinant(model, dict(zip(box.names, p, strict=True))) for p in new]
+            if min(det) <= 0:  # a sliver of the kinematic constraint between the grid points
+                kinematic = dict(zip(box.names, map(float, new[int(np.argmin(det))]), strict=True))
+                status = "kinematic"
+                break
             scenarios = np.vstack([scenarios] + [np.atleast_2d(p) for p in new])
             u, alpha = sol.u, min(sol.alpha, wc.margin)
         return status, sol, wc
 
-    nlp_max = ScenarioNLP(model.dof, len(names), omega_ref, zeta=min_damping_ratio)
-    status, sol, wc = exchange(nlp_max, "max-margin", u, a0)
-    nlp, alpha_fixed, required = nlp_max, None, None
-    message = ""
-    if objective == "min-damping":
-        required = float(min_margin)
-        if wc.margin < required - (rtol * abs(required) + MARGIN_ATOL) and status == "converged":
-            status = "infeasible"
-            message = (f"the required margin {required:g} 1/s cannot be reached within the bounds: the best "
-                       f"worst-case margin is {wc.margin:.6g} 1/s (raise the upper damping bounds or "
-                       f"lower the requirement)")
-        elif status == "converged":
-            offset = float(sum(w[n] * lo_i / h for n, lo_i, h in zip(names, lo, hi, strict=True)))
-            weight = np.array([w[n] for n in names])
-            nlp = ScenarioNLP(model.dof, len(names), omega_ref, cost=weight * span / hi, cost_offset=offset,
-                              zeta=min_damping_ratio)
-            alpha_fixed = required
-            status, sol, wc = exchange(nlp, "min-damping", sol.u, required, alpha_fixed=required)
-    if not message:
+    def iterates(phase=None):
+        return [(f"the NLP iterate {k + 1}", h[1], h[3]) for k, h in enumerate(history)
+                if phase is None or h[0] == phase]
+
+    def safeguard(status, sol, wc, phase, feasible=None):
+        """The final NLP design, or the best reference / iterate when that is better (status "fallback")."""
+        if feasible is None:  # max-margin: the best verified margin
+            best = max(pool + iterates(phase), key=lambda c: key(c[2]))
+            if not worse(wc, best[2]):
+                return status, "", sol.u, wc, True
+        else:  # min-damping: the cheapest design that meets the requirement
+            best = min([c for c in pool + iterates(phase) if feasible(c[2])], key=lambda c: cost(c[1]))
+            if feasible(wc) and cost(sol.u) <= cost(best[1]) + 1e-9:
+                return status, "", sol.u, wc, True
+        note = (f"the scenario NLP ended at {_fmt(design(sol.u))} with verified worst-case margin "
+                f"{wc.margin:.6g} 1/s (exchange {status}), worse than {best[0]}, {_fmt(design(best[1]))} "
+                f"at {best[2].margin:.6g} 1/s, which is returned instead")
+        log(note)
+        return "fallback", note, best[1], best[2], False
+
+    sol, nlp, alpha_fixed, message, mechanism, from_nlp = None, None, None, "", "", False
+    required = None if objective == "max-margin" else float(min_margin)
+    if kinematic is None:
+        omega_ref = float(np.median(1.0 / scenario_data(model, box, box.corners(), bounds)[-1]))
+        nlp = ScenarioNLP(model.dof, len(names), omega_ref, zeta=min_damping_ratio)
+        status, sol, wc = exchange(nlp, "max-margin", u, a0)
+        if kinematic is None:
+            status, message, u, wc, from_nlp = safeguard(status, sol, wc, "max-margin")
+    if (required is not None and kinematic is None and wc.margin >= required - tol(required)
+            and meets_zeta(wc)):
+        offset = float(sum(w[n] * lo_i / h for n, lo_i, h in zip(names, lo, hi, strict=True)))
+        weight = np.array([w[n] for n in names])
+        nlp = ScenarioNLP(model.dof, len(names), omega_ref, cost=weight * span / hi, cost_offset=offset,
+                          zeta=min_damping_ratio)
+        alpha_fixed = required
+        pool = [("the max-margin design", u, wc)]
+        status, sol, wc = exchange(nlp, "min-damping", u, required, alpha_fixed=required)
+        if kinematic is None:
+            status, message, u, wc, from_nlp = safeguard(
+                status, sol, wc, "min-damping",
+                feasible=lambda c: c.margin >= required - tol(required) and meets_zeta(c))
+    if kinematic is not None:  # no damping removes it: the best verified design so far
+        _, u, wc = max(pool + iterates(), key=lambda c: key(c[2]))
+        from_nlp, status = False, "infeasible"
+        mechanism = _mechanism(model, design(u), kinematic)
+        message = (f"the box reaches the kinematic constraint (7.48), D1 <= 0, at {_fmt(kinematic)}: "
+                   f"{mechanism}. The best worst-case margin found is {wc.margin:.6g} 1/s, "
+                   f"at {_fmt(design(u))}")
+    elif wc.margin <= 0 or (required is not None and wc.margin < required - tol(required)):
+        if wc.margin <= 0:
+            mechanism = _mechanism(model, design(u), point(wc))
+        at_hi = [n for n, v in design(u).items() if v >= bounds[n][1] * (1 - 1e-6)]
+        hint = f"raise the upper bounds of {', '.join(at_hi)}" if at_hi else "widen the tuned bounds"
+        if required is None:
+            what = "no damping within the bounds keeps steady sliding stable over the whole box"
+        else:
+            what = f"the required margin {required:g} 1/s cannot be reached within the bounds"
+            hint += ", lower the requirement"
+        message = (f"{what}: the best worst-case margin is {wc.margin:.6g} 1/s, at {_fmt(design(u))}, "
+                   f"attained at {_fmt(point(wc))}" + (f" ({mechanism})" if mechanism else "")
+                   + f"; {hint} or narrow the box" + (f". Note: {message}" if message else ""))
+        status = "infeasible"
+    elif not message:
         message = {
             "converged": f"verified worst-case margin {wc.margin:.6g} 1/s agrees with the claimed "
                          f"{sol.alpha:.6g} 1/s",
@@ -378,26 +541,39 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
             "stalled": "the worst point is already a scenario but the NLP claims more than it gives "
                        "(IPOPT: " + sol.status + "); the design is the last one",
         }[status]
-    sens = _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed)
-    nominal = {n: float(getattr(model.drive, n)) for n in names}
-    nominal_scan = worst_case(model, box, nominal, n=scan_points)
-    rec = design(sol.u)
+    sens = _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed) if from_nlp else {}
+    rec = design(u)
     return DampingDesign(
         model=model.name, drive=model.drive.replace(**rec), objective=objective,
-        success=status == "converged", status=status, message=message, damping=rec, tune_bounds=bounds,
-        box=box, margin=float(wc.margin), claimed_margin=float(sol.alpha),
-        worst_case={n: float(v) for n, v in zip(box.names, wc.point, strict=True)},
+        success=status == "converged", status=status, message=message, mechanism=mechanism, damping=rec,
+        tune_bounds=bounds, box=box, margin=float(wc.margin),
+        claimed_margin=float(sol.alpha) if sol is not None else float("nan"), worst_case=point(wc),
         damping_ratio=float(wc.damping_ratio), required_margin=required,
-        required_damping_ratio=min_damping_ratio, cost=cost(sol.u), nominal_damping=nominal,
-        nominal_margin=float(nominal_scan.margin),
-        nominal_worst_case={n: float(v) for n, v in zip(box.names, nominal_scan.point, strict=True)},
+        required_damping_ratio=min_damping_ratio, cost=cost(u), nominal_damping=nominal,
+        nominal_margin=float(nominal_scan.margin), nominal_worst_case=point(nominal_scan),
+        start_damping=design(u_start), start_margin=float(start_scan.margin),
         iterations=len(history), scenarios=scenarios,
-        history_damping=np.array([h[1] for h in history]), history_claimed=np.array([h[2] for h in history]),
-        history_margin=np.array([h[3] for h in history]), history_worst=np.array([h[4] for h in history]),
+        history_damping=np.array([lo + span * h[1] for h in history]).reshape(-1, len(names)),
+        history_claimed=np.array([h[2] for h in history]),
+        history_margin=np.array([h[3].margin for h in history]),
+        history_worst=np.array([h[3].point for h in history]).reshape(-1, box.ndim),
         history_objective=tuple(h[0] for h in history), sensitivity=sens,
         sensitivity_of="margin" if alpha_fixed is None else "cost", scan=wc, nominal_scan=nominal_scan,
         wall_s=time.perf_counter() - start,
     )
+
+
+def _start_design(model, box, lo, span, names, u_nominal, min_damping_ratio) -> tuple[NDArray, float]:
+    """Scaled start design and its margin: the best of a coarse grid and the nominal over a 3**d box grid."""
+    grids = np.meshgrid(*([_START_GRID] * len(names)), indexing="ij")
+    cand = np.stack([g.ravel() for g in grids], axis=1)
+    if u_nominal is not None:
+        cand = np.vstack([cand, u_nominal])
+    values = {n: lo[i] + span[i] * cand[:, i] for i, n in enumerate(names)}
+    a_map, z_map = worst_case_map(model, box, values, n=3)
+    score = a_map if min_damping_ratio is None else np.where(z_map >= min_damping_ratio, a_map, -np.inf)
+    best = int(np.argmax(score))
+    return cand[best], float(a_map[best])
 
 
 def _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed) -> dict[str, float]:

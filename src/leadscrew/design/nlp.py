@@ -163,6 +163,7 @@ class ScenarioNLP:
         self.cost_offset = float(cost_offset)
         self.zeta = zeta
         self.ipopt = {"print_level": 0, "tol": 1e-10, "acceptable_tol": 1e-7, "max_iter": 500,
+                      "mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6,
                       "sb": "yes", **(ipopt or {})}
         self._scenario = self._scenario_function()
         self._solvers: dict[int, ca.Function] = {}
@@ -197,7 +198,11 @@ class ScenarioNLP:
                     prod[i + j] = prod[i + j] + re[i] * re[j] + im[i] * im[j]
             g += lienard_chipart(prod[::-1])
         self.n_constraints = len(g)
-        return ca.Function("scenario", [u, alpha, d], [ca.vertcat(*g)])
+        g = ca.vertcat(*g)
+        # Size of each constraint's gradient in the solver's variables (u, alpha / omega_ref).
+        jac = ca.jacobian(g, ca.vertcat(u, alpha)) @ ca.diag(ca.vertcat(ca.DM.ones(t), self.omega_ref))
+        self._gradient_norm = ca.Function("gradient_norm", [u, alpha, d], [ca.sqrt(ca.sum2(jac**2))])
+        return ca.Function("scenario", [u, alpha, d], [g])
 
     def _solver(self, n_scen: int) -> ca.Function:
         if n_scen not in self._solvers:
@@ -246,10 +251,12 @@ class ScenarioNLP:
             alpha0 = alpha_fixed
         x0 = np.concatenate([np.clip(u0, lo_u, hi_u), [alpha0 / self.omega_ref]])
         # Constant constraint scales: the relative minors of well-separated modes can be
-        # far below one; dividing each by its size at the start point puts all on a scale
-        # of one (signs unchanged), so IPOPT's tolerances mean the same for all.
-        g0 = np.array(self._scenario.map(data.shape[1])(x0[:t], x0[t] * self.omega_ref, data))
-        scales = 1.0 / np.clip(np.abs(g0), _SCALE_MIN, 1.0 / _SCALE_MIN)
+        # far below one; dividing each by the norm of its gradient at the start point makes
+        # it about the distance to its zero set (signs unchanged), so IPOPT's tolerances
+        # mean the same for all. (Its value would not do: the start is often on the zero
+        # set of the active constraint, which then got a scale of 1e8.)
+        g0 = np.array(self._gradient_norm.map(data.shape[1])(x0[:t], x0[t] * self.omega_ref, data))
+        scales = 1.0 / np.clip(g0, _SCALE_MIN, 1.0 / _SCALE_MIN)
         sol = solver(x0=x0, p=np.vstack([data, scales]).T.reshape(-1), lbx=np.concatenate([lo_u, [lo_a]]),
                      ubx=np.concatenate([hi_u, [hi_a]]), lbg=0.0, ubg=np.inf)
         stats = solver.stats()
