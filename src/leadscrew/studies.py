@@ -16,6 +16,7 @@ import ast
 import importlib.util
 import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -62,10 +63,16 @@ class Study:
         """
         spec = importlib.util.spec_from_file_location(f"leadscrew_study_{self.path.stem}", self.path)
         module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        return module.main(out, full=full)
+        # as when the script runs directly, its folder is importable (studies share helpers)
+        folder = str(self.path.parent)
+        sys.path.insert(0, folder)
+        try:
+            spec.loader.exec_module(module)
+            return module.main(out, full=full)
+        finally:
+            sys.path.remove(folder)
 
 
 def studies_dir() -> Path:
