@@ -8,8 +8,11 @@ Stable interface (other tooling calls it)::
 prints ``{"damping": {NAME: value}, "margin": alpha (verified, 1/s), "worst_case":
 {NAME: value}, "iterations": n, "wall_s": t, ...}``. ``--objective min-damping
 --min-margin ALPHA`` minimizes the damping cost instead. Exit status 0 on success,
-1 when the requirement cannot be met (reported, with the best margin reachable) or
-the scenario exchange did not converge, 2 for invalid input.
+1 when the requirement cannot be met (status "infeasible", reported with the best
+margin reachable and the mechanism; for max-margin: no damping within the bounds gives
+a positive margin), when the NLP ended worse than the start or nominal design (status
+"fallback": that design is printed) or the scenario exchange did not converge, 2 for
+invalid input. An unbounded growth rate (the kinematic constraint) prints "margin": null.
 """
 
 from __future__ import annotations
@@ -102,7 +105,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         print(f"  verified worst-case margin alpha = {res.margin:.6g} 1/s at {worst}")
         print(f"  smallest damping ratio over the box = {res.damping_ratio:.4g}")
         print(f"  nominal damping: worst-case margin {res.nominal_margin:.6g} 1/s")
-        print(f"  sensitivity of the {res.sensitivity_of} to each bound, per unit of the bound:")
+        if res.mechanism:
+            print(f"  mechanism at the worst case: {res.mechanism}")
+        if res.sensitivity:
+            print(f"  sensitivity of the {res.sensitivity_of} to each bound, per unit of the bound:")
         for key, value in res.sensitivity.items():
             print(f"    d/d {key:10s} = {value:.4g}")
         if args.output:

@@ -189,9 +189,12 @@ def margins(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> tuple[NDA
     Returns
     -------
     alpha : ndarray, shape (batch), [1/s]
-        ``-max Re(lambda)``: positive when steady sliding is stable.
+        ``-max Re(lambda)``: positive when steady sliding is stable; ``-inf`` where the
+        mass matrix is singular (the kinematic constraint D1 = 0 of the support model,
+        where an eigenvalue passes through infinity).
     zeta : ndarray, shape (batch), [-]
-        Smallest modal damping ratio ``min(-Re(lambda) / |lambda|)``.
+        Smallest modal damping ratio ``min(-Re(lambda) / |lambda|)``; -1 where the mass
+        matrix is singular.
     """
     arrays = dict(zip(values, np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values.values())),
                       strict=True))
@@ -201,10 +204,33 @@ def margins(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> tuple[NDA
     alpha, zeta = np.empty(size), np.empty(size)
     for start in range(0, max(size, 1), _CHUNK):
         part = {k: v[start:start + _CHUNK] for k, v in flat.items()}
-        ev = np.linalg.eigvals(type(model)(model.drive.replace(**part)).state_matrix())
+        drive = model.drive.replace(**part)
+        try:
+            ev = np.linalg.eigvals(type(model)(drive).state_matrix())
+        except np.linalg.LinAlgError:  # a singular mass matrix in the chunk: point by point
+            count = len(next(iter(part.values()))) if part else 0
+            ev = np.array([_eigenvalues_or_infinite(model, drive[i]) for i in range(count)]) if part else \
+                _eigenvalues_or_infinite(model, drive)
         alpha[start:start + _CHUNK] = -ev.real.max(axis=-1)
-        zeta[start:start + _CHUNK] = (-ev.real / np.abs(ev)).min(axis=-1)
+        with np.errstate(invalid="ignore"):
+            zeta[start:start + _CHUNK] = np.nan_to_num((-ev.real / np.abs(ev)), nan=-1.0).min(axis=-1)
     return alpha.reshape(shape), zeta.reshape(shape)
+
+
+class _Unbounded(Exception):
+    """Raised by the refinement at a point of infinite growth rate (singular mass matrix)."""
+
+    def __init__(self, point: NDArray) -> None:
+        super().__init__()
+        self.point = point
+
+
+def _eigenvalues_or_infinite(model: LeadScrewModel, drive) -> NDArray:
+    """Eigenvalues of one design, all +inf when its mass matrix is singular."""
+    try:
+        return np.linalg.eigvals(type(model)(drive).state_matrix())
+    except np.linalg.LinAlgError:
+        return np.full(2 * model.dof, np.inf + 0j)
 
 
 @dataclass(frozen=True)
@@ -291,10 +317,16 @@ def worst_case(model: LeadScrewModel, box: UncertaintyBox, design: Mapping[str, 
 
             def f(u):
                 pt = box.to_physical(u)
-                return float(values_of({**dict(design), **{nm: pt[i] for i, nm in enumerate(box.names)}}))
+                value = float(values_of({**dict(design), **{nm: pt[i] for i, nm in enumerate(box.names)}}))
+                if value == -np.inf:  # a singular mass matrix (kinematic constraint): nothing is worse
+                    raise _Unbounded(pt)
+                return value
 
-            res = minimize(f, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * box.ndim,
-                           options={"xatol": 1e-6, "fatol": 1e-9, "maxfev": 200 * box.ndim})
+            try:
+                res = minimize(f, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * box.ndim,
+                               options={"xatol": 1e-6, "fatol": 1e-9, "maxfev": 200 * box.ndim})
+            except _Unbounded as stop:
+                return -np.inf, stop.point
             if best_val is None or res.fun < best_val:
                 best_val, best_pt = res.fun, box.to_physical(res.x)
         return best_val, best_pt

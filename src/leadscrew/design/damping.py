@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
-from ..maps import KINEMATIC_CONSTRAINT, MECHANISMS, stability_map
+from ..maps import MECHANISMS, stability_map
 from ..models import LeadScrewModel
 from ..params import Drive
 from .box import UncertaintyBox, WorstCase, _grid_values, default_scan_points, worst_case, worst_case_map
@@ -98,9 +98,11 @@ class DampingDesign:
         The uncertain parameters.
     margin : float, [1/s]
         Verified worst-case decay margin: every eigenvalue, for every point of the box,
-        has real part <= -margin (from the dense scan with refinement).
+        has real part <= -margin (from the dense scan with refinement); -inf when the
+        box reaches a singular mass matrix (D1 = 0, unbounded growth; None in the JSON).
     claimed_margin : float, [1/s]
-        Margin of the last scenario NLP (on its scenarios only).
+        Margin of the last scenario NLP (on its scenarios only); NaN when none ran (a
+        box reaching the kinematic constraint). Differs from ``margin`` after a fallback.
     worst_case : dict of str to float
         The point of the box where the verified margin is attained.
     damping_ratio : float, [-]
@@ -276,11 +278,7 @@ def _mechanism(model: LeadScrewModel, design: Mapping[str, float], point: Mappin
     flags = int(grid.mechanism[0, 0])
     if not flags:
         return "marginal stability: eigenvalues on the imaginary axis"
-    text = "; ".join(desc for flag, desc in MECHANISMS.items() if flags & flag)
-    if flags & KINEMATIC_CONSTRAINT:
-        text += (" (D1 = I(m + m1) - m m1 xi0 r_m^2 tan(lam) contains no damping coefficient: no damping "
-                 "removes it; narrow the box in mu or change the masses or the lead angle)")
-    return text
+    return "; ".join(desc for flag, desc in MECHANISMS.items() if flags & flag)
 
 
 def _check_tune(model: LeadScrewModel, tune: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
@@ -352,6 +350,19 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     ParameterError
         For a tuned name the model does not have, an empty or inverted range, a name
         both tuned and uncertain, an unknown objective or a missing ``min_margin``.
+
+    Notes
+    -----
+    The scenario NLP is local, and the worst-case margin need not be concave in the
+    damping. The start design is the best of a coarse grid of designs (and the nominal
+    damping when it lies within the bounds) over the corners and centre of the box. The
+    returned design is never worse, by the verified dense scan, than that start design,
+    the nominal damping within the bounds and every earlier iterate: when the NLP ends
+    worse, the better design is returned with status "fallback" and a message saying
+    so. When no design reaches a positive margin (max-margin) or the required one
+    (min-damping), the status is "infeasible", with the best margin found and the
+    mechanism at its worst case; a box that reaches the kinematic constraint (7.48),
+    ``D1 <= 0``, which no damping removes, is infeasible without an NLP.
 
     Examples
     --------
@@ -516,31 +527,36 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
         _, u, wc = max(pool + iterates(), key=lambda c: key(c[2]))
         from_nlp, status = False, "infeasible"
         mechanism = _mechanism(model, design(u), kinematic)
-        message = (f"the box reaches the kinematic constraint (7.48), D1 <= 0, at {_fmt(kinematic)}: "
-                   f"{mechanism}. The best worst-case margin found is {wc.margin:.6g} 1/s, "
-                   f"at {_fmt(design(u))}")
-    elif wc.margin <= 0 or (required is not None and wc.margin < required - tol(required)):
-        if wc.margin <= 0:
-            mechanism = _mechanism(model, design(u), point(wc))
-        at_hi = [n for n, v in design(u).items() if v >= bounds[n][1] * (1 - 1e-6)]
-        hint = f"raise the upper bounds of {', '.join(at_hi)}" if at_hi else "widen the tuned bounds"
-        if required is None:
-            what = "no damping within the bounds keeps steady sliding stable over the whole box"
-        else:
-            what = f"the required margin {required:g} 1/s cannot be reached within the bounds"
-            hint += ", lower the requirement"
-        message = (f"{what}: the best worst-case margin is {wc.margin:.6g} 1/s, at {_fmt(design(u))}, "
-                   f"attained at {_fmt(point(wc))}" + (f" ({mechanism})" if mechanism else "")
-                   + f"; {hint} or narrow the box" + (f". Note: {message}" if message else ""))
-        status = "infeasible"
-    elif not message:
-        message = {
+        best = (f"growth rates are unbounded near D1 = 0, so the worst-case margin is -inf for every damping "
+                f"(returned: {_fmt(design(u))})" if wc.margin == -np.inf else
+                f"the best worst-case margin found is {wc.margin:.6g} 1/s, at {_fmt(design(u))}")
+        message = (f"the box reaches the kinematic constraint (7.48), D1 <= 0, at {_fmt(kinematic)} "
+                   f"(mechanism there: {mechanism}), which no damping removes: D1 = I(m + m1) - m m1 xi0 "
+                   f"r_m^2 tan(lam) contains no damping coefficient. Narrow the box in mu or change the "
+                   f"masses, the inertia or the lead angle; {best}")
+    else:
+        message = message or {
             "converged": f"verified worst-case margin {wc.margin:.6g} 1/s agrees with the claimed "
                          f"{sol.alpha:.6g} 1/s",
             "max-iterations": f"no agreement after {max_iter} iterations per phase (raise max_iter)",
             "stalled": "the worst point is already a scenario but the NLP claims more than it gives "
                        "(IPOPT: " + sol.status + "); the design is the last one",
         }[status]
+        if wc.margin <= 0 or (required is not None and wc.margin < required - tol(required)):
+            if wc.margin <= 0:
+                mechanism = _mechanism(model, design(u), point(wc))
+            at_hi = [n for n, v in design(u).items() if v >= bounds[n][1] * (1 - 1e-6)]
+            hint = f"raise the upper bounds of {', '.join(at_hi)}" if at_hi else "widen the tuned bounds"
+            if required is None:
+                what = "no damping within the bounds keeps steady sliding stable over the whole box"
+            else:
+                what = f"the required margin {required:g} 1/s cannot be reached within the bounds"
+                hint += ", lower the requirement"
+            message = (f"{what}: the best worst-case margin is {wc.margin:.6g} 1/s, at {_fmt(design(u))}, "
+                       f"attained at {_fmt(point(wc))}" + (f" ({mechanism})" if mechanism else "")
+                       + f"; {hint} or narrow the box"
+                       + ("" if status == "converged" else f". Note: {message}"))
+            status = "infeasible"
     sens = _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed) if from_nlp else {}
     rec = design(u)
     return DampingDesign(
