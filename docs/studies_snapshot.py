@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
 import io
 import shutil
 import sys
 import time
 from pathlib import Path
+
+from leadscrew.studies import Study, list_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "_static" / "studies"
@@ -46,22 +47,20 @@ class _Tee(io.TextIOBase):
             stream.flush()
 
 
-def run_study(script: Path, out_root: Path, *, full: bool) -> float:
-    """Run one study in its working folder, publish to ``out_root / script.stem``.
+def run_study(study: Study, out_root: Path, *, full: bool) -> float:
+    """Run one study in its working folder, publish to ``out_root / <script stem>``.
 
     Returns its wall time [s].
     """
+    script = study.path
     work = WORK / script.stem
     work.mkdir(parents=True, exist_ok=True)
     for old in work.glob("*.png"):
         old.unlink()
-    spec = importlib.util.spec_from_file_location(f"study_{script.stem}", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     captured = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(_Tee(sys.stdout, captured)):
-        module.main(work, full=full)
+        study.run(work, full=full)
     wall_s = time.perf_counter() - start
     # Paths relative to the repository, so the published text does not name this machine.
     (work / "output.txt").write_text(captured.getvalue().replace(f"{ROOT}/", ""))
@@ -80,19 +79,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     parser.add_argument("--full", action="store_true", help="the chapter's resolution (slower)")
     args = parser.parse_args(argv)
-    scripts = sorted(p for p in (ROOT / "studies").glob("*.py") if not p.name.startswith("_"))
+    studies = list_studies()
     if args.names:
-        scripts = [s for s in scripts if any(s.stem.startswith(n) for n in args.names)]
+        studies = [s for s in studies if any(s.path.stem.startswith(n) for n in args.names)]
     failed = []
-    for script in scripts:
-        print(f"== {script.stem}", flush=True)
+    for study in studies:
+        print(f"== {study.path.stem}", flush=True)
         try:
-            wall_s = run_study(script, args.out, full=args.full)
+            wall_s = run_study(study, args.out, full=args.full)
         except Exception as exc:  # noqa: BLE001 - report and go on with the other studies
-            failed.append(script.stem)
-            print(f"!! {script.stem} failed: {type(exc).__name__}: {exc}", flush=True)
+            failed.append(study.path.stem)
+            print(f"!! {study.path.stem} failed: {type(exc).__name__}: {exc}", flush=True)
             continue
-        print(f"== {script.stem}: {wall_s:.1f} s", flush=True)
+        print(f"== {study.path.stem}: {wall_s:.1f} s", flush=True)
     if failed:
         print("failed:", ", ".join(failed))
     return 1 if failed else 0

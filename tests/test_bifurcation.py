@@ -93,6 +93,15 @@ def test_different_sweep_in_the_same_directory_is_refused(fig79):
                     **{**SHORT, "t_end": 1.5})
 
 
+def test_store_of_other_simulator_code_is_refused(fig79, monkeypatch):
+    # results computed by a changed model or simulator must not be mixed into a resumed sweep
+    import leadscrew.bifurcation as bif
+
+    monkeypatch.setattr(bif, "_code_fingerprint", lambda: "0" * 16)
+    with pytest.raises(ParameterError, match=r"differs in code"):
+        bifurcation(get_model("threads", FIG_7_9), "kc", [3e5, 5e5], out_dir=fig79.out_dir, **SHORT)
+
+
 def test_dask_local_cluster_gives_identical_results(fig79, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -15,6 +15,8 @@ point written at once to the output directory, a re-run computing only what is m
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -99,11 +101,29 @@ def _axis(model: LeadScrewModel, param: str, values: ArrayLike) -> list[float]:
     return v.tolist()
 
 
+@functools.cache
+def _code_fingerprint() -> str:
+    """Hash of the sources that decide a point's result (models and simulator).
+
+    Part of every sweep's spec, so a store written by other code is refused rather
+    than silently mixed with new results.
+    """
+    from . import models, params, simulation
+
+    digest = hashlib.sha256()
+    files = [Path(models.__file__), Path(params.__file__),
+             *sorted(Path(simulation.__file__).parent.glob("*.py"))]
+    for path in files:
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _spec(kind: str, model: LeadScrewModel, axes: list[tuple[str, list[float]]], settings: dict) -> dict:
     swept = {name for name, _ in axes}
     fixed = {k: float(v) for k, v in model.drive.as_dict().items() if k not in swept}
     return {"kind": kind, "model": model.name, "drive": fixed,
-            "axes": [[name, values] for name, values in axes], "settings": settings}
+            "axes": [[name, values] for name, values in axes], "settings": settings,
+            "code": _code_fingerprint()}
 
 
 def _points(spec: dict) -> list[dict]:
