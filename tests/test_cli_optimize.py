@@ -51,6 +51,38 @@ def test_infeasible_min_margin_is_reported(capsys):
     assert "infeasible" in err and "100" in err
 
 
+# The design report's default box for the support model (report.default_uncertainty): mu
+# within +-30 % of 0.218, k1 within a factor 3 of 1e8; default tuned bounds.
+SUPPORTS = ("optimize", "--model", "supports", "--tune", "c:0:0.05", "--tune", "c1:0:5000",
+            "--uncertain", "mu:0.1526:0.2834", "--uncertain", "k1:3.333333333e7:3e8:log")
+
+
+def test_supports_default_box_is_reported_infeasible_and_better_than_nominal(capsys):
+    # The reported failure: c = 0.05, c1 = 5000 at -623 1/s, worse than the nominal -483 1/s.
+    # Now: the best design (brute-force grid in tests/test_damping.py: -387.9 1/s), reported
+    # as infeasible because no damping within the bounds gives a positive margin.
+    code, out, err = run(capsys, *SUPPORTS, "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert {"damping", "margin", "worst_case", "iterations", "wall_s"} <= set(data)
+    assert data["status"] == "infeasible" and data["success"] is False
+    assert data["margin"] == pytest.approx(-387.40, rel=2e-3)
+    assert data["margin"] > data["nominal_margin"] == pytest.approx(-482.64, rel=1e-3)
+    assert data["margin"] >= data["start_margin"]
+    assert data["damping"]["c"] == pytest.approx(6.705e-4, rel=0.02)
+    assert "mode coupling" in data["mechanism"]
+    assert "infeasible" in err and "no damping within the bounds" in err
+
+
+def test_kinematic_constraint_prints_null_margin(capsys):
+    # I = 1e-7 puts D1 <= 0 (7.38, 7.48) inside the box: no damping helps, growth unbounded.
+    code, out, err = run(capsys, *SUPPORTS, "--set", "I=1e-7", "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["status"] == "infeasible" and data["margin"] is None and data["iterations"] == 0
+    assert "kinematic constraint" in data["mechanism"] and "kinematic constraint" in err
+
+
 @pytest.mark.parametrize("extra, needle", [
     (("--tune", "c1:0:10"), "c1"),                            # threads model has no c1
     (("--uncertain", "k1:1e6:1e8"), "k1"),                    # parameter not in the model

@@ -7,17 +7,23 @@ grids over the tuned damping, and re-optimization with a moved bound.
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
 
-from leadscrew import Drive, ParameterError, get_model
+from leadscrew import Drive, ParameterError, criteria, get_model
 from leadscrew.design import UncertaintyBox, margins, optimize_damping, worst_case, worst_case_map
+from leadscrew.design import damping as damping_module
 from leadscrew.design.nlp import ScenarioNLP, lienard_chipart, scenario_data
+from leadscrew.maps import KINEMATIC_CONSTRAINT, MECHANISMS, MODE_COUPLING
 from leadscrew.polynomials import STABLE, characteristic_polynomial, classify
+from leadscrew.report import default_tuning, default_uncertainty
 
 TUNE = {"c": (0.0, 0.05), "cc": (0.0, 5000.0)}
 BOX = {"mu": (0.15, 0.3), "kc": (1e5, 1e7, True)}
+TUNE_3DOF = {"c": (0.0, 0.05), "cc": (0.0, 5000.0), "c1": (0.0, 5000.0)}
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +34,23 @@ def threads():
 @pytest.fixture(scope="module")
 def study(threads):
     return optimize_damping(threads, TUNE, BOX)
+
+
+@pytest.fixture(scope="module")
+def supports():
+    """The default support-model drive of the design report (mu +-30 %, k1 within a factor 3)."""
+    return get_model("supports", Drive())
+
+
+@pytest.fixture(scope="module")
+def supports_default(supports):
+    return optimize_damping(supports, default_tuning(supports), default_uncertainty(supports))
+
+
+@pytest.fixture(scope="module")
+def three_dof():
+    model = get_model("3dof", Drive(m=5.0, c=3e-4))
+    return model, optimize_damping(model, TUNE_3DOF, BOX)
 
 
 def test_damping_matrix_is_affine_in_the_tuned_coefficients():
@@ -155,13 +178,27 @@ def test_sensitivity_to_an_active_tuned_bound_matches_reoptimization(threads):
     assert res.sensitivity["cc.lo"] == pytest.approx(0.0, abs=1e-6)  # inactive bound
 
 
-def test_three_dof_tuning_c_cc_c1():
-    model = get_model("3dof", Drive(m=5.0, c=3e-4))
-    res = optimize_damping(model, {"c": (0.0, 0.05), "cc": (0.0, 5000.0), "c1": (0.0, 5000.0)}, BOX)
+def test_three_dof_tuning_c_cc_c1(three_dof):
+    _, res = three_dof
     assert res.success
     assert res.margin == pytest.approx(res.claimed_margin, rel=0.01)
     assert res.margin > 0 > res.nominal_margin
     assert res.history_damping.shape == (res.iterations, 3)
+
+
+def test_three_dof_brute_force_grid_finds_no_better_design(three_dof):
+    # issue 6 for the 6-state model: a 21 x 21 x 6 grid over (c, cc, c1) with a 9 x 9 box scan
+    # (corners included) finds no worst-case margin better than the optimizer's by more than 2%.
+    model, res = three_dof
+    c = np.linspace(0.0, 0.05, 21)[:, None, None]
+    cc = np.linspace(0.0, 5000.0, 21)[None, :, None]
+    c1 = np.linspace(0.0, 5000.0, 6)[None, None, :]
+    alpha, _ = worst_case_map(model, res.box, {"c": c, "cc": cc, "c1": c1}, n=9)
+    assert alpha.max() <= res.margin * 1.02
+    assert alpha.max() > 0.8 * res.margin  # the grid comes close (measured: 50.07 vs 53.46 1/s)
+    # measured: c = 0.01837, cc = 2157, c1 = 5000 (its upper bound), alpha = 53.46 1/s
+    assert res.margin == pytest.approx(53.46, rel=2e-3)
+    assert res.damping["c1"] == pytest.approx(5000.0, rel=1e-6)
 
 
 def test_supports_model_tuning_c_c1():
@@ -174,6 +211,129 @@ def test_supports_model_tuning_c_c1():
     c = np.linspace(0.0, 0.05, 21)[:, None]
     alpha, _ = worst_case_map(model, res.box, {"c": c, "c1": c1}, n=9)
     assert alpha.max() <= res.margin * 1.02
+
+
+def test_supports_default_box_beats_brute_force_grid(supports, supports_default):
+    # The reported failure: on the report's default box for the support model the optimizer
+    # returned c = 0.05, c1 = 5000 (-623 1/s), worse than the nominal damping (-483 1/s).
+    # Second method: a brute-force grid over (c, c1), geometric in c (the good region is
+    # c ~ 5e-4, 1 % of the range) plus c = 0, with a 9 x 9 box scan (corners included).
+    res = supports_default
+    c = np.concatenate([[0.0], np.geomspace(1e-6, 0.05, 40)])[:, None]
+    c1 = np.concatenate([[0.0], np.geomspace(0.1, 5000.0, 30)])[None, :]
+    alpha, _ = worst_case_map(supports, res.box, {"c": c, "c1": c1}, n=9)
+    best = alpha.max()  # measured: -387.9 1/s at c = 5.7e-4, c1 = 5000
+    assert res.margin >= best - 0.02 * abs(best)
+    assert res.margin > res.nominal_margin + 90.0  # nominal: -482.6 1/s
+    assert res.margin == pytest.approx(-387.40, rel=2e-3)  # measured, c = 6.705e-4, c1 = 5000
+    assert res.damping["c"] == pytest.approx(6.705e-4, rel=0.02)
+    # verified: the eigenvalues of A at the reported worst case give the reported margin
+    alpha_wc, _ = margins(supports, {**res.damping, **res.worst_case})
+    assert float(alpha_wc) == pytest.approx(res.margin, rel=1e-9)
+    assert res.margin == pytest.approx(res.claimed_margin, rel=0.01)
+
+
+def test_supports_narrow_peak_at_small_c_is_found(supports):
+    # With c1 <= 3e4 the worst-case margin has a narrow peak near c = 1.1e-3 (between the
+    # coarse start values 5e-4 and 1.5e-3) and a lower one near c = 0.018 (56.70 1/s), which
+    # a single start from the best coarse design (c = 0.03) reached. The multi-start must
+    # find the peak: a brute-force grid, geometric in c, finds nothing better within 2%.
+    box = default_uncertainty(supports)
+    res = optimize_damping(supports, {"c": (0.0, 0.05), "c1": (0.0, 3e4)}, box)
+    assert res.success
+    c = np.concatenate([[0.0], np.geomspace(1e-6, 0.05, 50)])[:, None]
+    c1 = np.concatenate([[0.0], np.geomspace(0.1, 3e4, 30)])[None, :]
+    alpha, _ = worst_case_map(supports, res.box, {"c": c, "c1": c1}, n=9)
+    assert alpha.max() <= res.margin * 1.02  # measured: grid 127.7, optimizer 143.0 1/s
+    assert res.margin == pytest.approx(142.97, rel=2e-3)
+    assert res.damping["c"] == pytest.approx(1.063e-3, rel=0.02)
+
+
+def test_no_positive_margin_within_the_bounds_is_infeasible(supports, supports_default):
+    # Every design of the bounds leaves the box unstable somewhere (the grid above: best
+    # -387.9 1/s): reported plainly, with the best margin and the mechanism at its worst case.
+    res = supports_default
+    assert not res.success and res.status == "infeasible"
+    assert "no damping within the bounds keeps steady sliding stable" in res.message
+    assert f"{res.margin:.6g}" in res.message and "raise the upper bounds of c1" in res.message
+    # flutter: D1 > 0 (no kinematic constraint: min D1 over the box is 1.58e-5 > 0, eq. 7.38)
+    # and a complex pair is the rightmost eigenvalue at the worst case
+    assert res.mechanism == MECHANISMS[MODE_COUPLING]
+    drive = supports.drive.replace(**res.damping, **res.worst_case)
+    assert float(criteria.routh_hurwitz_supports(drive).D1) > 0
+    ev = np.linalg.eigvals(get_model("supports", drive).state_matrix())
+    assert abs(ev[np.argmax(ev.real)].imag) > 100.0
+    # more c1 than the bound allows does stabilize the box (the hint is right): c1 <= 5e4
+    wider = optimize_damping(supports, {"c": (0.0, 0.05), "c1": (0.0, 5e4)}, default_uncertainty(supports))
+    assert wider.success and wider.margin > 0
+
+
+def test_kinematic_constraint_in_the_box_is_infeasible_without_an_nlp():
+    # I = 1e-7: D1 = I(m + m1) - m m1 xi0 r_m^2 tan(lam) (7.38) changes sign at mu ~ 0.27 < 0.3,
+    # and no damping enters D1, so no damping can stabilize the box (7.48).
+    model = get_model("supports", Drive(I=1e-7))
+    assert float(criteria.routh_hurwitz_supports(model.drive.replace(mu=0.3)).D1) < 0
+    assert float(criteria.routh_hurwitz_supports(model.drive.replace(mu=0.15)).D1) > 0
+    res = optimize_damping(model, {"c": (0.0, 0.05), "c1": (0.0, 5000.0)},
+                           {"mu": (0.15, 0.3), "k1": (1e7, 1e9, True)})
+    assert res.status == "infeasible" and not res.success and res.iterations == 0
+    assert res.mechanism == MECHANISMS[KINEMATIC_CONSTRAINT]
+    assert "kinematic constraint (7.48)" in res.message and "no damping removes" in res.message
+    assert res.margin == -np.inf  # growth rates are unbounded next to D1 = 0
+    assert res.summary()["margin"] is None and res.sensitivity == {}
+    # the worst case lies on the constrained side: D1 <= 0 there (closed form 7.38)
+    drive = model.drive.replace(**res.damping, **res.worst_case)
+    assert float(criteria.routh_hurwitz_supports(drive).D1) <= 1e-12
+
+
+def test_never_worse_than_the_start_or_nominal_design(study, supports_default, three_dof):
+    # The guarantee on every problem above: the verified margin is at least that of the
+    # start design (dense scan) and of the nominal damping (inside the bounds in all three).
+    for res in (study, supports_default, three_dof[1]):
+        assert res.margin >= res.start_margin
+        assert res.margin >= res.nominal_margin
+        # the start design is verified independently: a dense scan of the box
+        again = worst_case(get_model(res.model, res.drive), res.box, res.start_damping)
+        assert again.margin == pytest.approx(res.start_margin, rel=1e-9)
+
+
+def test_an_nlp_that_ends_worse_falls_back_to_the_start_design(monkeypatch, supports):
+    # IPOPT's default barrier (mu_init = 0.1, bound push 1e-2) is the setting under which
+    # the NLP left the start basin and ended at the local optimum c = 0.05, c1 = 5000
+    # (-623.2 1/s). Forced back, the safeguard must return the start design instead.
+    class DefaultBarrier(ScenarioNLP):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs, ipopt={"mu_init": 0.1, "bound_push": 1e-2, "bound_frac": 1e-2})
+
+    monkeypatch.setattr(damping_module, "ScenarioNLP", DefaultBarrier)
+    res = optimize_damping(supports, default_tuning(supports), default_uncertainty(supports))
+    assert res.history_margin[0] == pytest.approx(-623.2, abs=0.1)  # the reported bad design
+    assert res.history_damping[0] == pytest.approx([0.05, 5000.0])
+    assert res.damping == res.start_damping == pytest.approx({"c": 5e-4, "c1": 5000.0})
+    assert res.margin == res.start_margin > res.nominal_margin  # -390.8 > -482.6 1/s
+    assert "worse than the start design" in res.message and res.sensitivity == {}
+    # still no positive margin: infeasible takes precedence, the fallback is in the message
+    assert res.status == "infeasible" and "returned instead" in res.message
+
+
+def test_fallback_status_when_the_nlp_returns_a_poor_design(monkeypatch, threads, study):
+    # Whatever the NLP returns, the design is never worse than the start design: an NLP
+    # forced to the upper corner (c = 0.05, cc = 5000: 20.00 1/s by the scan) falls back to
+    # the start design c = 0.015, cc = 3000 (35.40 1/s; the optimum is 56.70 1/s).
+    class Corner(ScenarioNLP):
+        def solve(self, *args, **kwargs):
+            return dataclasses.replace(super().solve(*args, **kwargs), u=np.ones(self.n_tune))
+
+    monkeypatch.setattr(damping_module, "ScenarioNLP", Corner)
+    res = optimize_damping(threads, TUNE, BOX, max_iter=3)
+    assert res.status == "fallback" and not res.success
+    assert res.history_margin[-1] == pytest.approx(20.00, abs=0.01)
+    assert res.damping == res.start_damping == pytest.approx({"c": 0.015, "cc": 3000.0})
+    assert res.margin == res.start_margin == pytest.approx(35.40, abs=0.01)
+    assert res.margin < study.margin  # a safe design, not the optimum
+    assert "returned instead" in res.message and res.sensitivity == {}
+    # second method: the scan of the returned design from scratch
+    assert worst_case(threads, res.box, res.damping).margin == pytest.approx(res.margin, rel=1e-9)
 
 
 def test_minimum_damping_ratio_is_met(threads):

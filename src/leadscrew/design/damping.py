@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import maximum_filter
 
 from ..errors import ParameterError
 from ..maps import MECHANISMS, stability_map
@@ -59,6 +60,8 @@ STATUSES: dict[str, str] = {
 MARGIN_ATOL = 1e-3
 #: Values of u (scaled tuned coefficient) of the coarse grid that picks the start point.
 _START_GRID = np.array([0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 0.6, 1.0])
+#: Most start designs (peaks of the coarse grid), each the start of one scenario exchange.
+_STARTS = 3
 #: Relative difference of verified margins below which the NLP's design is kept (scan noise).
 _KEEP_RTOL = 1e-9
 #: Step of the finite-difference sensitivities, as a fraction of each range.
@@ -438,10 +441,10 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     u_nominal = (np.array([nominal[n] for n in names]) - lo) / span
     nominal_inside = bool(np.all((u_nominal >= 0) & (u_nominal <= 1)))
     nominal_scan = worst_case(model, box, nominal, n=scan_n)
-    u, a0 = _start_design(model, box, lo, span, names, u_nominal if nominal_inside else None,
-                          min_damping_ratio)
+    starts = _start_designs(model, box, lo, span, names, u_nominal if nominal_inside else None,
+                            min_damping_ratio)
+    u = u_start = starts[0][0]
     start_scan = worst_case(model, box, design(u), n=scan_n)
-    u_start = u
     log(f"start design {design(u)}: worst case {start_scan.margin:.6g} 1/s "
         f"(nominal damping {nominal_scan.margin:.6g} 1/s)")
     # References of the never-worse guarantee: (label, u, verified worst case).
@@ -487,15 +490,25 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
                 if phase is None or h[0] == phase]
 
     def safeguard(status, sol, wc, phase, feasible=None):
-        """The final NLP design, or the best reference / iterate when that is better (status "fallback")."""
+        """The best verified design: the final NLP one, a reference or an earlier iterate.
+
+        Returns (status, note, u, worst case, whether the NLP's sensitivities apply). The
+        status becomes "fallback" when the final NLP design is worse beyond the tolerance.
+        """
         if feasible is None:  # max-margin: the best verified margin
             best = max(pool + iterates(phase), key=lambda c: key(c[2]))
             if not worse(wc, best[2]):
                 return status, "", sol.u, wc, True
+            failed = key(wc)[0] < key(best[2])[0] or wc.margin < best[2].margin - tol(best[2].margin)
         else:  # min-damping: the cheapest design that meets the requirement
             best = min([c for c in pool + iterates(phase) if feasible(c[2])], key=lambda c: cost(c[1]))
-            if feasible(wc) and cost(sol.u) <= cost(best[1]) + 1e-9:
+            if feasible(wc) and cost(sol.u) <= cost(best[1]) + 1e-12:
                 return status, "", sol.u, wc, True
+            failed = not feasible(wc) or cost(sol.u) > cost(best[1]) * (1 + rtol) + 1e-9
+        if not failed:  # within the tolerance: the exchange's status holds, the better design is returned
+            note = (f"{best[0]}, {_fmt(design(best[1]))}, is verified slightly better than the last one "
+                    f"({best[2].margin:.6g} vs {wc.margin:.6g} 1/s) and is returned")
+            return status, note, best[1], best[2], True
         note = (f"the scenario NLP ended at {_fmt(design(sol.u))} with verified worst-case margin "
                 f"{wc.margin:.6g} 1/s (exchange {status}), worse than {best[0]}, {_fmt(design(best[1]))} "
                 f"at {best[2].margin:.6g} 1/s, which is returned instead")
@@ -507,7 +520,13 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     if kinematic is None:
         omega_ref = float(np.median(1.0 / scenario_data(model, box, box.corners(), bounds)[-1]))
         nlp = ScenarioNLP(model.dof, len(names), omega_ref, zeta=min_damping_ratio)
-        status, sol, wc = exchange(nlp, "max-margin", u, a0)
+        runs = []
+        for u0, a0 in starts:  # one scenario exchange from each peak of the coarse grid
+            scenarios = box.corners()
+            runs.append((*exchange(nlp, "max-margin", u0, a0), scenarios))
+            if kinematic is not None:
+                break
+        status, sol, wc, scenarios = max(runs, key=lambda r: key(r[2]))
         if kinematic is None:
             status, message, u, wc, from_nlp = safeguard(status, sol, wc, "max-margin")
     if (required is not None and kinematic is None and wc.margin >= required - tol(required)
@@ -535,13 +554,14 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
                    f"r_m^2 tan(lam) contains no damping coefficient. Narrow the box in mu or change the "
                    f"masses, the inertia or the lead angle; {best}")
     else:
-        message = message or {
+        base = {
             "converged": f"verified worst-case margin {wc.margin:.6g} 1/s agrees with the claimed "
                          f"{sol.alpha:.6g} 1/s",
             "max-iterations": f"no agreement after {max_iter} iterations per phase (raise max_iter)",
-            "stalled": "the worst point is already a scenario but the NLP claims more than it gives "
-                       "(IPOPT: " + sol.status + "); the design is the last one",
-        }[status]
+            "stalled": f"the worst point is already a scenario but the NLP claims more than it gives "
+                       f"(IPOPT: {sol.status})",
+        }.get(status, "")
+        message = "; ".join(m for m in (base, message) if m)
         if wc.margin <= 0 or (required is not None and wc.margin < required - tol(required)):
             if wc.margin <= 0:
                 mechanism = _mechanism(model, design(u), point(wc))
@@ -579,17 +599,33 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     )
 
 
-def _start_design(model, box, lo, span, names, u_nominal, min_damping_ratio) -> tuple[NDArray, float]:
-    """Scaled start design and its margin: the best of a coarse grid and the nominal over a 3**d box grid."""
+def _start_designs(model, box, lo, span, names, u_nominal, min_damping_ratio) -> list[tuple[NDArray, float]]:
+    """Start designs (scaled) and their coarse margins, best first: the peaks of a coarse design grid.
+
+    The grid has :data:`_START_GRID` values per tuned coefficient, each design scored by
+    its worst case over the box's 3**d grid; the starts are the best :data:`_STARTS`
+    local maxima (no two neighbours), and the nominal design leads when it scores best.
+    """
     grids = np.meshgrid(*([_START_GRID] * len(names)), indexing="ij")
-    cand = np.stack([g.ravel() for g in grids], axis=1)
-    if u_nominal is not None:
-        cand = np.vstack([cand, u_nominal])
-    values = {n: lo[i] + span[i] * cand[:, i] for i, n in enumerate(names)}
+    values = {n: lo[i] + span[i] * g for i, (n, g) in enumerate(zip(names, grids, strict=True))}
     a_map, z_map = worst_case_map(model, box, values, n=3)
     score = a_map if min_damping_ratio is None else np.where(z_map >= min_damping_ratio, a_map, -np.inf)
-    best = int(np.argmax(score))
-    return cand[best], float(a_map[best])
+    peak = score >= maximum_filter(score, size=3, mode="nearest")
+    chosen: list[NDArray] = []
+    for k in np.argsort(-score, axis=None, kind="stable"):
+        idx = np.array(np.unravel_index(k, score.shape))
+        if len(chosen) == _STARTS:
+            break
+        if (not chosen or peak.flat[k] and np.isfinite(score.flat[k])) and \
+                all(np.abs(idx - c).max() > 1 for c in chosen):
+            chosen.append(idx)
+    out = [(np.array([g[tuple(c)] for g in grids]), float(a_map[tuple(c)])) for c in chosen]
+    if u_nominal is not None:
+        nominal = {n: lo[i] + span[i] * u_nominal[i] for i, n in enumerate(names)}
+        a_nom, z_nom = worst_case_map(model, box, nominal, n=3)
+        if (min_damping_ratio is None or z_nom >= min_damping_ratio) and a_nom > out[0][1]:
+            out = [(np.asarray(u_nominal, dtype=float), float(a_nom))] + out[:_STARTS - 1]
+    return out
 
 
 def _sensitivity(model, box, bounds, nlp, scenarios, sol, alpha_fixed) -> dict[str, float]:
