@@ -8,6 +8,11 @@ c, cc is zero. The map is the worst-case decay margin over the box for each (c, 
 symmetric-log axes so that the lines c = 0 and cc = 0 are visible; the star is the
 design of :func:`leadscrew.design.optimize_damping` (maximum worst-case margin), the
 circle the nominal damping of Table 7.1 (c = 2e-4, cc = 100), unstable over this box.
+
+For contrast the study also sizes (c, c1) of the support model over the design report's
+default box (mu within +-30 % of 0.218, k1 within a factor 3 of 1e8): no damping within
+c <= 0.05, c1 <= 5000 keeps it stable (status "infeasible", flutter), and the best design
+is printed beside the nominal one.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ from leadscrew.plotting.damping import plot_margin_map
 
 TUNE = {"c": (0.0, 1.0), "cc": (0.0, 1e5)}
 UNCERTAIN = {"mu": (0.15, 0.3), "kc": (1e5, 1e7, True)}
+SUPPORTS_TUNE = {"c": (0.0, 0.05), "c1": (0.0, 5000.0)}
+SUPPORTS_UNCERTAIN = {"mu": (0.7 * 0.218, 1.3 * 0.218), "k1": (1e8 / 3, 3e8, True)}
 
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
@@ -69,7 +76,10 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     path = h.savefig(out_dir / "fig_damper_sizing.png")
     res.plot().savefig(out_dir / "fig_damper_sizing_box.png")
 
+    sup = optimize_damping(get_model("supports", Drive()), SUPPORTS_TUNE, SUPPORTS_UNCERTAIN)
     out = {
+        "supports_report_box": {"status": sup.status, "damping": sup.damping, "margin_1_per_s": sup.margin,
+                                "nominal_margin_1_per_s": sup.nominal_margin, "mechanism": sup.mechanism},
         "damping": res.damping,
         "margin_1_per_s": res.margin,
         "claimed_margin_1_per_s": res.claimed_margin,
@@ -89,6 +99,9 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     print(f"nominal damping of Table 7.1: worst-case margin {res.nominal_margin:.4g} 1/s (unstable)")
     for k, v in lemma.items():
         print(f"{k}: {v:.4g} 1/s")
+    print(f"support model, report's default box: {sup.status}; best c = {sup.damping['c']:.4g}, "
+          f"c1 = {sup.damping['c1']:.4g}: worst case {sup.margin:.4g} 1/s "
+          f"(nominal {sup.nominal_margin:.4g} 1/s; {sup.mechanism})")
     return out
 
 

@@ -5,13 +5,14 @@ the dense worst-case scans, :mod:`.nlp` the CasADi scenario problem.
 """
 
 from .box import UncertaintyBox, WorstCase, margins, worst_case, worst_case_map
-from .damping import DAMPING_COEFFICIENTS, OBJECTIVES, DampingDesign, optimize_damping
+from .damping import DAMPING_COEFFICIENTS, OBJECTIVES, STATUSES, DampingDesign, optimize_damping
 
 __all__ = [
     "optimize_damping",
     "DampingDesign",
     "DAMPING_COEFFICIENTS",
     "OBJECTIVES",
+    "STATUSES",
     "UncertaintyBox",
     "WorstCase",
     "margins",
