@@ -761,8 +761,9 @@ def _damping_note(design: DampingDesign) -> str:
         notes.append(f"{', '.join(at_bound)} reached the upper bound of the tuned range "
                      f"({', '.join(f'{k} <= {design.tune_bounds[k][1]:g}' for k in at_bound)}): more of it "
                      "would raise the margin further (widen the range with --tune).")
-    if not design.success:
-        notes.append(f"The damper sizing did not converge ({design.status}: {design.message}).")
+    if not design.success:  # infeasible is an answer (with its mechanism), not a failure to converge
+        notes.append(f"Damper sizing: {design.message}." if design.status == "infeasible" else
+                     f"The damper sizing did not converge ({design.status}: {design.message}).")
     if design.margin < design.nominal_margin:
         notes.append(f"The recommended damping is worse over the box than the nominal damping "
                      f"({fmt(design.margin)} vs {fmt(design.nominal_margin)} 1/s): the optimizer found a "
