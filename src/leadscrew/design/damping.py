@@ -129,9 +129,10 @@ class DampingDesign:
         Its verified worst-case margin (dense scan); ``margin`` is never below it,
         nor below ``nominal_margin`` when the nominal damping lies within the bounds.
     iterations : int
-        Number of scenario NLPs solved (all phases).
+        Number of scenario NLPs solved (all starts and phases).
     scenarios : ndarray, shape (S, d)
-        Final scenario set (SI units, columns as ``box.names``).
+        Final scenario set of the exchange that gave the design (SI units, columns as
+        ``box.names``).
     history_damping : ndarray, shape (iterations, t)
         Damping after each NLP (SI units, columns as ``damping``).
     history_claimed : ndarray, shape (iterations,), [1/s]
@@ -358,8 +359,9 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     -----
     The scenario NLP is local, and the worst-case margin need not be concave in the
     damping. The start design is the best of a coarse grid of designs (and the nominal
-    damping when it lies within the bounds) over the corners and centre of the box. The
-    returned design is never worse, by the verified dense scan, than that start design,
+    damping when it lies within the bounds) over the 3**d grid of the box; a scenario
+    exchange runs from it and from the next best peaks of that grid (up to three in all),
+    and the best verified result is kept. The returned design is never worse, by the verified dense scan, than that start design,
     the nominal damping within the bounds and every earlier iterate: when the NLP ends
     worse, the better design is returned with status "fallback" and a message saying
     so. When no design reaches a positive margin (max-margin) or the required one

@@ -153,7 +153,8 @@ class ScenarioNLP:
     zeta : float, optional
         Required smallest damping ratio [-] (sector constraint), or None.
     ipopt : dict, optional
-        Extra IPOPT options.
+        Extra IPOPT options (the defaults are those of a warm start: ``mu_init = 1e-4``,
+        ``bound_push = bound_frac = 1e-6``).
     """
 
     def __init__(self, dof: int, n_tune: int, omega_ref: float, *, cost: NDArray | None = None,
@@ -162,6 +163,11 @@ class ScenarioNLP:
         self.cost = None if cost is None else np.asarray(cost, dtype=float)
         self.cost_offset = float(cost_offset)
         self.zeta = zeta
+        # A warm start: the start design is a good one and alpha0 its margin. IPOPT's default
+        # barrier mu_init = 0.1 outweighs the objective (alpha / omega_ref ~ 0.3): its first
+        # steps drove alpha to -2700 1/s, where every constraint is slack, and the iterates
+        # left the start's basin (support model: from c = 5e-4, -391 1/s, to the local
+        # optimum c = 0.05, -623 1/s). A small barrier and bound push keep the solve local.
         self.ipopt = {"print_level": 0, "tol": 1e-10, "acceptable_tol": 1e-7, "max_iter": 500,
                       "mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6,
                       "sb": "yes", **(ipopt or {})}
