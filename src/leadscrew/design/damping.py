@@ -361,11 +361,12 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     damping. The start design is the best of a coarse grid of designs (and the nominal
     damping when it lies within the bounds) over the 3**d grid of the box; a scenario
     exchange runs from it and from the next best peaks of that grid (up to three in all),
-    and the best verified result is kept. The returned design is never worse, by the verified dense scan, than that start design,
-    the nominal damping within the bounds and every earlier iterate: when the NLP ends
-    worse, the better design is returned with status "fallback" and a message saying
-    so. When no design reaches a positive margin (max-margin) or the required one
-    (min-damping), the status is "infeasible", with the best margin found and the
+    and the best verified result is kept. The returned design is never worse, by the
+    verified dense scan, than that start design, the nominal damping within the bounds
+    and every iterate: when the NLP ends worse beyond the tolerance, the better design is
+    returned with status "fallback" and a message saying so. When no design reaches a
+    positive margin (max-margin) or the required one (min-damping), the status is
+    "infeasible", with the best margin found and the
     mechanism at its worst case; a box that reaches the kinematic constraint (7.48),
     ``D1 <= 0``, which no damping removes, is infeasible without an NLP.
 
