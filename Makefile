@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test test-slow bench docs lint clean
+.PHONY: demo test test-slow test-slow-ci bench docs lint clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: $(BIN)/.installed
 
 test-slow: $(BIN)/.installed
 	$(BIN)/python -m pytest -n 2 -q -m slow
+
+# the fast subset of the slow reproductions that CI runs
+test-slow-ci: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -m slow -k fig7_09
 
 bench: $(BIN)/.installed
 	$(BIN)/python -m benchmarks

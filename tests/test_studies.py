@@ -1,0 +1,122 @@
+"""The studies reproduce the chapter's numbers (spec section 5) and write their figures.
+
+Each study runs as `leadscrew study NAME` runs it. The nonlinear sweeps of Figs. 7.9, 7.11,
+7.13, 7.15 and 7.16 take minutes and are marked slow; CI runs the Fig. 7.9 one
+(`make test-slow-ci`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+
+import pytest
+
+from leadscrew.studies import get_study
+
+
+def run(name, tmp_path):
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        result = get_study(name).run(tmp_path)
+    assert printed.getvalue().strip(), "a study prints its numbers beside the chapter's"
+    for png in tmp_path.rglob("*.png"):
+        assert png.stat().st_size > 10_000, f"{png.name} looks empty"
+    assert any(tmp_path.rglob("*.png"))
+    return result
+
+
+def test_fig7_01_flutter_boundary_tangent_to_mu_tan_lam(tmp_path):
+    r = run("fig7_01", tmp_path)
+    # spec section 5: tangent at kc = m k / I = 1.60e6; no instability below mu = tan(lam) (Lemma 7.1)
+    assert r["tangent_kc_closed_form"] == pytest.approx(1.60e6, rel=3e-3)
+    assert r["tan_lam"] < r["lowest_unstable_mu"] < 1.01 * r["tan_lam"]
+
+
+def test_fig7_03_g0_and_flutter_onset_m15(tmp_path):
+    r = run("fig7_03", tmp_path)
+    assert round(r["mu_G0_zero"], 4) == 0.1784  # spec section 5
+    assert r["flutter_onset_kc_mu_0.218"] == pytest.approx(9.66e5, rel=5e-4)
+
+
+@pytest.mark.parametrize(("name", "key", "value", "rel"), [
+    ("fig7_04", "onset", 9.66e5, 5e-4),  # spec section 5 (chapter 9.65e5)
+    ("fig7_08", "overdamped_below", 1.96e5, 3e-3),  # chapter, Sect. 7.2.4
+])
+def test_eigenvalue_sweeps(tmp_path, name, key, value, rel):
+    assert run(name, tmp_path)[key] == pytest.approx(value, rel=rel)
+
+
+def test_fig7_02_coalescence_is_the_closed_form_boundary(tmp_path):
+    r = run("fig7_02", tmp_path)
+    lo, hi = r["flutter_kc_closed_form"]
+    assert r["unstable"][0] == pytest.approx([lo, hi], rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["fig7_05", "fig7_07"])
+def test_damped_maps_change_the_stable_region(tmp_path, name):
+    r = run(name, tmp_path)
+    if name == "fig7_05":  # the chapter: this damping reduces the stability region
+        assert r["destabilized"] > 0.1 and r["stabilized"] < 0.01
+    else:  # the chapter: the stable region now extends beyond the undamped instability region
+        assert r["stabilized"] > 0.05
+
+
+def test_fig7_10_limit_cycle_above_upper_eigenfrequency(tmp_path):
+    r = run("fig7_10", tmp_path)
+    # the chapter (Sect. 7.4.1): stick-slip, frequency above the upper damped eigenfrequency
+    assert r["dominant_frequency_hz"] > r["upper_damped_eigenfrequency_hz"]
+    assert 0.05 < r["stick_fraction"] < 0.5
+    assert len(r["poincare_values"]) == 2  # period one: one value on each side
+
+
+def test_fig7_14_period_doubling(tmp_path):
+    r = run("fig7_14", tmp_path)
+    assert r["kc=400000"]["period"] == 2 and r["kc=250000"]["period"] == 2
+
+
+def test_fig7_17_and_7_18_3dof(tmp_path):
+    r = run("fig7_17", tmp_path)
+    assert r["all_mode_coupling"]
+    # for large k1 the 3-DOF instability range is the 2-DOF one (7.25), within 2 %
+    assert r["unstable_runs_top_row"][0] == pytest.approx(r["flutter_kc_2dof"], rel=0.02)
+    r = run("fig7_18", tmp_path / "18")
+    assert all(a > 0.95 for a in r["symmetry_agreement"])  # (kc, cc) and (k1, c1) act alike (Sect. 7.3)
+
+
+def test_damper_sizing_study(tmp_path):
+    r = run("fig_damper_sizing", tmp_path)
+    assert r["margin_1_per_s"] > 0 > r["nominal_margin_1_per_s"]
+    assert r["margin_1_per_s"] >= r["grid_best"]["worst_case_alpha"]
+    assert abs(r["margin_1_per_s"] - r["claimed_margin_1_per_s"]) <= 0.01 * r["margin_1_per_s"]
+
+
+@pytest.mark.slow
+def test_fig7_09_11_13_bifurcation(tmp_path):
+    r = run("fig7_09", tmp_path)
+    # spec section 5 unstable ranges; the vibration lives where steady sliding is unstable
+    ranges = {"7.9": (2.18e5, 6.64e5), "7.11": (7.14e4, 7.21e5), "7.13": (1.84e5, 7.82e5)}
+    for fig, (lo, hi) in ranges.items():
+        entry = r[fig]
+        assert entry["failed"] == 0
+        (u_lo, u_hi), = entry["unstable_kc"]
+        assert u_lo == pytest.approx(lo, rel=3e-3) and u_hi == pytest.approx(hi, rel=3e-3)
+    # Fig. 7.9b: the frequency leaves the eigenfrequencies and exceeds the upper one
+    assert r["7.9"]["dominant_above_upper_eigenfrequency_kc"] is not None
+    # Fig. 7.13: period doubling starts near 1.8e5
+    assert r["7.13"]["four_or_more_poincare_values_kc"][0] < 2.5e5
+
+
+@pytest.mark.slow
+def test_fig7_15_amplitude_map(tmp_path):
+    r = run("fig7_15", tmp_path)
+    assert r["undamped_natural_frequencies_hz"] == pytest.approx([147.9, 195.0], abs=0.05)  # spec 5
+    assert r["failed"] == 0
+    # vibration lives where steady sliding is unstable: far larger amplitudes there
+    assert r["mean_amplitude_range_rad"][1] > 10 * r["max_mean_amplitude_linearly_stable_rad"]
+
+
+@pytest.mark.slow
+def test_fig7_16_bifurcation_lines(tmp_path):
+    r = run("fig7_16", tmp_path)
+    # the chapter: multi-period and chaotic motion along both lines
+    assert all(v["values_with_more_than_4"] > 0 for v in r.values())
