@@ -11,21 +11,10 @@ import numpy as np
 import pytest
 
 from leadscrew import CompliantSupports, CompliantThreads, Drive, ThreeDOF
-from leadscrew.cli import main
 
 
-def run(capsys, *argv):
-    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_eig_json_interface(capsys):
-    code, out, err = run(capsys, "eig", "--model", "3dof", "--set", "kc=1e6", "--json")
+def test_eig_json_interface(cli):
+    code, out, err = cli("eig", "--model", "3dof", "--set", "kc=1e6", "--json")
     assert code == 0, err
     data = json.loads(out)
     assert set(data) == {"model", "parameters", "eigenvalues", "spectral_abscissa", "verdict",
@@ -38,38 +27,38 @@ def test_eig_json_interface(capsys):
     assert len(data["frequencies_hz"]) == len(data["damping_ratios"]) == 6
 
 
-def test_eig_undamped_marginal(capsys):
+def test_eig_undamped_marginal(cli):
     # spec section 5: m = 5, kc = 2e7 undamped, frequencies 147.9 and 195.0 Hz, marginal
-    code, out, _ = run(capsys, "eig", "--set", "c=0", "--set", "cc=0", "--json")
+    code, out, _ = cli("eig", "--set", "c=0", "--set", "cc=0", "--json")
     data = json.loads(out)
     assert data["verdict"] == "marginal"
     np.testing.assert_allclose(sorted(set(np.round(data["frequencies_hz"], 1))), [147.9, 195.0])
 
 
-def test_info_text_and_json(capsys):
-    code, out, _ = run(capsys, "info", "--model", "threads", "--set", "m=15", "--set", "c=0",
+def test_info_text_and_json(cli):
+    code, out, _ = cli("info", "--model", "threads", "--set", "m=15", "--set", "c=0",
                        "--set", "cc=0", "--json")
     data = json.loads(out)
     assert data["derived"]["self_locking"] is True
     assert data["criteria"]["undamped_flutter_kc"][0] == pytest.approx(9.66e5, rel=5e-4)
-    code, out, _ = run(capsys, "info", "--model", "supports")
+    code, out, _ = cli("info", "--model", "supports")
     verdict = CompliantSupports().linearize().analyze().verdict
     assert code == 0 and "self-locking" in out and f"is {verdict.upper()}" in out
 
 
-def test_design_file(capsys, tmp_path):
+def test_design_file(cli, tmp_path):
     path = tmp_path / "d.toml"
     Drive(m=1.0, kc=3e5, c=4e-4).save(path)
-    code, out, _ = run(capsys, "eig", "--design", str(path), "--set", "cc=100", "--json")
+    code, out, _ = cli("eig", "--design", str(path), "--set", "cc=100", "--json")
     data = json.loads(out)
     # Fig. 7.9 drive inside its unstable range 2.18e5 .. 6.64e5 (spec section 5)
     assert data["verdict"] == "unstable" and data["parameters"]["m"] == 1.0
 
 
 @pytest.mark.parametrize("fmt", ["mat", "json"])
-def test_export(capsys, tmp_path, fmt):
+def test_export(cli, tmp_path, fmt):
     out_file = tmp_path / f"sys.{fmt}"
-    code, out, err = run(capsys, "export", "--model", "threads", "--format", fmt, "-o", str(out_file))
+    code, out, err = cli("export", "--model", "threads", "--format", fmt, "-o", str(out_file))
     assert code == 0, err
     if fmt == "json":
         data = json.loads(out_file.read_text())
@@ -103,8 +92,8 @@ def test_export(capsys, tmp_path, fmt):
         ("kc", "--set", "NAME=VALUE"),
     ],
 )
-def test_invalid_input_exit_2_one_line(capsys, setting, name, rule):
-    code, out, err = run(capsys, "eig", "--set", setting)
+def test_invalid_input_exit_2_one_line(cli, setting, name, rule):
+    code, out, err = cli("eig", "--set", setting)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
@@ -112,10 +101,10 @@ def test_invalid_input_exit_2_one_line(capsys, setting, name, rule):
     assert "Traceback" not in err
 
 
-def test_invalid_model_and_missing_design(capsys, tmp_path):
-    code, _, err = run(capsys, "eig", "--model", "4dof")
+def test_invalid_model_and_missing_design(cli, tmp_path):
+    code, _, err = cli("eig", "--model", "4dof")
     assert code == 2 and len(err.strip().splitlines()) == 1 and "4dof" in err
-    code, _, err = run(capsys, "eig", "--design", str(tmp_path / "none.toml"))
+    code, _, err = cli("eig", "--design", str(tmp_path / "none.toml"))
     assert code == 2 and "does not exist" in err
 
 

@@ -8,18 +8,11 @@ import numpy as np
 import pytest
 
 from leadscrew import Drive, criteria
-from leadscrew.cli import main
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_map_json_and_data(capsys, tmp_path):
+def test_map_json_and_data(cli, tmp_path):
     data, fig = tmp_path / "m.npz", tmp_path / "m.png"
-    code, out, _ = run(capsys, "map", "--x", "kc:1e5:1e8:80:log", "--y", "mu:0:0.3:60", "--set", "c=0",
+    code, out, _ = cli("map", "--x", "kc:1e5:1e8:80:log", "--y", "mu:0:0.3:60", "--set", "c=0",
                        "--set", "cc=0", "--json", "--data", str(data), "-o", str(fig))
     assert code == 0
     summary = json.loads(out)
@@ -43,27 +36,27 @@ def test_map_json_and_data(capsys, tmp_path):
     ("--x", "kc:1e5:1e8:10:log", "--y", "k1:1e5:1e8:10"),  # not a parameter of the threads model
     ("--x", "kc:1e5:1e8", "--y", "mu:0:0.3:10"),  # malformed spec
 ])
-def test_map_bad_specs_exit_2(capsys, argv):
-    code, out, err = run(capsys, "map", *argv, "--json")
+def test_map_bad_specs_exit_2(cli, argv):
+    code, out, err = cli("map", *argv, "--json")
     assert code == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_study_list_and_unknown(capsys, monkeypatch, tmp_path):
-    code, out, _ = run(capsys, "study", "--list")
+def test_study_list_and_unknown(cli, monkeypatch, tmp_path):
+    code, out, _ = cli("study", "--list")
     assert code == 0
     names = [line.split()[0] for line in out.splitlines()]
     assert {"fig7_01", "fig7_03", "fig7_05", "fig7_07", "fig7_17", "fig7_18"} <= set(names)
     assert "Fig. 7.1:" in out
-    code, _, err = run(capsys, "study", "fig7_1")
+    code, _, err = cli("study", "fig7_1")
     assert code == 2 and "unknown study" in err and "did you mean" in err
     monkeypatch.setenv("LEADSCREW_STUDIES", str(tmp_path / "missing"))
-    code, _, err = run(capsys, "study", "--list")
+    code, _, err = cli("study", "--list")
     assert code == 2 and "LEADSCREW_STUDIES" in err
 
 
-def test_study_runs_fig7_03(capsys, tmp_path):
+def test_study_runs_fig7_03(cli, tmp_path):
     # spec section 5: m = 15, G0 = 0 at mu = 0.1784; flutter onset at mu = 0.218 near 9.66e5 N/m
-    code, out, _ = run(capsys, "study", "fig7_03", "--out", str(tmp_path), "--json")
+    code, out, _ = cli("study", "fig7_03", "--out", str(tmp_path), "--json")
     assert code == 0
     result = json.loads(out[out.index("{"):])
     assert result["mu_G0_zero"] == pytest.approx(0.1784, abs=1e-4)

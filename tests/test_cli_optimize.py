@@ -6,25 +6,15 @@ import json
 
 import pytest
 
-from leadscrew.cli import main
-
 BASE = ("optimize", "--set", "m=5", "--tune", "c:0:0.05", "--tune", "cc:0:5000",
         "--uncertain", "mu:0.15:0.3", "--uncertain", "kc:1e5:1e7:log")
 
 
-def run(capsys, *argv):
-    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_max_margin_json_interface(capsys, tmp_path):
+def test_max_margin_json_interface(cli, tmp_path):
     fig = tmp_path / "opt.png"
-    code, out, err = run(capsys, *BASE, "--objective", "max-margin", "--json", "-o", str(fig))
+    code, out, err = cli(*BASE, "--objective", "max-margin", "--json", "-o", str(fig))
     assert code == 0, err
     data = json.loads(out)
     assert {"damping", "margin", "worst_case", "iterations", "wall_s"} <= set(data)
@@ -36,14 +26,14 @@ def test_max_margin_json_interface(capsys, tmp_path):
     assert fig.stat().st_size > 10_000
 
 
-def test_min_damping_text_output(capsys):
-    code, out, err = run(capsys, *BASE, "--objective", "min-damping", "--min-margin", "30")
+def test_min_damping_text_output(cli):
+    code, out, err = cli(*BASE, "--objective", "min-damping", "--min-margin", "30")
     assert code == 0, err
     assert "converged" in out and "verified worst-case margin alpha = 30" in out
 
 
-def test_infeasible_min_margin_is_reported(capsys):
-    code, out, err = run(capsys, *BASE, "--objective", "min-damping", "--min-margin", "100", "--json")
+def test_infeasible_min_margin_is_reported(cli):
+    code, out, err = cli(*BASE, "--objective", "min-damping", "--min-margin", "100", "--json")
     assert code == 1
     data = json.loads(out)
     assert data["status"] == "infeasible" and data["success"] is False
@@ -57,11 +47,11 @@ SUPPORTS = ("optimize", "--model", "supports", "--tune", "c:0:0.05", "--tune", "
             "--uncertain", "mu:0.1526:0.2834", "--uncertain", "k1:3.333333333e7:3e8:log")
 
 
-def test_supports_default_box_is_reported_infeasible_and_better_than_nominal(capsys):
+def test_supports_default_box_is_reported_infeasible_and_better_than_nominal(cli):
     # The reported failure: c = 0.05, c1 = 5000 at -623 1/s, worse than the nominal -483 1/s.
     # Now: the best design (brute-force grid in tests/test_damping.py: -387.9 1/s), reported
     # as infeasible because no damping within the bounds gives a positive margin.
-    code, out, err = run(capsys, *SUPPORTS, "--json")
+    code, out, err = cli(*SUPPORTS, "--json")
     assert code == 1
     data = json.loads(out)
     assert {"damping", "margin", "worst_case", "iterations", "wall_s"} <= set(data)
@@ -74,9 +64,9 @@ def test_supports_default_box_is_reported_infeasible_and_better_than_nominal(cap
     assert "infeasible" in err and "no damping within the bounds" in err
 
 
-def test_kinematic_constraint_prints_null_margin(capsys):
+def test_kinematic_constraint_prints_null_margin(cli):
     # I = 1e-7 puts D1 <= 0 (7.38, 7.48) inside the box: no damping helps, growth unbounded.
-    code, out, err = run(capsys, *SUPPORTS, "--set", "I=1e-7", "--json")
+    code, out, err = cli(*SUPPORTS, "--set", "I=1e-7", "--json")
     assert code == 1
     data = json.loads(out)
     assert data["status"] == "infeasible" and data["margin"] is None and data["iterations"] == 0
@@ -94,7 +84,7 @@ def test_kinematic_constraint_prints_null_margin(capsys):
     (("--objective", "min-damping"), "min_margin"),           # requirement missing
     (("--set", "mu=20"), "cot"),                              # invalid drive
 ])
-def test_invalid_input_exits_2_with_one_line(capsys, extra, needle):
-    code, out, err = run(capsys, *BASE, *extra)
+def test_invalid_input_exits_2_with_one_line(cli, extra, needle):
+    code, out, err = cli(*BASE, *extra)
     assert code == 2
     assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err

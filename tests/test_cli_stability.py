@@ -7,23 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from leadscrew.cli import main
-
 FIG_7_9 = ["--set", "m=1", "--set", "c=4e-4", "--set", "cc=100"]
 
 
-def run(capsys, *argv):
-    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_intervals_json_is_the_stable_interface(capsys):
-    code, out, err = run(capsys, "intervals", "--model", "threads", "--param", "kc", "--range", "1e4", "1e6",
+def test_intervals_json_is_the_stable_interface(cli):
+    code, out, err = cli("intervals", "--model", "threads", "--param", "kc", "--range", "1e4", "1e6",
                          "--log", *FIG_7_9, "--json")
     assert code == 0, err
     data = json.loads(out)
@@ -32,8 +22,8 @@ def test_intervals_json_is_the_stable_interface(capsys):
     assert np.allclose(data["unstable"], [[2.18e5, 6.64e5]], rtol=2e-3)
 
 
-def test_intervals_reaching_the_range_end_end_there(capsys):
-    code, out, _ = run(capsys, "intervals", "--param", "kc", "--range", "1e4", "1e8", "--log",
+def test_intervals_reaching_the_range_end_end_there(cli):
+    code, out, _ = cli("intervals", "--param", "kc", "--range", "1e4", "1e8", "--log",
                        "--set", "m=15", "--set", "c=0", "--set", "cc=0", "--json")
     (iv,) = json.loads(out)["unstable"]
     assert code == 0 and iv[1] == 1e8 and iv[0] == pytest.approx(9.66e5, rel=5e-4)  # Fig. 7.4
@@ -51,15 +41,15 @@ def test_intervals_reaching_the_range_end_end_there(capsys):
     ["poles", "--channel", "theta_i:y"],
     ["sweep", "--param", "kc", "--range", "1e4", "1e6", "--data", "x.csv"],
 ])
-def test_bad_input_exits_2_with_one_line(capsys, argv):
-    code, out, err = run(capsys, *argv)
+def test_bad_input_exits_2_with_one_line(cli, argv):
+    code, out, err = cli(*argv)
     assert code == 2
     assert err.startswith("leadscrew: error:") and len(err.strip().splitlines()) == 1
 
 
-def test_sweep_json_data_and_figure(capsys, tmp_path):
+def test_sweep_json_data_and_figure(cli, tmp_path):
     fig, data = tmp_path / "s.png", tmp_path / "s.npz"
-    code, out, err = run(capsys, "sweep", "--param", "kc", "--range", "1e4", "1e8", "--log", "-n", "120",
+    code, out, err = cli("sweep", "--param", "kc", "--range", "1e4", "1e8", "--log", "-n", "120",
                          "--set", "mu=0.15", "--set", "cc=2e3", "--set", "c=4e-4", "--json",
                          "-o", str(fig), "--data", str(data))
     assert code == 0, err
@@ -73,25 +63,25 @@ def test_sweep_json_data_and_figure(capsys, tmp_path):
     assert fig.stat().st_size > 10_000
 
 
-def test_locus_and_nyquist_json(capsys, tmp_path):
-    code, out, err = run(capsys, "nyquist", "--param", "kc", *FIG_7_9, "--set", "kc=4e5", "--json")
+def test_locus_and_nyquist_json(cli, tmp_path):
+    code, out, err = cli("nyquist", "--param", "kc", *FIG_7_9, "--set", "kc=4e5", "--json")
     assert code == 0, err
     s = json.loads(out)
     p = [c["p_star"] for c in s["crossings"] if c["boundary"]]
     assert np.allclose(p, [2.18e5, 6.64e5], rtol=2e-3)  # spec section 5
     assert s["margins"]["stable"] is False
-    code, out, err = run(capsys, "locus", "--param", "cc", *FIG_7_9, "--set", "kc=4e5", "--json",
+    code, out, err = cli("locus", "--param", "cc", *FIG_7_9, "--set", "kc=4e5", "--json",
                          "--data", str(tmp_path / "l.npz"))
     s = json.loads(out)
     assert code == 0 and s["unit"] == "N s/m" and s["margins"]["lower"] is None  # JSON null, not NaN
     assert np.load(tmp_path / "l.npz")["loci"].shape == (400, 4)
 
 
-def test_poles_json(capsys):
-    code, out, err = run(capsys, "poles", "--model", "3dof", "--json")
+def test_poles_json(cli):
+    code, out, err = cli("poles", "--model", "3dof", "--json")
     assert code == 0, err
     s = json.loads(out)
     assert len(s["poles"]) == 6 and s["channel"] == "theta_i:x"
-    code, out, err = run(capsys, "poles", "--model", "3dof", "--param", "k1", "--range", "1e5", "1e9",
+    code, out, err = cli("poles", "--model", "3dof", "--param", "k1", "--range", "1e5", "1e9",
                          "--log", "-n", "60", "--json")
     assert code == 0 and len(json.loads(out)["boundaries"]) == 1

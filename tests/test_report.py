@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 from leadscrew import Drive, criteria, get_model, polynomials
-from leadscrew.cli import main
 from leadscrew.design import optimize_damping
 from leadscrew.maps import MECHANISMS, MODE_COUPLING
 from leadscrew.report import (
@@ -195,20 +194,12 @@ def test_stable_drive_needs_no_fix():
     assert s["damping"]["margin"] > 0
 
 
-def run(capsys, *argv):
-    """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def test_cli_writes_report_and_json(capsys, tmp_path):
+def test_cli_writes_report_and_json(cli, tmp_path):
     design = tmp_path / "drive.toml"
     Drive(m=4.0).save(design)
-    code, out, err = run(capsys, "report", "--design", str(design), "--no-simulation", "--json",
+    code, out, err = cli("report", "--design", str(design), "--no-simulation", "--json",
                          "--uncertain", "mu:0.2:0.25", "--out", str(tmp_path))
     assert code == 0, err
     data = _strict_json(out)
@@ -228,15 +219,15 @@ def test_cli_writes_report_and_json(capsys, tmp_path):
     (("--discard", "5"), "discard"),                 # discard >= t_end
     (("--set", "mu=20"), "cot"),                     # outside the models' validity
 ])
-def test_cli_invalid_input_is_one_line(capsys, tmp_path, extra, needle):
-    code, out, err = run(capsys, "report", "--no-simulation", "--out", str(tmp_path), *extra)
+def test_cli_invalid_input_is_one_line(cli, tmp_path, extra, needle):
+    code, out, err = cli("report", "--no-simulation", "--out", str(tmp_path), *extra)
     assert code == 2
     lines = [line for line in err.splitlines() if not line.startswith("leadscrew report: ")]
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
 
 
-def test_cli_help_states_the_default_bounds(capsys):
-    code, out, _ = run(capsys, "report", "--help")
+def test_cli_help_states_the_default_bounds(cli):
+    code, out, _ = cli("report", "--help")
     assert code == 0
     text = " ".join(out.split())
     for name, (lo, hi) in DEFAULT_TUNE_BOUNDS.items():
