@@ -26,6 +26,8 @@ __all__ = [
     "GridSpec",
     "parse_grid",
     "add_figure_options",
+    "parse_ranges",
+    "add_simulation_options",
 ]
 
 
@@ -260,3 +262,57 @@ def add_figure_options(parser: argparse.ArgumentParser, *, data: bool = True) ->
     if data:
         parser.add_argument("--data", metavar="FILE",
                             help="write the arrays behind the figure (.npz, or .nc for netCDF)")
+
+
+def parse_ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple]:
+    """Parse repeated ``NAME:LO:HI[:log]`` options into ``{name: (lo, hi[, log])}``.
+
+    Parameters
+    ----------
+    specs : list of str
+        The option's values.
+    option : str
+        The option's name, for messages (``--tune``).
+    log : bool
+        Whether a log form is allowed (then each value is ``(lo, hi, log)``).
+
+    Raises
+    ------
+    ParameterError
+        For a malformed range, a log form where none is allowed, or a name given twice.
+    """
+    out: dict[str, tuple] = {}
+    for text in specs:
+        g = parse_grid(text, option, with_n=False)
+        if g.log and not log:
+            raise ParameterError(option, f"a tuned range has no log form, got {text!r}")
+        if g.name in out:
+            raise ParameterError(option, f"{g.name} is given twice")
+        out[g.name] = (g.lo, g.hi, g.log) if log else (g.lo, g.hi)
+    return out
+
+
+def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 2.0) -> None:
+    """Add ``--t-end``, ``--discard``, ``--ic``, ``--friction``, ``--rtol`` and ``--atol``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    discard : float, [s]
+        Default of ``--discard``.
+    """
+    parser.add_argument("--t-end", type=float, default=4.0, metavar="T",
+                        help="simulated time [s] (default: 4)")
+    parser.add_argument("--discard", type=float, default=discard, metavar="TD",
+                        help=f"transient left out of the analysis [s] (default: {discard:g})")
+    parser.add_argument("--ic", metavar="NAME=VALUE", action="append", default=[],
+                        help="initial deviation from steady sliding of a state (y1, y2, y1dot, y2dot; "
+                             "y1..y6 for 3dof) [rad, rad/s; m, m/s], repeatable; default the chapter's "
+                             "y1dot = -Omega/2")
+    parser.add_argument("--friction", choices=["book", "exact"], default="book",
+                        help="sliding direction of friction: the book's sgn(theta') or the exact sliding "
+                             "velocity")
+    parser.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
+    parser.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
+

@@ -27,7 +27,7 @@ from ._common import (
     add_figure_options,
     model_from_args,
     parse_assignment,
-    parse_grid,
+    parse_ranges,
     print_json,
 )
 
@@ -66,22 +66,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_optimize)
 
 
-def _ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple]:
-    out: dict[str, tuple] = {}
-    for text in specs:
-        g = parse_grid(text, option, with_n=False)
-        if g.log and not log:
-            raise ParameterError(option, f"a tuned range has no log form, got {text!r}")
-        if g.name in out:
-            raise ParameterError(option, f"{g.name} is given twice")
-        out[g.name] = (g.lo, g.hi, g.log) if log else (g.lo, g.hi)
-    return out
-
 
 def cmd_optimize(args: argparse.Namespace) -> int:
     model = model_from_args(args)
-    tune = _ranges(args.tune, "--tune", log=False)
-    uncertain = _ranges(args.uncertain, "--uncertain", log=True)
+    tune = parse_ranges(args.tune, "--tune", log=False)
+    uncertain = parse_ranges(args.uncertain, "--uncertain", log=True)
     weights = dict(parse_assignment(s, "--weight") for s in args.weight)
     if args.scan is not None and args.scan < 2:
         raise ParameterError("--scan", f"needs at least 2 points per axis, got {args.scan}")

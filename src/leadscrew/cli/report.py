@@ -18,8 +18,7 @@ import argparse
 import sys
 import time
 
-from ..errors import ParameterError
-from ._common import add_drive_options, model_from_args, parse_grid, print_json
+from ._common import add_drive_options, model_from_args, parse_ranges, print_json
 
 __all__ = ["register"]
 
@@ -49,28 +48,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_report)
 
 
-def _ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple] | None:
-    if not specs:
-        return None
-    out: dict[str, tuple] = {}
-    for text in specs:
-        g = parse_grid(text, option, with_n=False)
-        if g.log and not log:
-            raise ParameterError(option, f"a tuned range has no log form, got {text!r}")
-        if g.name in out:
-            raise ParameterError(option, f"{g.name} is given twice")
-        out[g.name] = (g.lo, g.hi, g.log) if log else (g.lo, g.hi)
-    return out
-
 
 def cmd_report(args: argparse.Namespace) -> int:
     from ..report import design_report
 
     start = time.perf_counter()
     model = model_from_args(args)
-    rep = design_report(model, uncertain=_ranges(args.uncertain, "--uncertain", log=True),
-                        tune=_ranges(args.tune, "--tune", log=False), simulation=not args.no_simulation,
-                        t_end=args.t_end, discard=args.discard, progress=True)
+    rep = design_report(model, uncertain=parse_ranges(args.uncertain, "--uncertain", log=True) or None,
+                        tune=parse_ranges(args.tune, "--tune", log=False) or None,
+                        simulation=not args.no_simulation, t_end=args.t_end, discard=args.discard,
+                        progress=True)
     print("leadscrew report: figures and HTML", file=sys.stderr, flush=True)
     html, summary = rep.save(args.out)
     print(f"leadscrew report: wrote {html} and {summary} ({time.perf_counter() - start:.1f} s)",

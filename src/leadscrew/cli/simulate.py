@@ -6,7 +6,14 @@ import argparse
 import math
 
 from ..errors import ParameterError
-from ._common import add_drive_options, add_figure_options, model_from_args, parse_assignment, print_json
+from ._common import (
+    add_drive_options,
+    add_figure_options,
+    add_simulation_options,
+    model_from_args,
+    parse_assignment,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -22,17 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate",
                        help="nonlinear stick-slip simulation: frequency, amplitude, Poincare points")
     add_drive_options(p)
-    p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default 4)")
-    p.add_argument("--discard", type=float, default=2.0, metavar="TD",
-                   help="transient left out of the analysis [s] (default 2)")
-    p.add_argument("--ic", action="append", default=[], metavar="NAME=VALUE",
-                   help="initial deviation of a state (y1, y2, y1dot, y2dot; y1..y6 for 3dof), repeatable; "
-                        "default the chapter's y1dot=-Omega/2")
-    p.add_argument("--friction", choices=["book", "exact"], default="book",
-                   help="sliding direction: screw rotation (the chapter's) or the exact sliding velocity")
+    add_simulation_options(p)
     p.add_argument("--mu-s", type=float, default=None, help="static friction coefficient (default mu)")
-    p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
-    p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default 1e-10)")
     p.add_argument("--backend", choices=["hybrid", "regularized"], default="hybrid")
     p.add_argument("--max-wall", type=float, default=600.0, metavar="S",
                    help="stop the run after this wall time [s] (default 600)")

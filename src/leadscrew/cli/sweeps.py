@@ -10,6 +10,7 @@ from ..bifurcation import AmplitudeMap, BifurcationResult, amplitude_map, bifurc
 from ._common import (
     add_drive_options,
     add_figure_options,
+    add_simulation_options,
     model_from_args,
     parse_assignment,
     parse_grid,
@@ -18,18 +19,6 @@ from ._common import (
 
 __all__ = ["register"]
 
-
-def _add_simulation_options(p: argparse.ArgumentParser, *, discard: float) -> None:
-    p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default: 4)")
-    p.add_argument("--discard", type=float, default=discard, metavar="TD",
-                   help=f"transient discarded [s] (default: {discard:g})")
-    p.add_argument("--ic", metavar="NAME=VALUE", action="append", default=[],
-                   help="initial deviation from steady sliding, e.g. y1dot=-20 [rad, rad/s] (repeatable; "
-                        "default: the simulator's, y1dot = -Omega/2)")
-    p.add_argument("--friction", choices=["book", "exact"], default="book",
-                   help="sliding direction of friction: the book's sgn(theta') or the exact sliding velocity")
-    p.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
-    p.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
@@ -58,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="Poincare bifurcation diagram in one parameter (Figs. 7.9, 7.11, 7.13)")
     add_drive_options(p)
     p.add_argument("--param", required=True, metavar="NAME:LO:HI:N[:log]", help="swept parameter and grid")
-    _add_simulation_options(p, discard=2.0)
+    add_simulation_options(p, discard=2.0)
     _add_run_options(p)
     p.set_defaults(func=cmd_bifurcation)
 
@@ -71,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--column", type=float, metavar="X", help="mark the grid column nearest to this x value")
     p.add_argument("--lines", metavar="FIG.png",
                    help="write the Poincare diagrams along --row and --column (Fig. 7.16) to this file")
-    _add_simulation_options(p, discard=1.0)
+    add_simulation_options(p, discard=1.0)
     _add_run_options(p)
     p.set_defaults(func=cmd_amplitude_map)
 
