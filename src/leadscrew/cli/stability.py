@@ -160,6 +160,17 @@ def _loop(model: LeadScrewModel, param: str):
     return parameter_loop(model, param)
 
 
+def _report_loop(args: argparse.Namespace, loop) -> int:
+    """Print a parameter loop's summary (JSON or text) and what was written."""
+    summary = loop.summary()
+    if args.json:
+        print_json(summary)
+    else:
+        _print_loop(summary)
+    _written(args)
+    return 0
+
+
 def _print_loop(s: dict) -> None:
     print(f"{s['model']} model, loop L(s) = a1/a0 in {s['param']} (nominal {s['nominal']:.6g} {s['unit']})")
     if s["conservative"]:
@@ -187,13 +198,7 @@ def cmd_locus(args: argparse.Namespace) -> int:
         _save_npz(args.data, {"gains": loop.unit, "loci": "1/s", "a0": "characteristic polynomial part",
                               "a1": f"per {loop.unit}"},
                   gains=rl.gains, loci=rl.loci, a0=loop.a0, a1=loop.a1, param=loop.param)
-    summary = loop.summary()
-    if args.json:
-        print_json(summary)
-    else:
-        _print_loop(summary)
-    _written(args)
-    return 0
+    return _report_loop(args, loop)
 
 
 def cmd_nyquist(args: argparse.Namespace) -> int:
@@ -208,13 +213,7 @@ def cmd_nyquist(args: argparse.Namespace) -> int:
                               "crossing_omega": "rad/s"},
                   omega=np.abs(resp.contour.imag), L=np.asarray(loop.loop(resp.contour)).ravel(),
                   p_star=c.p_star, crossing_omega=c.omega, param=loop.param)
-    summary = loop.summary()
-    if args.json:
-        print_json(summary)
-    else:
-        _print_loop(summary)
-    _written(args)
-    return 0
+    return _report_loop(args, loop)
 
 
 def cmd_poles(args: argparse.Namespace) -> int:
