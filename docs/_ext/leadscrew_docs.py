@@ -60,6 +60,14 @@ def inventory_context() -> dict:
     return {"leadscrew_api": inventory, "leadscrew_children": children}
 
 
+def _documented(name: str, modules) -> bool:
+    """Whether ``name`` is a listed module or an object of one."""
+    if name in modules:
+        return True
+    parent, _, attr = name.rpartition(".")
+    return parent in modules and hasattr(importlib.import_module(parent), attr)
+
+
 def write_api_index(app) -> None:
     """Write ``api/index.rst``: a table of every documented module."""
     inventory = app.config.autosummary_context["leadscrew_api"]
@@ -79,6 +87,10 @@ def write_api_index(app) -> None:
     lines += [f"   {m}" for m in inventory]
     out = DOCS / "api"
     out.mkdir(exist_ok=True)
+    # pages of modules that no longer exist (renamed, made private) would break -W builds
+    for page in out.glob("leadscrew*.rst"):
+        if not _documented(page.stem, inventory):
+            page.unlink()
     text = "\n".join(lines) + "\n"
     path = out / "index.rst"
     if not path.exists() or path.read_text() != text:
