@@ -18,7 +18,7 @@ import pytest
 
 from leadscrew.cli import main
 
-N = 16  # points: enough that a kill after the first stored ones lands mid-sweep
+N = 48  # points: enough that a kill after the first stored ones lands mid-sweep (a point takes ~0.05 s)
 SWEEP = ["bifurcation", "--model", "threads", "--set", "m=1", "--set", "c=4e-4", "--set", "cc=100",
          "--param", f"kc:3e5:5e5:{N}", "--t-end", "1.0", "--discard", "0.5", "--ic", "y1dot=-20"]
 KEYS = {"param", "values", "poincare", "dominant_frequency_hz", "amplitude_rad", "failed"}
