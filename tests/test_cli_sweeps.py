@@ -35,7 +35,8 @@ def _stored(out: Path) -> dict[str, bytes]:
 def _start_and_stop_after(out: Path, k: int, sig: int) -> tuple[int, str]:
     """Start the sweep, send ``sig`` once ``k`` points are stored; exit status and stderr."""
     proc = subprocess.Popen(_cli(*SWEEP, "--out", str(out), "--workers", "2", "--json", "--no-progress"),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 120
     while len(_stored(out)) < k and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -50,6 +51,12 @@ def _start_and_stop_after(out: Path, k: int, sig: int) -> tuple[int, str]:
         os.killpg(proc.pid, signal.SIGKILL)
     assert not orphans, "worker processes outlived their killed parent"
     return code, proc.stderr.read().decode()
+
+
+def _default_sigint() -> None:
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then
+    # keeps ignoring it; the child must get the default disposition, as in a terminal.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _group_alive(pgid: int) -> bool:
