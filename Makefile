@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test test-slow test-slow-ci bench docs lint clean
+.PHONY: demo test test-slow test-slow-ci test-oldest bench docs lint clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,17 @@ test-slow: $(BIN)/.installed
 test-slow-ci: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -m slow -k fig7_09
 
+# the suite against the oldest allowed dependencies, in a separate environment
+OLDEST := .venv-oldest
+$(OLDEST)/.installed: pyproject.toml .ci/oldest.txt
+	$(PYTHON) -m venv $(OLDEST)
+	$(OLDEST)/bin/python -m pip install --quiet --upgrade pip
+	$(OLDEST)/bin/python -m pip install --quiet -r .ci/oldest.txt -e '.[test]'
+	touch $@
+
+test-oldest: $(OLDEST)/.installed
+	$(OLDEST)/bin/python -m pytest -n 2 -q -p no:cacheprovider
+
 bench: $(BIN)/.installed
 	$(BIN)/python -m benchmarks
 
@@ -41,4 +52,4 @@ lint: $(BIN)/.installed
 	$(BIN)/ruff check src tests studies benchmarks
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .hypothesis
+	rm -rf $(VENV) $(OLDEST) $(OUT) .pytest_cache .hypothesis
