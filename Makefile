@@ -46,7 +46,7 @@ bench: $(BIN)/.installed
 	$(BIN)/python -m benchmarks
 
 docs: $(BIN)/.installed
-	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+	$(BIN)/sphinx-build -q -W --keep-going -b html docs docs/_build/html
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check src tests studies benchmarks
