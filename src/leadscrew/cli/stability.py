@@ -133,13 +133,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.data:
         _check_npz(args.data)
         sw.save(args.data)
-    summary = sw.summary()
-    if args.json:
-        print_json(summary)
-    else:
-        _print_sweep(summary)
-    _written(args)
-    return 0
+    return _emit(args, sw.summary(), _print_sweep)
 
 
 def _print_sweep(s: dict) -> None:
@@ -160,13 +154,12 @@ def _loop(model: LeadScrewModel, param: str):
     return parameter_loop(model, param)
 
 
-def _report_loop(args: argparse.Namespace, loop) -> int:
-    """Print a parameter loop's summary (JSON or text) and what was written."""
-    summary = loop.summary()
+def _emit(args: argparse.Namespace, summary: dict, print_text) -> int:
+    """Print a summary (JSON, or text by ``print_text``) and the files written."""
     if args.json:
         print_json(summary)
     else:
-        _print_loop(summary)
+        print_text(summary)
     _written(args)
     return 0
 
@@ -198,7 +191,7 @@ def cmd_locus(args: argparse.Namespace) -> int:
         _save_npz(args.data, {"gains": loop.unit, "loci": "1/s", "a0": "characteristic polynomial part",
                               "a1": f"per {loop.unit}"},
                   gains=rl.gains, loci=rl.loci, a0=loop.a0, a1=loop.a1, param=loop.param)
-    return _report_loop(args, loop)
+    return _emit(args, loop.summary(), _print_loop)
 
 
 def cmd_nyquist(args: argparse.Namespace) -> int:
@@ -213,7 +206,7 @@ def cmd_nyquist(args: argparse.Namespace) -> int:
                               "crossing_omega": "rad/s"},
                   omega=np.abs(resp.contour.imag), L=np.asarray(loop.loop(resp.contour)).ravel(),
                   p_star=c.p_star, crossing_omega=c.omega, param=loop.param)
-    return _report_loop(args, loop)
+    return _emit(args, loop.summary(), _print_loop)
 
 
 def cmd_poles(args: argparse.Namespace) -> int:
