@@ -1,4 +1,4 @@
-"""Command ``simulate``: one nonlinear stick-slip run (Sect. 7.4)."""
+"""Command ``simulate``: one nonlinear stick-slip run, as in Section 7.4."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Figures of the nonlinear sweeps: Figs. 7.9, 7.11, 7.13 (bifurcation), 7.15 (map), 7.16 (lines)."""
+"""Figures of the nonlinear sweeps: bifurcation diagrams (Figures 7.9, 7.11, 7.13), amplitude map, lines."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Figures of simulation results: time histories, phase portraits (Figs. 7.10, 7.12, 7.14), spectrum."""
+"""Figures of simulation results: time histories, phase portraits (as Figures 7.10, 7.12, 7.14), spectrum."""
 
 from __future__ import annotations
 

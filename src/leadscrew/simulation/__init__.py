@@ -1,4 +1,4 @@
-"""Nonlinear stick-slip simulation of the chapter's models (Sect. 7.4) on CasADi's IDAS.
+"""Nonlinear stick-slip simulation of the chapter's models (its Section 7.4) on CasADi's IDAS.
 
 ``simulate(model, ...)`` runs the hybrid simulator (slip+, slip-, stick, with located
 mode switches) or the smooth-friction cross-check and returns a
