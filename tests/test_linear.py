@@ -168,13 +168,17 @@ def test_verdict_not_flipped_by_rounding():
 
 # ---------------------------------------------------------------- the lemmas
 @settings(max_examples=60, deadline=None)
-@given(drives(damped=False), st.booleans())
-def test_lemma_7_1_undamped_coupling_needs_self_locking_and_R_Omega_positive(d, flip_sign):
-    if flip_sign or d.mu <= d.tan_lam:
-        d = d.replace(R=-abs(d.R) * np.sign(d.Omega)) if flip_sign else d
-        und = criteria.undamped_threads(d)
-        assert not und.flutter
-        assert verdict(CompliantThreads(d)) == MARGINAL
+@given(drives(damped=False), st.booleans(), st.floats(0.0, 0.999))
+def test_lemma_7_1_undamped_coupling_needs_self_locking_and_R_Omega_positive(d, opposing_load, frac):
+    # break one of the two necessary conditions: R Omega < 0, or mu < tan(lam) with R Omega > 0;
+    # then neither coupling (7.22) nor (7.21) can occur (G0 > 0 makes a2 < 0): marginal
+    if opposing_load:
+        d = d.replace(R=-abs(d.R) * np.sign(d.Omega))
+    else:
+        d = d.replace(R=abs(d.R) * np.sign(d.Omega), mu=frac * d.tan_lam)
+    und = criteria.undamped_threads(d)
+    assert not und.flutter and not und.divergence_like
+    assert verdict(CompliantThreads(d)) == MARGINAL
 
 
 @settings(max_examples=60, deadline=None)

@@ -70,9 +70,8 @@ def test_closed_form_equals_ad_jacobian_default(name):
 
 
 @settings(max_examples=25, deadline=None)
-@given(drives(), drives())
-def test_closed_form_equals_ad_jacobian_random(d, d_other):
-    del d_other  # two draws widen the search cheaply; only the first is used
+@given(drives())
+def test_closed_form_equals_ad_jacobian_random(d):
     for cls in MODELS.values():
         model = cls(d)
         lc, la = model.linearize(), model.linearize(method="ad")
