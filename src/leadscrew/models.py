@@ -107,7 +107,7 @@ class LeadScrewModel(ABC):
 
         The batch dimensions ``...`` are the drive's :attr:`~Drive.shape`.
         """
-        return self._batched(self._second_order())
+        return self._batched(tuple(_matrix(X) for X in self._second_order()))
 
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
@@ -124,8 +124,12 @@ class LeadScrewModel(ABC):
         return tuple(np.broadcast_to(X, shape + X.shape[-2:]) for X in arrays)
 
     @abstractmethod
-    def _second_order(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """M, C, K, F as built from the drive (entries broadcast, batch shape may be partial)."""
+    def _second_order(self) -> tuple[list, list, list, list]:
+        """M, C, K, F as nested lists (rows) of entries that broadcast against the drive.
+
+        Each entry keeps its own shape (a constant stays a scalar), which lets
+        :meth:`characteristic_polynomial` skip the work on entries that do not vary.
+        """
 
     @abstractmethod
     def _output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
@@ -147,7 +151,10 @@ class LeadScrewModel(ABC):
         """Coefficients of det(s^2 M + s C + K), highest first, shape (..., 2n + 1)."""
         from .polynomials import characteristic_polynomial
 
-        return characteristic_polynomial(*self.mck())
+        M, C, K, _ = self._second_order()
+        a = characteristic_polynomial(M, C, K)
+        shape = self.drive.shape + a.shape[-1:]
+        return a if a.shape == shape else np.broadcast_to(a, shape).copy()
 
     def _state_space(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         M, Cd, K, F = self.second_order()
@@ -378,17 +385,17 @@ class CompliantThreads(LeadScrewModel):
         d, lam, sl, cl, t = self._common()
         ms = d.mu * d.s
         kb, cb = d.kbar_c, d.cbar_c
-        M = _matrix([[d.I, 0.0], [0.0, d.mbar]])
+        M = [[d.I, 0.0], [0.0, d.mbar]]
 
         def coupled(k0, kb):
-            return _matrix([
+            return [
                 [k0 + kb - ms / t * kb, -kb + ms / t * kb],
                 [-kb - ms * t * kb, kb + ms * t * kb],
-            ])
+            ]
 
         K = coupled(d.k, kb)
         C = coupled(d.c, cb)
-        F = _matrix([[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]])
+        F = [[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
 
     def _output_map(self):
@@ -452,13 +459,13 @@ class CompliantSupports(LeadScrewModel):
     def _second_order(self):
         d, lam, sl, cl, t = self._common()
         mr2 = d.m * d.rm**2
-        M = _matrix([
+        M = [
             [d.I - d.xi0 * t * mr2, -d.xi0 * t * mr2],
             [t**2 * mr2, t**2 * (d.m + d.m1) * d.rm**2],
-        ])
-        C = _matrix([[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]])
-        K = _matrix([[d.k, 0.0], [0.0, d.k1 * d.rm**2 * t**2]])
-        F = _matrix([[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]])
+        ]
+        C = [[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]]
+        K = [[d.k, 0.0], [0.0, d.k1 * d.rm**2 * t**2]]
+        F = [[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
 
     def _output_map(self):
@@ -521,7 +528,7 @@ class ThreeDOF(LeadScrewModel):
 
     def _second_order(self):
         d, lam, sl, cl, t = self._common()
-        M = _matrix([[d.I, 0.0, 0.0], [0.0, d.m, 0.0], [0.0, 0.0, d.m1]])
+        M = [[d.I, 0.0, 0.0], [0.0, d.m, 0.0], [0.0, 0.0, d.m1]]
 
         def coupled(k0, kcx, k1):
             # N = kcx * delta, delta = cos(lam) (x - x1) - rm sin(lam) theta; torque -rm r10 N,
@@ -529,11 +536,11 @@ class ThreeDOF(LeadScrewModel):
             g = [-d.rm * sl, cl, -cl]
             rows = [-d.rm * d.r10, -d.r20, d.r20]
             base = [[k0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, k1]]
-            return _matrix([[base[i][j] - rows[i] * kcx * g[j] for j in range(3)] for i in range(3)])
+            return [[base[i][j] - rows[i] * kcx * g[j] for j in range(3)] for i in range(3)]
 
         K = coupled(d.k, d.kc, d.k1)
         C = coupled(d.c, d.cc, d.c1)
-        F = _matrix([[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
+        F = [[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]
         return M, C, K, F
 
     def _output_map(self):

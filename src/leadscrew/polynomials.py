@@ -73,29 +73,40 @@ def _pmul(a: list, b: list) -> list:
     return out
 
 
+def _entries(X: ArrayLike | list) -> list[list[NDArray]]:
+    """Entries of a matrix given as an array (..., n, n) or as nested lists of entries."""
+    if isinstance(X, (list, tuple)) and all(isinstance(row, (list, tuple)) for row in X):
+        return [[np.asarray(x, dtype=float) for x in row] for row in X]
+    X = np.asarray(X, dtype=float)
+    return [[X[..., i, j] for j in range(X.shape[-1])] for i in range(X.shape[-2])]
+
+
 def characteristic_polynomial(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> NDArray:
     """Coefficients of det(s^2 M + s C + K), highest power first.
 
     Parameters
     ----------
-    M, C, K : array_like, shape (..., n, n)
-        Mass, damping and stiffness matrices (any consistent units), n <= 4.
+    M, C, K : array_like, shape (..., n, n), or nested lists of entries
+        Mass, damping and stiffness matrices (any consistent units), n <= 4. As
+        nested lists (rows) each entry may have its own shape, broadcastable to the
+        others; an entry that does not vary over the batch then costs as a scalar.
 
     Returns
     -------
     ndarray, shape (..., 2 n + 1)
         Polynomial coefficients, computed by exact polynomial arithmetic on the
         entries (Leibniz expansion), so structurally zero coefficients stay zero.
+        The batch shape is the broadcast shape of the entries.
     """
-    M, C, K = (np.asarray(X, dtype=float) for X in (M, C, K))
-    n = M.shape[-1]
+    ents = [_entries(X) for X in (M, C, K)]
+    n = len(ents[0])
     if n > 4:
         raise ValueError("characteristic_polynomial supports n <= 4 degrees of freedom")
-    batch = np.broadcast_shapes(M.shape[:-2], C.shape[:-2], K.shape[:-2])
+    batch = np.broadcast_shapes(*(x.shape for E in ents for row in E for x in row))
 
     def entry(i: int, j: int) -> list:
         # K + C s + M s^2, lowest power first; entries that are zero everywhere are exact zeros
-        return [X[..., i, j].copy() if np.any(X[..., i, j]) else None for X in (K, C, M)]
+        return [E[i][j] if np.any(E[i][j]) else None for E in ents[::-1]]
 
     entries = [[entry(i, j) for j in range(n)] for i in range(n)]
     total: list = [None] * (2 * n + 1)
