@@ -118,3 +118,22 @@ def test_bad_axes_are_refused(x, y, name):
     with pytest.raises(ParameterError) as exc:
         stability_map("threads", x, y)
     assert exc.value.name == name
+
+
+def test_undamped_3dof_mechanism_follows_the_squared_frequencies():
+    # closed form: undamped, the roots are s = +-sqrt(w) with w the roots of the cubic in
+    # s^2; a complex w is a merged pair (mode coupling), Re w >= 0 means |Re s| >= |Im s|
+    # (the (7.21)-type condition: a squared frequency -w with negative real part)
+    model = get_model("3dof", Drive(m=5.0, c=0.0, cc=0.0, c1=0.0))
+    result = stability_map(model, ("kc", np.geomspace(1e5, 1e9, 60)), ("mu", np.linspace(0.0, 0.5, 40)))
+    grid = model.drive.replace(kc=result.x[None, :], mu=result.y[:, None])
+    a = get_model("3dof", grid).characteristic_polynomial()
+    assert set(np.unique(result.mechanism[result.unstable])) == {1, 2, 3}  # each flag, and both
+    for i, j in zip(*np.nonzero(result.unstable), strict=True):
+        w = np.roots(a[i, j, ::2])
+        size = np.abs(w).max()
+        unstable_w = w[(np.abs(w.imag) > 1e-9 * size) | (w.real > 0)]
+        coupling = bool(np.any(np.abs(unstable_w.imag) > 1e-6 * size))
+        negative = bool(np.any(unstable_w.real >= 0))
+        assert bool(result.mechanism[i, j] & MODE_COUPLING) == coupling
+        assert bool(result.mechanism[i, j] & NEGATIVE_SQUARED_FREQUENCY) == negative

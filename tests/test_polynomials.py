@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from leadscrew import get_model
+from leadscrew import _rootfinding, get_model
 from leadscrew.polynomials import (
     MARGINAL,
     STABLE,
@@ -20,6 +20,7 @@ from leadscrew.polynomials import (
     spectral_abscissa,
     verdict_and_margin,
 )
+from matching import root_set_distance
 from strategies import drives
 
 MODELS = ("threads", "supports", "3dof")
@@ -49,7 +50,7 @@ def test_classify_matches_roots_of_random_polynomials(pairs, seed):
     # spectral abscissa: the largest real part of the built-in roots (simple roots at least 0.05
     # apart: accuracy ~ eps * |z|^n / gap, far below the tolerance)
     assert float(spectral_abscissa(a)) == pytest.approx(z.real.max(), abs=1e-6)
-    assert np.sort_complex(roots(a)) == pytest.approx(np.sort_complex(z), abs=1e-5)
+    assert root_set_distance(roots(a), z) < 1e-5
 
 
 @settings(max_examples=60, deadline=None)
@@ -108,3 +109,87 @@ def test_marginal_within_tolerance_of_flutter_boundary():
     a = get_model("threads", d.replace(kc=np.array([lo * (1 - 1e-12), lo * 0.99, lo * 1.01]))
                   ).characteristic_polynomial()
     assert classify(a).tolist() == [MARGINAL, MARGINAL, UNSTABLE]
+
+
+def _smooth_family(rng, pairs, rows, points):
+    """Polynomials whose conjugate root pairs move smoothly along each row of a grid.
+
+    Returns the coefficients (rows, points, 2 pairs + 1) and the roots, at least 0.1
+    apart (relative to their magnitude, which spans two decades).
+    """
+    while True:
+        mag = 10.0 ** rng.uniform(-1, 1, pairs)
+        zeta = rng.uniform(-0.3, 0.9, pairs)
+        path = rng.uniform(-0.3, 0.3, (pairs, 2))  # log-magnitude and damping drift over the grid
+        t = np.linspace(0, 1, points)[None, :, None] + 0.5 * np.linspace(0, 1, rows)[:, None, None]
+        w = mag * np.exp(path[:, 0] * t)
+        zt = np.clip(zeta + path[:, 1] * t, -0.95, 0.95)
+        z = w * (-zt + 1j * np.sqrt(1 - zt**2))
+        z = np.concatenate([z, z.conj()], axis=-1)
+        gaps = np.abs(z[..., :, None] - z[..., None, :]) / np.abs(z[..., :, None])
+        gaps[..., np.arange(2 * pairs), np.arange(2 * pairs)] = np.inf
+        if gaps.min() > 0.1:
+            break
+    a = np.array([np.real(np.poly(zz)) for zz in z.reshape(-1, 2 * pairs)]).reshape(rows, points, -1)
+    return a, z
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 4), st.integers(0, 2**32 - 1))
+def test_roots_along_a_grid_match_the_built_in_roots(pairs, seed):
+    # property: the warm-started factorization gives the built-in roots of smooth families
+    # (separated by 10 %: accuracy ~ eps / gap), and it is what solves them, not the fallback
+    rng = np.random.default_rng(seed)
+    a, z = _smooth_family(rng, pairs, rows=6, points=80)
+    scale = np.abs(z).max(axis=-1)
+    assert np.all(root_set_distance(roots(a), z) <= 1e-9 * scale)
+    assert spectral_abscissa(a) == pytest.approx(z.real.max(axis=-1), abs=1e-9 * scale.max())
+    _, _, eigen_points = _rootfinding.grid_roots(np.ascontiguousarray(a), 1e-12)
+    assert eigen_points <= 0.05 * a[..., 0].size
+
+
+def test_roots_certificate_hands_hard_points_to_the_eigenvalue_solver():
+    # second method: numpy.roots. In an unordered batch the warm start is useless, near a
+    # double root Bairstow stalls: both must end in the fallback, with correct roots
+    rng = np.random.default_rng(7)
+    a = np.abs(rng.normal(size=(1, 300, 7))) + 0.1
+    z, _, eigen_points = _rootfinding.grid_roots(a, 1e-12)
+    ref = np.array([np.roots(p) for p in a[0]])
+    assert eigen_points > 30
+    assert np.all(root_set_distance(z[0], ref) <= 1e-8 * np.abs(ref).max(axis=-1))
+    # two modes merging at t = 0 (double pair +-i): accuracy ~ sqrt(eps) there, as any root finder
+    t = np.linspace(-1e-3, 1e-3, 201)
+    w2 = 1.0 + t
+    quartic = np.stack([np.ones_like(t), 0 * t, 1 + w2, 0 * t, w2], axis=-1)  # (s^2 + 1)(s^2 + w2)
+    one = np.ones_like(t)
+    expected = np.stack([1j * one, -1j * one, 1j * np.sqrt(w2), -1j * np.sqrt(w2)], axis=-1)
+    assert np.all(root_set_distance(roots(quartic), expected) <= 1e-7)
+
+
+def test_roots_of_odd_degree_and_degenerate_polynomials():
+    # closed forms: (s + 1)(s^2 + s + 1) and (s + 2)^3 (triple root: accuracy ~ eps^(1/3))
+    cubic = np.array([[1.0, 2.0, 2.0, 1.0], [1.0, 6.0, 12.0, 8.0]])
+    z = roots(cubic)
+    assert root_set_distance(z[0], [-1.0, -0.5 + 0.75**0.5 * 1j, -0.5 - 0.75**0.5 * 1j]) < 1e-12
+    assert root_set_distance(z[1], [-2.0, -2.0, -2.0]) < 1e-4
+    # not finite, or a vanishing constant coefficient: NaN, not an exception
+    bad = roots(np.array([[1.0, np.nan, 1.0], [1.0, 1.0, 0.0], [1.0, 2.0, 1.0]]))
+    assert np.all(np.isnan(bad[:2])) and root_set_distance(bad[2], [-1.0, -1.0]) < 1e-7
+
+
+def test_hurwitz_margin_closed_forms():
+    # closed forms of the Lienard-Chipart quantities of low degrees (normalized polynomial:
+    # leading and constant coefficients one, the others scaled by rho = |a_n / a_0|^(1/n))
+    # cubic s^3 + a s^2 + b s + c: Delta_2 = a b - c, relative (a b - c) / (a b + c)
+    a, b, c = 3.0, 2.0, 8.0
+    rho = 8.0 ** (1 / 3)
+    coeffs = [1.0, a / rho, b / rho**2, 1.0]
+    expected = min(min(coeffs), (a * b - c) / (a * b + c))
+    assert float(hurwitz_margin([1.0, a, b, c])) == pytest.approx(expected, rel=1e-14)
+    # quartic: Delta_3 = a1 a2 a3 - a0 a3^2 - a1^2 a4 for a0 s^4 + ... + a4
+    q = np.array([1.0, 1.0, 3.0, 1.0, 1.0])
+    d3 = [q[1] * q[2] * q[3], -q[0] * q[3] ** 2, -q[1] ** 2 * q[4]]
+    assert float(hurwitz_margin(q)) == pytest.approx(min(1.0, sum(d3) / sum(map(abs, d3))), rel=1e-14)
+    # undamped s^4 + 3 s^2 + 1: w^2 + 3 w + 1 has discriminant 5, relative 5 / 13
+    assert float(hurwitz_margin([1.0, 0.0, 3.0, 0.0, 1.0])) == pytest.approx(5 / 13, rel=1e-14)
+    assert classify([1.0, 0.0, 3.0, 0.0, 1.0]) == MARGINAL

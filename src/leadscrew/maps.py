@@ -2,13 +2,14 @@
 
 :func:`stability_map` evaluates a model over a grid of two parameters (linear or
 logarithmic axes) as one batched drive, in chunks of grid rows that run on a few
-threads (NumPy releases the GIL in its array loops), with no Python loop per point:
+threads (the compiled kernels and NumPy's array loops release the GIL), with no
+Python loop per point:
 
 * the verdict is the exact test :func:`leadscrew.polynomials.classify` of the
   model's characteristic polynomial (Lienard-Chipart; the conservative test for an
   undamped model), so rounding cannot move a boundary;
-* the spectral abscissa comes from the same polynomial (closed form for the 2-DOF
-  quartics, batched eigenvalues for the 3-DOF model);
+* the spectral abscissa comes from the roots of the same polynomial
+  (:func:`leadscrew.polynomials.roots_and_abscissa`, warm-started along each row);
 * the boundary field is :func:`leadscrew.polynomials.hurwitz_margin`, whose zero
   contour is the stability boundary (the figures draw it);
 * the mechanism of every unstable point is a set of flags (:data:`MECHANISMS`).
@@ -44,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from . import criteria, polynomials
@@ -282,16 +284,23 @@ def _routh_hurwitz_mechanism(rh: criteria.RouthHurwitz, *, kinematic: bool) -> N
     return flags
 
 
-def _eigenvalue_mechanism(z: NDArray) -> NDArray:
-    """Mechanism flags from eigenvalues z (..., 2n) of unstable points (module notes)."""
-    re, im = z.real, np.abs(z.imag)
-    size = np.abs(z).max(axis=-1, keepdims=True)
-    rightmost = re == re.max(axis=-1, keepdims=True)
-    active = (re > 1e-9 * size) | rightmost
-    complex_ = im > 1e-6 * size
-    flags = np.where(np.any(active & complex_, axis=-1), MODE_COUPLING, 0)
-    flags |= np.where(np.any(active & (np.abs(re) >= im), axis=-1), NEGATIVE_SQUARED_FREQUENCY, 0)
-    return flags.astype(np.int8)
+@njit(nogil=True, cache=True, error_model="numpy")
+def _eigenvalue_mechanism(z: NDArray, unstable: NDArray) -> NDArray:
+    """Mechanism flags from eigenvalues z (N, 2n) at the unstable points (module notes)."""
+    flags = np.zeros(unstable.size, dtype=np.int8)
+    for p in np.flatnonzero(unstable):
+        size = top = -np.inf
+        for k in range(z.shape[1]):
+            size = max(size, abs(z[p, k]))
+            top = max(top, z[p, k].real)
+        for k in range(z.shape[1]):
+            re, im = z[p, k].real, abs(z[p, k].imag)
+            if re > 1e-9 * size or re == top:  # active: growing, or the rightmost
+                if im > 1e-6 * size:
+                    flags[p] |= MODE_COUPLING
+                if abs(re) >= im:
+                    flags[p] |= NEGATIVE_SQUARED_FREQUENCY
+    return flags
 
 
 def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray]:
@@ -300,10 +309,8 @@ def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray
     verdict, margin = polynomials.verdict_and_margin(a)
     unstable = verdict == polynomials.UNSTABLE
     if model.name == "3dof":
-        z = polynomials.roots(a)
-        abscissa = z.real.max(axis=-1)
-        mechanism = np.zeros(verdict.shape, dtype=np.int8)
-        mechanism[unstable] = _eigenvalue_mechanism(z[unstable])
+        z, abscissa = polynomials.roots_and_abscissa(a)
+        mechanism = _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(verdict.shape)
     else:
         abscissa = polynomials.spectral_abscissa(a)
         if model.name == "threads":

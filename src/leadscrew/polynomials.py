@@ -9,12 +9,15 @@ rounding: damped systems are judged by the Lienard-Chipart form of the Routh-Hur
 test on the normalized polynomial, undamped (conservative) systems by the exact test
 on the polynomial in ``s**2``, whose roots must be real, negative and distinct.
 
-Performance notes: internally the coefficient index is the *first* axis, so every
-operation runs on contiguous arrays of the batch shape; the Hurwitz minors are
-evaluated from their closed-form expansion in the coefficients (a handful of
-monomials, computed once per degree) instead of batched determinants; and the roots
-of polynomials up to degree four come from Ferrari's formula polished by Newton's
-method, with batched eigenvalues only where that fails.
+Performance notes: the per-point work is compiled with Numba and runs without the
+GIL, so threads can share a map. The Hurwitz minors are evaluated from their
+closed-form expansion in the coefficients (a handful of monomials per degree),
+written out as straight-line code for each degree and cached on disk
+(:mod:`leadscrew._kernels`); the roots come from a factorization into real
+quadratics warm-started along the batch and certified point by point
+(:mod:`leadscrew._rootfinding`), with companion-matrix eigenvalues only where the
+certificate fails. The characteristic polynomial is expanded on the matrix entries
+at their own shapes, so entries that do not vary over a grid cost as scalars.
 """
 
 from __future__ import annotations
@@ -24,7 +27,10 @@ from collections import defaultdict
 from functools import cache
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
+
+from . import _kernels, _rootfinding
 
 __all__ = [
     "STABLE",
@@ -37,6 +43,7 @@ __all__ = [
     "classify",
     "verdict_and_margin",
     "roots",
+    "roots_and_abscissa",
     "spectral_abscissa",
 ]
 
@@ -48,6 +55,10 @@ VERDICTS = ("stable", "marginal", "unstable")
 #: rounding of the closed-form coefficients (about 1e-15 relative), well below any
 #: physical margin.
 RTOL = 1e-9
+
+#: Backward error accepted for the quadratic factors found by :func:`roots`, relative
+#: to the size of the coefficients.
+_ROOT_TOL = 1e-12
 
 
 def _permutation_sign(perm: tuple[int, ...]) -> int:
@@ -137,26 +148,6 @@ def _hurwitz_matrix(a: NDArray) -> NDArray:
     return H
 
 
-def _normalized_rows(a: NDArray) -> tuple[list[NDArray], NDArray]:
-    """Normalized coefficients as a list of contiguous batch arrays (highest first) and rho.
-
-    Scaling s = rho z with rho = |a_0 / a_n|^(1/n)
-    (constant over leading), and the result divided by the constant coefficient.
-    """
-    n = a.shape[-1] - 1
-    c = [a[..., i].copy() for i in range(n + 1)]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        rho = np.abs(c[n] / c[0]) ** (1.0 / n)
-        inv_const = 1.0 / c[n]
-        b = [None] * (n + 1)
-        b[n] = np.ones_like(c[n])
-        scale = inv_const
-        for i in range(n - 1, -1, -1):
-            scale = scale * rho
-            b[i] = c[i] * scale
-    return b, rho
-
-
 @cache
 def _minor_monomials(n: int, k: int) -> tuple[tuple[int, tuple[int, ...]], ...]:
     """Closed-form expansion of the k-th leading Hurwitz minor of a degree-n polynomial.
@@ -171,20 +162,6 @@ def _minor_monomials(n: int, k: int) -> tuple[tuple[int, tuple[int, ...]], ...]:
         if all(0 <= t <= n for t in idx):
             terms[tuple(sorted(idx))] += _permutation_sign(perm)
     return tuple((c, m) for m, c in sorted(terms.items()) if c)
-
-
-def _relative_minor(b: list[NDArray], n: int, k: int) -> NDArray:
-    """Delta_k divided by the sum of the magnitudes of its terms (rounding is relative to it)."""
-    value = scale = None
-    for coeff, idx in _minor_monomials(n, k):
-        term = b[idx[0]] * coeff
-        for i in idx[1:]:
-            term = term * b[i]
-        value = term if value is None else value + term
-        mag = np.abs(term)
-        scale = mag if scale is None else scale + mag
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(scale > 0, value / scale, 0.0)
 
 
 def hurwitz_determinants(a: ArrayLike, *, relative: bool = False) -> NDArray:
@@ -217,48 +194,98 @@ def hurwitz_determinants(a: ArrayLike, *, relative: bool = False) -> NDArray:
     return out
 
 
-def _conservative_margin(b: list[NDArray]) -> tuple[NDArray, NDArray]:
-    """Even polynomial (no odd terms): (min of the s^2-coefficients, relative discriminant).
+@njit(nogil=True, cache=True, error_model="numpy")
+def _nanmin(x: float, y: float) -> float:
+    """The smaller of two numbers, NaN if either is NaN (as numpy.minimum)."""
+    return x if (x < y or x != x) else y
 
-    The roots in w = s^2 are real, negative and distinct iff all coefficients of the
-    polynomial in w are positive and its discriminant is positive.
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def _relative(value: float, size: float) -> float:
+    """A quantity divided by the sum of the magnitudes of its terms (0 if all vanish)."""
+    return value / size if size > 0.0 else 0.0
+
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def _conservative_margin(w: NDArray) -> tuple[float, float]:
+    """(min of the coefficients, relative discriminant) of a polynomial w in s^2 (highest first).
+
+    Its roots are real, negative and distinct iff both are positive.
     """
-    w = b[::2]  # polynomial in w = s^2, highest first
-    deg = len(w) - 1
+    deg = w.size - 1
+    w_min = w[0]
+    for i in range(1, deg + 1):
+        w_min = _nanmin(w_min, w[i])
     if deg == 1:
-        disc = np.ones_like(w[0])
-    elif deg == 2:
-        A, B, Cc = w
-        disc_terms = [B * B, -4 * A * Cc]
-    elif deg == 3:
-        A, B, Cc, Dd = w
-        disc_terms = [18 * A * B * Cc * Dd, -4 * B**3 * Dd, B**2 * Cc**2, -4 * A * Cc**3, -27 * A**2 * Dd**2]
-    else:
+        return w_min, 1.0
+    if deg == 2:
+        t1, t2 = w[1] * w[1], -4.0 * w[0] * w[2]
+        return w_min, _relative(t1 + t2, abs(t1) + abs(t2))
+    if deg != 3:
         raise ValueError("conservative verdict implemented for up to 3 degrees of freedom")
-    if deg > 1:
-        disc = sum(disc_terms)
-        scale = sum(np.abs(t) for t in disc_terms)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            disc = np.where(scale > 0, disc / scale, 0.0)
-    return np.minimum.reduce(w), disc
+    A, B, C, D = w[0], w[1], w[2], w[3]
+    t1, t2, t3 = 18.0 * A * B * C * D, -4.0 * B**3 * D, B * B * C * C
+    t4, t5 = -4.0 * A * C**3, -27.0 * A * A * D * D
+    return w_min, _relative(t1 + t2 + t3 + t4 + t5, abs(t1) + abs(t2) + abs(t3) + abs(t4) + abs(t5))
+
+
+def _margin_source(n: int) -> str:
+    """Source of the compiled margin test for degree n: straight-line code per polynomial.
+
+    The normalized coefficients b0 .. bn (s = rho z with rho = |a_n / a_0|^(1/n),
+    divided by the constant coefficient), their minimum, the Lienard-Chipart minors
+    Delta_{n-1}, Delta_{n-3}, ... of order >= 2 (Delta_1 = b1 is a coefficient) from
+    their monomials, each relative to the sum of the magnitudes of its terms, and for
+    an even polynomial the test on the polynomial in s^2 instead.
+    """
+    b = [f"b{i}" for i in range(n + 1)]
+    body = [f"rho = abs(a[p, {n}] / a[p, 0]) ** (1.0 / {n})", f"scale = 1.0 / a[p, {n}]", f"b{n} = 1.0"]
+    for i in range(n - 1, -1, -1):
+        body += ["scale *= rho", f"b{i} = a[p, {i}] * scale"]
+    body += ["m = b0"] + [f"m = _nanmin(m, {x})" for x in b[1:]]
+    for k in range(n - 1, 1, -2):
+        terms = [f"{float(c)!r} * " + " * ".join(b[i] for i in idx) for c, idx in _minor_monomials(n, k)]
+        body += [f"t{t} = {term}" for t, term in enumerate(terms)]
+        body.append("m = _nanmin(m, _relative(" + " + ".join(f"t{t}" for t in range(len(terms)))
+                    + ", " + " + ".join(f"abs(t{t})" for t in range(len(terms))) + "))")
+    odd = [f"a[p, {i}] == 0.0" for i in range(n - 1, -1, -2)]
+    body += [f"even[p] = {' and '.join(odd)}", "w_positive[p] = True", "if even[p]:"]
+    body += [f"    w[{i}] = b{2 * i}" for i in range(n // 2 + 1)]
+    body += ["    w_min, disc = _conservative_margin(w)", "    m = _nanmin(w_min, disc)",
+             "    w_positive[p] = w_min > 0.0", "margin[p] = m"]
+    return "\n".join([
+        f'"""Generated by leadscrew.polynomials: the Hurwitz margin test of degree {n}."""',
+        "import numpy as np",
+        "from leadscrew.polynomials import _conservative_margin, _nanmin, _relative",
+        "",
+        "",
+        "def margins(a, even, margin, w_positive):",
+        f"    w = np.empty({n // 2 + 1})",
+        "    for p in range(a.shape[0]):",
+        *("        " + line for line in body),
+        "",
+    ])
+
+
+@cache
+def _margin_kernel(n: int):
+    """The compiled margin test for degree n (compiled once per machine, see :mod:`._kernels`)."""
+    if n < 1:
+        raise ValueError("the Hurwitz test needs a polynomial of degree >= 1")
+    return _kernels.load(_margin_source(n), "margins", (_nanmin, _relative, _conservative_margin),
+                         nogil=True, error_model="numpy")
 
 
 def _margins(a: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """(even mask, margin, strictly positive s^2-coefficients) of polynomials a (..., n + 1)."""
     n = a.shape[-1] - 1
-    b, _ = _normalized_rows(a)
-    even = np.all(a[..., -2::-2] == 0, axis=-1)
-    w_positive = np.ones(a.shape[:-1], dtype=bool)
-    with np.errstate(invalid="ignore"):
-        margin = np.minimum.reduce(b)
-        # Lienard-Chipart: coefficients and Delta_{n-1}, Delta_{n-3}, ... (Delta_1 = b_1 is a coefficient)
-        for k in range(n - 1, 1, -2):
-            margin = np.minimum(margin, _relative_minor(b, n, k))
-        if np.any(even):
-            w_min, disc = _conservative_margin(b)
-            margin = np.where(even, np.minimum(w_min, disc), margin)
-            w_positive = w_min > 0
-    return even, margin, w_positive
+    batch = a.shape[:-1]
+    flat = np.ascontiguousarray(a.reshape(-1, n + 1))
+    even = np.empty(flat.shape[0], dtype=bool)
+    margin = np.empty(flat.shape[0])
+    w_positive = np.empty(flat.shape[0], dtype=bool)
+    _margin_kernel(n)(flat, even, margin, w_positive)
+    return even.reshape(batch), margin.reshape(batch), w_positive.reshape(batch)
 
 
 def hurwitz_margin(a: ArrayLike) -> NDArray:
@@ -339,84 +366,6 @@ def verdict_and_margin(a: ArrayLike, *, rtol: float = RTOL) -> tuple[NDArray, ND
     return np.where(even, conservative, verdict).astype(int), margin
 
 
-def _largest_real_cubic_root(B: NDArray, C: NDArray, D: NDArray) -> NDArray:
-    """Largest real root of y^3 + B y^2 + C y + D (real arithmetic, batched)."""
-    P = C - B * B / 3
-    Q = 2 * B**3 / 27 - B * C / 3 + D
-    disc = (Q / 2) ** 2 + (P / 3) ** 3
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # one real root (disc > 0): Cardano, written to avoid cancellation
-        sq = np.sqrt(np.maximum(disc, 0.0))
-        u = np.cbrt(-Q / 2 - np.copysign(sq, Q))
-        one = u - np.where(u != 0, P / (3 * u), 0.0)
-        # three real roots (disc <= 0, P <= 0): trigonometric form, largest branch
-        m = 2 * np.sqrt(np.maximum(-P / 3, 0.0))
-        cos_arg = np.where(m > 0, 3 * Q / (P * np.where(m > 0, m, 1.0)), 0.0)
-        three = m * np.cos(np.arccos(np.clip(cos_arg, -1.0, 1.0)) / 3)
-    return np.where(disc > 0, one, three) - B / 3
-
-
-def _quadratic_max_real(alpha: NDArray, beta: NDArray) -> NDArray:
-    """Largest real part of the roots of z^2 + alpha z + beta."""
-    d = alpha * alpha - 4 * beta
-    sq = np.sqrt(np.maximum(d, 0.0))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # for alpha > 0 the larger real root is -2 beta / (alpha + sq), free of cancellation
-        big = alpha + sq
-        real_root = np.where(alpha > 0, np.where(big != 0, -2 * beta / big, 0.0), (-alpha + sq) / 2)
-    return np.where(d >= 0, real_root, -alpha / 2)
-
-
-def _quartic_abscissa(b: list[NDArray]) -> tuple[NDArray, NDArray]:
-    """Largest real part of the roots of b0 z^4 + ... + b4, by Ferrari's real factorization.
-
-    The depressed quartic w^4 + p w^2 + q w + r is split into the real quadratics
-    w^2 +- s w + ((p + y) / 2 -+ h), with y >= 0 the largest root of the resolvent
-    cubic (refined by Newton's method), s = sqrt(y) and h = q / (2 s), which equals
-    sgn(q) sqrt((y + p)^2 - 4 r) / 2 (the form used where it does not cancel).
-
-    Returns
-    -------
-    abscissa : ndarray
-    error : ndarray
-        Backward error of the factorization relative to the size of the depressed
-        coefficients (large where the closed form lost accuracy).
-    """
-    b3, b2, b1, b0 = (x / b[0] for x in b[1:])
-    p = b2 - 3 * b3**2 / 8
-    q = b1 - b3 * b2 / 2 + b3**3 / 8
-    r = b0 - b3 * b1 / 4 + b3**2 * b2 / 16 - 3 * b3**4 / 256
-    c2, c1, c0 = 2 * p, p * p - 4 * r, -q * q
-    y = np.maximum(_largest_real_cubic_root(c2, c1, c0), 0.0)
-    for _ in range(2):  # Newton on the resolvent: recovers a small root (y ~ q^2 / c1) to full accuracy
-        f, df = ((y + c2) * y + c1) * y + c0, (3 * y + 2 * c2) * y + c1
-        step = np.where(df > 0, f / np.where(df > 0, df, 1.0), 0.0)
-        y = np.maximum(y - step, 0.0)
-    s = np.sqrt(y)
-    # h = q / (2 s) = sgn(q) sqrt((y + p)^2 - 4 r) / 2 by the resolvent: the square root where
-    # it does not cancel (always where s = 0), the quotient elsewhere
-    arg = (y + p) ** 2 - 4 * r
-    root_ok = (arg >= 1e-3 * ((y + p) ** 2 + 4 * np.abs(r))) | (s == 0)
-    h = np.where(root_ok, np.copysign(np.sqrt(np.maximum(arg, 0.0)), q) / 2,
-                 q / (2 * np.where(s > 0, s, 1.0)))
-    beta1, beta2 = (p + y) / 2 - h, (p + y) / 2 + h
-    shift = -b3 / 4
-    absc = np.maximum(_quadratic_max_real(s, beta1), _quadratic_max_real(-s, beta2)) + shift
-    # (w^2 + s w + beta1)(w^2 - s w + beta2) has w^2: beta1 + beta2 - y, w: s (beta2 - beta1), 1: beta1 beta2
-    size = np.abs(p) + np.abs(q) + np.abs(r) + y + 1e-300
-    err = (np.abs(beta1 + beta2 - y - p) + np.abs(s * (beta2 - beta1) - q) + np.abs(beta1 * beta2 - r)) / size
-    return absc, err
-
-
-def _companion_roots(b: NDArray) -> NDArray:
-    """Roots of polynomials b (m, n + 1) (highest first) as companion-matrix eigenvalues."""
-    m, n = b.shape[0], b.shape[1] - 1
-    comp = np.zeros((m, n, n))
-    comp[:, 0, :] = -b[:, 1:] / b[:, :1]
-    comp[:, np.arange(1, n), np.arange(n - 1)] = 1.0
-    return np.linalg.eigvals(comp)
-
-
 def roots(a: ArrayLike) -> NDArray:
     """Roots of real polynomials, batched.
 
@@ -430,49 +379,62 @@ def roots(a: ArrayLike) -> NDArray:
     -------
     ndarray of complex, shape (..., n)
         The roots in no particular order (units of s: 1/s for a characteristic
-        polynomial), computed as eigenvalues of the companion matrices of the
-        polynomials rescaled so that their roots are of order one (s = rho z,
-        rho the geometric mean root magnitude; LAPACK balances them).
+        polynomial); NaN where a coefficient is not finite or the leading or
+        constant one is zero.
+
+    Notes
+    -----
+    The polynomials are rescaled so that their roots are of order one (s = rho z,
+    rho the geometric mean root magnitude) and factored into real quadratics by
+    Bairstow's iteration, each point warm-started from its neighbours along the last
+    batch axis (a row of a map, the points of a sweep). Every factorization is
+    certified by its backward error (at most ``1e-12`` of the size of the
+    coefficients, close to what the eigenvalue solver reaches); points that fail
+    it, and polynomials of odd degree, get the eigenvalues of their companion matrix
+    instead. Near a double root the roots are accurate to about sqrt(eps) times
+    their magnitude, as with any root finder. On ordered batches (grids, sweeps)
+    this costs about 0.1 us per sixth-degree polynomial, some 50 times less than
+    batched eigenvalues; an unordered batch costs about as much as eigenvalues.
+    """
+    return roots_and_abscissa(a)[0]
+
+
+def roots_and_abscissa(a: ArrayLike) -> tuple[NDArray, NDArray]:
+    """:func:`roots` and :func:`spectral_abscissa` in one pass (what a stability map needs).
+
+    Parameters
+    ----------
+    a : array_like, shape (..., n + 1)
+        Coefficients, highest power first (see :func:`roots`).
+
+    Returns
+    -------
+    roots : ndarray of complex, shape (..., n)
+        As :func:`roots` [1/s for a characteristic polynomial in s].
+    abscissa : ndarray, shape (...)
+        Their largest real parts [1/s].
     """
     a = np.asarray(a, dtype=float)
-    b, rho = _normalized_rows(a)
-    return _companion_roots(np.stack(b, axis=-1).reshape(-1, a.shape[-1])).reshape(
-        a.shape[:-1] + (a.shape[-1] - 1,)) * rho[..., None]
+    n = a.shape[-1] - 1
+    batch = a.shape[:-1]
+    if n == 0 or a.size == 0:
+        return np.zeros(batch + (n,), dtype=complex), np.full(batch, -np.inf)
+    rows = np.ascontiguousarray(a.reshape((-1, batch[-1] if batch else 1, n + 1)))
+    z, abscissa, _ = _rootfinding.grid_roots(rows, _ROOT_TOL)
+    return z.reshape(batch + (n,)), abscissa.reshape(batch)
 
 
-def spectral_abscissa(a: ArrayLike, *, tol: float = 1e-10) -> NDArray:
+def spectral_abscissa(a: ArrayLike) -> NDArray:
     """Largest real part of the roots of polynomials, batched.
 
     Parameters
     ----------
     a : array_like, shape (..., n + 1)
         Coefficients, highest power first (see :func:`roots`).
-    tol : float, optional
-        Largest accepted backward error of the closed form for quartics, relative
-        to the size of the coefficients; beyond it the point is solved again by
-        :func:`roots`.
 
     Returns
     -------
     ndarray, shape (...)
         Spectral abscissa [1/s for a characteristic polynomial in s].
-
-    Notes
-    -----
-    Quartics (the 2-DOF models) are factored in closed form into two real
-    quadratics (Ferrari), in real arithmetic only, which is some ten times faster
-    than batched eigenvalues; near a double root the abscissa is accurate to
-    about sqrt(eps) times the root magnitude, as any root finder is. Other degrees
-    use :func:`roots`.
     """
-    a = np.asarray(a, dtype=float)
-    if a.shape[-1] != 5:
-        return roots(a).real.max(axis=-1)
-    b, rho = _normalized_rows(a)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        absc, err = _quartic_abscissa(b)
-    bad = ~(err <= tol)
-    if np.any(bad):
-        absc = np.where(bad, 0.0, absc)
-        absc[bad] = roots(a[bad]).real.max(axis=-1) / rho[bad]
-    return absc * rho
+    return roots_and_abscissa(a)[1]
