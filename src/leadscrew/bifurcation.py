@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import polynomials
 from .errors import ParameterError, SolverError
 from .executors import run_sweep
 from .models import LeadScrewModel, get_model
@@ -182,7 +183,7 @@ def _linear_sweep(model: LeadScrewModel, param: str, values: NDArray) -> EigenSw
 def _abscissa(spec: dict, xp: str, xs: NDArray, yp: str, ys: NDArray) -> NDArray:
     """Spectral abscissa [1/s] of the linear model over the grid (ys.size, xs.size), batched."""
     batch = _model(spec, **{xp: xs[None, :], yp: ys[:, None]})
-    return np.linalg.eigvals(batch.state_matrix()).real.max(axis=-1)
+    return polynomials.spectral_abscissa(batch.characteristic_polynomial())
 
 
 def _model(spec: dict, **assign: Any) -> LeadScrewModel:
