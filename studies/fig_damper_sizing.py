@@ -24,6 +24,7 @@ import numpy as np
 
 from leadscrew import Drive, get_model
 from leadscrew.design import UncertaintyBox, margins, optimize_damping, worst_case_map
+from leadscrew.plotting import new_axes
 from leadscrew.plotting.damping import plot_margin_map
 
 TUNE = {"c": (0.0, 1.0), "cc": (0.0, 1e5)}
@@ -58,14 +59,14 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     lemma["cc=0: largest alpha anywhere (Lemma 7.5 says < 0)"] = float(a_cc0.max())
 
     i, j = np.unravel_index(np.argmax(alpha), alpha.shape)
-    h = plot_margin_map(c, cc, alpha, xlabel="c [N m s/rad]", ylabel="cc [N s/m]",
+    ax = new_axes()[1].flat[0]
+    ax.set_xscale("symlog", linthresh=1e-6)  # both axes start at 0 (Lemmas 7.5, 7.6)
+    ax.set_yscale("symlog", linthresh=1e-2)
+    h = plot_margin_map(c, cc, alpha, ax=ax, xlabel="c [N m s/rad]", ylabel="cc [N s/m]",
                         title="worst-case decay margin over mu in [0.15, 0.3], kc in [1e5, 1e7] N/m\n"
                               "Table 7.1, m = 5 kg (self-locking: mu > tan(lam) = 0.0975)",
                         marker=(res.damping["c"], res.damping["cc"]),
                         marker_label=f"optimum: alpha = {res.margin:.3g} 1/s")
-    ax = h.axes.flat[0]
-    ax.set_xscale("symlog", linthresh=1e-6)
-    ax.set_yscale("symlog", linthresh=1e-2)
     ax.set_xlim(0.0, TUNE["c"][1])
     ax.set_ylim(0.0, TUNE["cc"][1])
     ax.plot(2e-4, 100.0, "o", color="w", markeredgecolor="k", label="Table 7.1 (c = 2e-4, cc = 100)")

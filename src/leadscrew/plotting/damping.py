@@ -35,7 +35,9 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     ax : matplotlib.axes.Axes, optional
     xlabel, ylabel, title : str, optional
     xlog, ylog : bool, optional
-        Logarithmic axes.
+        Logarithmic axes. Otherwise an axis keeps its scale: linear on new axes, or
+        what the given ``ax`` was set to (``symlog`` for an axis that starts at 0, say:
+        set it before the call, so that the contour labels are spaced as drawn).
     marker : (float, float), optional
         A point to mark (an optimum or a worst case).
     marker_label : str, optional
@@ -62,6 +64,11 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     else:  # one sign only: spread the colours over the range, in the half of the map it belongs to
         norm = Normalize(vmin=lo, vmax=hi + 1e-9 * span)
         cmap = "Blues" if lo >= 0 else "Reds_r"
+    # scales first: contour labels are placed (and spaced) in the drawn coordinates
+    if xlog:
+        a.set_xscale("log")
+    if ylog:
+        a.set_yscale("log")
     mesh = a.pcolormesh(x, y, z.T, cmap=cmap, norm=norm, shading="nearest")
     lines: list = [mesh]
     if hi > lo:
@@ -77,8 +84,6 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
                         label=marker_label, clip_on=False, zorder=5)
         if marker_label:
             a.legend(loc="best", fontsize="small")
-    a.set_xscale("log" if xlog else "linear")
-    a.set_yscale("log" if ylog else "linear")
     a.set_xlabel(xlabel)
     a.set_ylabel(ylabel)
     if title:
