@@ -128,7 +128,8 @@ def plot_nyquist(loop: ParameterLoop, ax: Any = None, *, omega: Any = None) -> P
     a.axvline(0.0, color="k", lw=0.4)
     a.set_xlabel(f"Re L [1/({loop.unit})]")
     a.set_ylabel(f"Im L [1/({loop.unit})]")
-    a.set_title(f"Nyquist plot of L for {loop.param} ({loop.model} model)", fontsize=10)
+    # padded: the axes' offset text (the 1e-5 of the tick labels) sits above the top left corner
+    a.set_title(f"Nyquist plot of L for {loop.param} ({loop.model} model)", fontsize=10, pad=14)
     a.legend(fontsize=8, loc="lower left")
     a.grid(True, lw=0.3)
     return PlotHandle(fig, axes, [l1, l2])
