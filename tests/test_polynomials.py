@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from leadscrew import _rootfinding, get_model
@@ -136,6 +136,7 @@ def _smooth_family(rng, pairs, rows, points):
 
 @settings(max_examples=40, deadline=None)
 @given(st.integers(1, 4), st.integers(0, 2**32 - 1))
+@example(pairs=3, seed=4399)  # two factors 10 % apart: the first stopping rule left 5e-11
 def test_roots_along_a_grid_match_the_built_in_roots(pairs, seed):
     # property: the warm-started factorization gives the built-in roots of smooth families
     # (separated by 10 %: accuracy ~ eps / gap), and it is what solves them, not the fallback
@@ -145,7 +146,7 @@ def test_roots_along_a_grid_match_the_built_in_roots(pairs, seed):
     assert np.all(root_set_distance(roots(a), z) <= 1e-9 * scale)
     assert spectral_abscissa(a) == pytest.approx(z.real.max(axis=-1), abs=1e-9 * scale.max())
     _, _, eigen_points = _rootfinding.grid_roots(np.ascontiguousarray(a), 1e-12)
-    assert eigen_points <= 0.05 * a[..., 0].size
+    assert eigen_points <= 0.01 * a[..., 0].size
 
 
 def test_roots_certificate_hands_hard_points_to_the_eigenvalue_solver():

@@ -11,10 +11,10 @@ the division remainders bound the backward error of the whole factorization,
 so ||p - prod F|| <= sum_k ||F_0|| ... ||F_{k-1}|| ||R_k|| (1-norms of the
 coefficients, plus the rounding of each division), and the bound must stay below
 ``tol`` times ||p||. A point that fails (a factor did not converge, as near a double
-root, or the deflation lost accuracy), the first point, and every point of odd
-degree get the eigenvalues of their companion matrix (LAPACK) instead, which also
-restart the warm start. The first point of a row starts from the first point of the
-row before.
+root, or the deflation lost accuracy) is tried once more with a stricter stopping
+rule; if it fails again, it gets the eigenvalues of its companion matrix (LAPACK),
+as do the first point and every point of odd degree, and these restart the warm
+start. The first point of a row starts from the first point of the row before.
 
 The kernels hold no Python objects and release the GIL, so threads can run them on
 different blocks of rows at the same time.
@@ -36,6 +36,9 @@ _MAX_STEPS = 30
 #: method converges quadratically, so the step just taken leaves an error of about its
 #: square, and the certificate checks the result anyway.
 _STEP_TOL = 1e-6
+#: The same for a second try of a point that failed the certificate: near another
+#: factor the quadratic convergence has a large constant, and one more step is needed.
+_POLISH_TOL = 1e-12
 #: Rounding of one synthetic division, relative to the sizes it works with.
 _DIVISION_ROUNDING = 8 * np.finfo(float).eps
 
@@ -86,7 +89,7 @@ def _companion_factors(c, r, s):
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def _bairstow(poly, deg, r, s):
+def _bairstow(poly, deg, r, s, step_tol):
     """Refine the factor x^2 - r x - s of the monic poly[:deg + 1], deg >= 3.
 
     Returns (r, s, converged). Each step divides twice by the factor (quotient q, its
@@ -107,7 +110,7 @@ def _bairstow(poly, deg, r, s):
         ds = (q2 * e1 - q1 * e2) / det
         r += dr
         s += ds
-        if abs(dr) + abs(ds) <= _STEP_TOL * (abs(r) + abs(s)):
+        if abs(dr) + abs(ds) <= step_tol * (abs(r) + abs(s)):
             return r, s, True
     return r, s, False
 
@@ -166,7 +169,7 @@ def grid_roots(a, tol):
     r, s = np.zeros(nq), np.zeros(nq)
     r1, s1, r2, s2 = np.zeros(nq), np.zeros(nq), np.zeros(nq), np.zeros(nq)
     row_r, row_s = np.zeros(nq), np.zeros(nq)
-    rz, sz = np.zeros(nq), np.zeros(nq)  # the factors in z
+    rz, sz, r0, s0 = np.zeros(nq), np.zeros(nq), np.zeros(nq), np.zeros(nq)  # in z: factors, starts
     cp, poly = np.empty(d1), np.empty(d1)
     history = 0  # points solved since the last restart (0: no factors yet)
     eigen_points = 0
@@ -186,34 +189,41 @@ def grid_roots(a, tol):
             rho = math.ldexp(1.0, round(math.frexp(abs(a[i, j, d] / a[i, j, 0]))[1] / d))
             inv_rho = 1.0 / rho
             factor = 1.0 / a[i, j, 0]
-            size = 0.0
             for k in range(d1):
                 cp[k] = a[i, j, k] * factor
-                size += abs(cp[k])
                 factor *= inv_rho
             ok = history > 0 and d % 2 == 0
             if ok:
-                poly[:] = cp
-                deg = d
-                error, weight = 0.0, 1.0  # bound on the backward error; product of factor norms
                 for k in range(nq - 1):
                     # start from the factor's last values, extrapolated along the row
                     if history >= 3:
-                        r0, s0 = 3.0 * (r[k] - r1[k]) + r2[k], 3.0 * (s[k] - s1[k]) + s2[k]
+                        r0[k], s0[k] = 3.0 * (r[k] - r1[k]) + r2[k], 3.0 * (s[k] - s1[k]) + s2[k]
                     elif history == 2:
-                        r0, s0 = 2.0 * r[k] - r1[k], 2.0 * s[k] - s1[k]
+                        r0[k], s0[k] = 2.0 * r[k] - r1[k], 2.0 * s[k] - s1[k]
                     else:
-                        r0, s0 = r[k], s[k]
+                        r0[k], s0[k] = r[k], s[k]
+                    r0[k] *= inv_rho
+                    s0[k] *= inv_rho * inv_rho
                     r2[k], s2[k], r1[k], s1[k] = r1[k], s1[k], r[k], s[k]
-                    rz[k], sz[k], ok = _bairstow(poly, deg, r0 * inv_rho, s0 * inv_rho * inv_rho)
-                    if not ok:
+                size = 0.0
+                for k in range(d1):
+                    size += abs(cp[k])
+                for step_tol in (_STEP_TOL, _POLISH_TOL):  # a second, stricter try (inline: faster)
+                    poly[:] = cp
+                    deg = d
+                    error, weight = 0.0, 1.0  # bound on the backward error; product of factor norms
+                    for k in range(nq - 1):
+                        rz[k], sz[k], ok = _bairstow(poly, deg, r0[k], s0[k], step_tol)
+                        if not ok:
+                            break
+                        error += weight * _deflate(poly, deg, rz[k], sz[k])
+                        weight *= 1.0 + abs(rz[k]) + abs(sz[k])
+                        deg -= 2
+                    # the monic quadratic left over is the last factor
+                    rz[nq - 1], sz[nq - 1] = -poly[1], -poly[2]
+                    ok = ok and error <= tol * size
+                    if ok:
                         break
-                    error += weight * _deflate(poly, deg, rz[k], sz[k])
-                    weight *= 1.0 + abs(rz[k]) + abs(sz[k])
-                    deg -= 2
-                # the monic quadratic left over is the last factor
-                rz[nq - 1], sz[nq - 1] = -poly[1], -poly[2]
-                ok = ok and error <= tol * size
             if ok:
                 for k in range(nq):
                     r[k], s[k] = rz[k] * rho, sz[k] * rho * rho
