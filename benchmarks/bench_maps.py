@@ -3,8 +3,10 @@
 The baseline is the obvious per-point loop over ``control.ss(A, B, C, D).poles()``
 (state-space matrices precomputed in one batch, so only the loop is timed), measured
 on a random subset of the same grid in the same run and scaled to the grid size.
-This machine is shared, so both sides are timed several times: the speed-up is given
-from the best times (``speedup_vs_control_loop``) and from the medians.
+This machine is shared, so both sides are timed several times, in turns (a map, then
+a loop sample on fresh points, and again), so that a slow spell of the machine slows
+both of a pair. The speed-up is given from the best time of each side
+(``speedup_vs_control_loop``), for every pair, and as the median over the pairs.
 """
 
 from __future__ import annotations
@@ -18,25 +20,22 @@ from leadscrew.maps import stability_map
 
 BUDGET_S = {"threads_1000x1000": 1.0, "3dof_500x500": 5.0}
 LOOP_SAMPLE = 1000
-REPEATS = 5
+REPEATS = 7
 
 
-def _loop_seconds_per_point(model, x, y, rng) -> list[float]:
-    """Seconds per point of the python-control loop, once per repeat (fresh points each)."""
+def _loop_seconds_per_point(model, x, y, rng) -> float:
+    """Seconds per point of the python-control loop on LOOP_SAMPLE random grid points."""
     import control
 
     (xn, xv), (yn, yv) = x, y
-    out = []
-    for _ in range(REPEATS):
-        i, j = rng.integers(0, yv.size, LOOP_SAMPLE), rng.integers(0, xv.size, LOOP_SAMPLE)
-        batch = type(model)(model.drive.replace(**{xn: xv[j], yn: yv[i]}))
-        A, B, C, D = batch._state_space()
-        start = time.perf_counter()
-        for k in range(LOOP_SAMPLE):
-            poles = control.ss(A[k], B[k], C[k], D[k]).poles()
-            _ = poles.real.max() > 0
-        out.append((time.perf_counter() - start) / LOOP_SAMPLE)
-    return out
+    i, j = rng.integers(0, yv.size, LOOP_SAMPLE), rng.integers(0, xv.size, LOOP_SAMPLE)
+    batch = type(model)(model.drive.replace(**{xn: xv[j], yn: yv[i]}))
+    A, B, C, D = batch._state_space()
+    start = time.perf_counter()
+    for k in range(LOOP_SAMPLE):
+        poles = control.ss(A[k], B[k], C[k], D[k]).poles()
+        _ = poles.real.max() > 0
+    return (time.perf_counter() - start) / LOOP_SAMPLE
 
 
 def run() -> dict:
@@ -50,12 +49,15 @@ def run() -> dict:
     out = {}
     for name, (model, x, y) in cases.items():
         stability_map(model, (x[0], x[1][:50]), (y[0], y[1][:50]))  # warm-up (imports, caches)
-        walls = [stability_map(model, x, y).wall_s for _ in range(REPEATS)]
-        loops = [t * x[1].size * y[1].size for t in _loop_seconds_per_point(model, x, y, rng)]
+        walls, loops = [], []
+        for _ in range(REPEATS):
+            walls.append(stability_map(model, x, y).wall_s)
+            loops.append(_loop_seconds_per_point(model, x, y, rng) * x[1].size * y[1].size)
+        pairs = [loop / wall for loop, wall in zip(loops, walls, strict=True)]
         wall = min(walls)
         out[name] = {"wall_s": wall, "wall_s_runs": walls, "budget_s": BUDGET_S[name],
                      "within_budget": wall < BUDGET_S[name], "loop_s_estimated": min(loops),
                      "loop_s_estimated_runs": loops, "loop_sample_points": LOOP_SAMPLE,
-                     "speedup_vs_control_loop": min(loops) / wall,
-                     "speedup_of_medians": float(np.median(loops) / np.median(walls))}
+                     "speedup_vs_control_loop": min(loops) / wall, "speedup_per_pair": pairs,
+                     "speedup_median_of_pairs": float(np.median(pairs))}
     return out
