@@ -63,14 +63,8 @@ def _simulate_point(inputs: dict) -> dict:
                    atol=s["atol"], **s["options"])
     if not res.success:
         raise SolverError(f"{res.message} (status {res.status})")
-    td = s["discard"]
-    return {
-        "poincare": np.asarray(res.poincare(td), dtype=float).tolist(),
-        "dominant_frequency_hz": float(res.dominant_frequency(td)),
-        "amplitude_rad": float(res.amplitude(td)),
-        "mean_amplitude_rad": float(res.mean_amplitude(td)),
-        "stick_fraction": float(res.stick_fraction(td)),
-    }
+    summary = res.summary(s["discard"])
+    return {"poincare": summary["poincare"], **{k: float(summary[k]) for k in _SCALARS}}
 
 
 def _settings(model: LeadScrewModel, *, t_end: float, discard: float, ic: Mapping[str, float] | None,
