@@ -21,14 +21,12 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     model = get_model("threads", Drive(**CASE))
     res = simulate(model, t_end=4.0)
     upper = float(np.abs(model.linearize().eigenvalues.imag).max() / (2 * np.pi))
+    summary = res.summary(2.0)
     out = {
-        "dominant_frequency_hz": res.dominant_frequency(2.0),
         "upper_damped_eigenfrequency_hz": upper,
-        "amplitude_rad": res.amplitude(2.0),
-        "stick_fraction": res.stick_fraction(2.0),
-        "n_events": len(res.events),
-        "poincare_values": sorted(set(np.round(res.poincare(2.0), 5).tolist())),
-        "wall_s": res.wall_s,
+        **{k: summary[k] for k in ("dominant_frequency_hz", "amplitude_rad", "stick_fraction", "n_events",
+                                   "wall_s")},
+        "poincare_values": sorted(set(np.round(summary["poincare"], 5).tolist())),
     }
     h = res.plot("phase", discard=2.0, title="Fig. 7.10: m=1, c=4e-4, cc=1e2, kc=5e5 (t = 2..4 s)")
     out["figure"] = str(h.savefig(Path(out_dir) / "fig7_10_limit_cycle.png"))

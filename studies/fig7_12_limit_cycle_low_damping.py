@@ -20,14 +20,12 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     model = get_model("threads", Drive(**CASE))
     res = simulate(model, t_end=4.0)
     freqs = np.unique(np.round(np.abs(model.linearize().eigenvalues.imag) / (2 * np.pi), 3)).tolist()
+    summary = res.summary(2.0)
     out = {
-        "dominant_frequency_hz": res.dominant_frequency(2.0),
         "damped_eigenfrequencies_hz": freqs,
-        "amplitude_rad": res.amplitude(2.0),
-        "stick_fraction": res.stick_fraction(2.0),
-        "n_events": len(res.events),
-        "poincare_values": sorted(set(np.round(res.poincare(2.0), 4).tolist())),
-        "wall_s": res.wall_s,
+        **{k: summary[k] for k in ("dominant_frequency_hz", "amplitude_rad", "stick_fraction", "n_events",
+                                   "wall_s")},
+        "poincare_values": sorted(set(np.round(summary["poincare"], 4).tolist())),
     }
     h = res.plot("phase", discard=2.0, title="Fig. 7.12: m=1, c=5e-5, cc=1e2, kc=3e5 (t = 2..4 s)")
     out["figure"] = str(h.savefig(Path(out_dir) / "fig7_12_limit_cycle_low_damping.png"))
