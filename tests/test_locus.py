@@ -8,6 +8,7 @@ import pytest
 from leadscrew import Drive, ParameterError, criteria, get_model
 from leadscrew.locus import parameter_loop
 from leadscrew.sweep import unstable_intervals
+from matching import match_roots
 
 FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2, kc=4e5)  # spec section 5: unstable for 2.18e5 < kc < 6.64e5
 
@@ -16,12 +17,6 @@ AFFINE = [
     ("supports", "k1"), ("supports", "c1"), ("supports", "m1"),
     ("3dof", "kc"), ("3dof", "k1"), ("3dof", "mu"), ("3dof", "m1"),
 ]
-
-
-def matched_error(a, b):
-    """Largest relative distance between two sets of eigenvalues, matched by sorting."""
-    a, b = np.sort_complex(a), np.sort_complex(b)
-    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0)))
 
 
 @pytest.mark.parametrize(("model_name", "param"), AFFINE)
@@ -36,7 +31,7 @@ def test_root_locus_equals_direct_eigenvalues(model_name, param):
     direct = np.linalg.eigvals(get_model(model_name, drive.replace(**{param: gains})).state_matrix())
     for loci, ev in zip(rl.loci, direct, strict=True):
         # the two are independent computations (companion roots vs. Hessenberg QR)
-        assert matched_error(loci, ev) < 1e-7
+        assert np.max(np.abs(match_roots(loci, ev) - ev) / np.maximum(np.abs(ev), 1.0)) < 1e-7
     # and a0 + p a1 is the model's characteristic polynomial, coefficient by coefficient
     poly = get_model(model_name, drive.replace(**{param: gains})).characteristic_polynomial()
     np.testing.assert_allclose(loop.polynomial(gains), poly, rtol=1e-9, atol=1e-12 * np.abs(poly).max())

@@ -100,6 +100,23 @@ def test_characteristic_polynomial_matches_state_matrix():
         assert a / a[0] == pytest.approx(expected, rel=1e-7)
 
 
+def test_characteristic_polynomial_from_entries_matches_stacked_matrices():
+    # second method: the models expand the entries at their own shapes; the stacked (..., n, n)
+    # matrices and numpy.poly of each state matrix must give the same polynomial. The Coulomb
+    # torque T0 enters no entry of M, C, K (nor does kc in the support model), so those batch
+    # axes come from broadcasting alone
+    from leadscrew import Drive
+
+    grid = Drive(m=5.0).replace(kc=np.geomspace(1e5, 1e8, 4)[None, :], T0=np.array([[0.0], [0.01]]))
+    for name in MODELS:
+        model = get_model(name, grid)
+        a = model.characteristic_polynomial()
+        assert a.shape == (2, 4, 2 * model.dof + 1)
+        np.testing.assert_allclose(a, characteristic_polynomial(*model.mck()), rtol=1e-13)
+        expected = np.real([[np.poly(A) for A in row] for row in model.state_matrix()])
+        np.testing.assert_allclose(a / a[..., :1], expected, rtol=1e-7)
+
+
 def test_marginal_within_tolerance_of_flutter_boundary():
     # closed form: on the undamped flutter boundary (7.25) the discriminant vanishes -> marginal
     from leadscrew import Drive, criteria
