@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from leadscrew import Drive, get_model
-from leadscrew.bifurcation import bifurcation
+from leadscrew.sweeps import bifurcation
 
 N_VALUES = 100
 

@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, criteria, get_model
-from leadscrew.sweep import sweep
+from leadscrew.loci import eigenvalue_loci
 
 DRIVE = dict(m=5.0, mu=0.2, c=0.0, cc=0.0)
 
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
     drive = Drive(**DRIVE)
-    sw = sweep(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
+    sw = eigenvalue_loci(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
     lo, hi = (float(x) for x in criteria.flutter_kc(drive))
     (ours,) = sw.unstable
     h = sw.plot(title="Fig. 7.2: undamped, mu = 0.2, m = 5 kg")

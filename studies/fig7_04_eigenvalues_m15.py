@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, criteria, get_model
-from leadscrew.sweep import sweep
+from leadscrew.loci import eigenvalue_loci
 
 DRIVE = dict(m=15.0, mu=0.218, c=0.0, cc=0.0)
 CHAPTER_ONSET = 9.65e5  # N/m, Sect. 7.2.2
@@ -20,7 +20,7 @@ CHAPTER_ONSET = 9.65e5  # N/m, Sect. 7.2.2
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
     drive = Drive(**DRIVE)
-    sw = sweep(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
+    sw = eigenvalue_loci(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
     lo, hi = (float(x) for x in criteria.flutter_kc(drive))
     onset = sw.unstable[0][0]
     to_end = sw.unstable[-1][1] == sw.values[-1]

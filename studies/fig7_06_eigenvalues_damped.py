@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, criteria, get_model
-from leadscrew.sweep import sweep
+from leadscrew.loci import eigenvalue_loci
 
 DRIVE = dict(m=5.0, mu=0.15, cc=1e2, c=4e-5)
 
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
     drive = Drive(**DRIVE)
-    sw = sweep(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
+    sw = eigenvalue_loci(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
     lo, hi = (float(x) for x in criteria.flutter_kc(drive))
     upper = sw.eigenvalues.imag > 0
     f = np.where(upper, sw.frequencies_hz, np.nan)

@@ -12,14 +12,15 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, get_model
-from leadscrew.sweep import sweep
+from leadscrew.loci import eigenvalue_loci
 
 DRIVE = dict(m=5.0, mu=0.15, cc=2e3, c=4e-4)
 CHAPTER_OVERDAMPED = 1.96e5  # N/m, Sect. 7.2.4
 
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
-    sw = sweep(get_model("threads", Drive(**DRIVE)), "kc", np.geomspace(1e4, 1e8, 1500 if full else 400))
+    kc = np.geomspace(1e4, 1e8, 1500 if full else 400)
+    sw = eigenvalue_loci(get_model("threads", Drive(**DRIVE)), "kc", kc)
     real = [v for v, k in zip(sw.coalescence, sw.coalescence_kinds, strict=True) if k == "real axis"]
     h = sw.plot(title="Fig. 7.8: mu = 0.15, m = 5 kg, cc = 2e3 N s/m, c = 4e-4 N m s/rad")
     path = h.savefig(Path(out_dir) / "fig7_08_eigenvalues_overdamped.png")

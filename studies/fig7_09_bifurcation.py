@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, get_model
-from leadscrew.bifurcation import BifurcationResult, bifurcation
+from leadscrew.sweeps import BifurcationResult, bifurcation
 
 #: figure -> (file tag, c [N m s/rad], cc [N s/m], the chapter's unstable kc range [N/m])
 CASES = {

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, get_model
-from leadscrew.bifurcation import AmplitudeMap, amplitude_map
+from leadscrew.sweeps import AmplitudeMap, amplitude_map
 
 C_RANGE = (1e-5, 1e-3)       # [N m s/rad]
 CC_RANGE = (1.0, 1e3)        # [N s/m]

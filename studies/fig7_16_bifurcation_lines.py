@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import get_model
-from leadscrew.bifurcation import bifurcation
 from leadscrew.plotting.bifurcation import plot_poincare_lines
+from leadscrew.sweeps import bifurcation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import fig7_15_amplitude_map as fig715  # noqa: E402  (the sibling study defines the lines)

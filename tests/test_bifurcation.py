@@ -14,7 +14,13 @@ import numpy as np
 import pytest
 
 from leadscrew import Drive, ParameterError, get_model
-from leadscrew.bifurcation import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation, load_sweep
+from leadscrew.sweeps import (
+    AmplitudeMap,
+    BifurcationResult,
+    amplitude_map,
+    bifurcation,
+    load_sweep,
+)
 
 SHORT = {"t_end": 1.0, "discard": 0.5, "progress": False}
 FIG_7_9 = Drive(m=1.0, c=4e-4, cc=1e2)
@@ -95,9 +101,9 @@ def test_different_sweep_in_the_same_directory_is_refused(fig79):
 
 def test_store_of_other_simulator_code_is_refused(fig79, monkeypatch):
     # results computed by a changed model or simulator must not be mixed into a resumed sweep
-    import leadscrew.bifurcation as bif
+    import leadscrew.sweeps._points as points
 
-    monkeypatch.setattr(bif, "_code_fingerprint", lambda: "0" * 16)
+    monkeypatch.setattr(points, "code_fingerprint", lambda: "0" * 16)
     with pytest.raises(ParameterError, match=r"differs in code"):
         bifurcation(get_model("threads", FIG_7_9), "kc", [3e5, 5e5], out_dir=fig79.out_dir, **SHORT)
 

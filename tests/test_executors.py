@@ -15,8 +15,8 @@ import time
 import pytest
 
 from leadscrew import ParameterError
-from leadscrew.executors import LocalExecutor, SerialExecutor, get_executor, run_sweep
-from leadscrew.store import SweepStore, point_key
+from leadscrew.sweeps.executors import LocalExecutor, SerialExecutor, get_executor, run_sweep
+from leadscrew.sweeps.store import SweepStore, point_key
 
 SPEC = {"kind": "test", "fixed": {"a": 1.5}, "axis": [0.0, 1.0, 2.0]}
 

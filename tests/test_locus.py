@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from leadscrew import Drive, ParameterError, criteria, get_model
+from leadscrew.loci import unstable_intervals
 from leadscrew.locus import parameter_loop
-from leadscrew.sweep import unstable_intervals
 from matching import match_roots
 
 FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2, kc=4e5)  # spec section 5: unstable for 2.18e5 < kc < 6.64e5
@@ -42,7 +42,7 @@ def test_nyquist_crossings_equal_interval_edges():
     loop = parameter_loop(model, "kc")
     c = loop.crossings()
     edges = np.ravel(unstable_intervals(model, "kc", 1e4, 1e6, log=True))
-    # second method: the exact verdict bisected in kc (leadscrew.sweep), to 1e-6
+    # second method: the exact verdict bisected in kc (leadscrew.loci), to 1e-6
     np.testing.assert_allclose(c.p_star, edges, rtol=1e-6)
     assert c.boundary.all() and not c.conservative
     # L(i w) = -1 / p* at the crossing frequencies

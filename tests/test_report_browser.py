@@ -4,7 +4,7 @@
 command writes a report, headless Chromium (the Debian package; ``.ci/run`` installs it) loads
 it from a ``file://`` URL, takes a screenshot and dumps the DOM after the page's load event.
 Each ``<img>`` of the report marks itself ``data-loaded="1"`` when it decodes and ``"0"`` when
-it fails (:mod:`leadscrew.report_html`), so the dumped DOM says whether every figure
+it fails (:mod:`leadscrew.report.html`), so the dumped DOM says whether every figure
 rendered; a copy of the page with one image corrupted checks that a failure is seen.
 """
 

@@ -10,8 +10,8 @@ import numpy as np
 from distributed import Client, LocalCluster
 
 import leadscrew
-from leadscrew.executors import run_sweep
-from leadscrew.store import SweepStore
+from leadscrew.sweeps.executors import run_sweep
+from leadscrew.sweeps.store import SweepStore
 
 
 def point(inputs: dict) -> dict:

@@ -10,9 +10,9 @@ cc = 100 N s/m), whose unstable range the chapter gives as 2.1e5 .. 6.6e5 N/m.
 import numpy as np
 
 import leadscrew
+from leadscrew.loci import eigenvalue_loci, unstable_intervals
 from leadscrew.locus import parameter_loop
 from leadscrew.plotting import new_axes, save_figure
-from leadscrew.sweep import sweep, unstable_intervals
 
 model = leadscrew.CompliantThreads(leadscrew.Drive(m=1.0, c=4e-4, cc=100.0, kc=1e5))
 
@@ -27,7 +27,7 @@ for lo, hi in unstable_intervals(model, "kc", 1e4, 1e7, log=True):
     print(f"unstable for {lo:.4g} < kc < {hi:.4g} N/m")
 
 # Tracked eigenvalue branches over the range, for plotting against kc.
-result = sweep(model, "kc", np.geomspace(1e4, 1e7, 300))
+result = eigenvalue_loci(model, "kc", np.geomspace(1e4, 1e7, 300))
 print("max real part over the sweep:", f"{result.spectral_abscissa.max():.1f} 1/s")
 
 fig, axes = new_axes(ncols=2, figsize=(10, 4.2))

@@ -20,11 +20,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import polynomials
+from ._grid import batched_model, check_parameter, grid_edges
+from ._json import finite_or_none
 from .errors import ParameterError
 from .linear import LinearModel
 from .models import LeadScrewModel
 from .params import DEFAULTS, UNITS
-from .sweep import _grid_edges, batched_model, check_parameter
 
 __all__ = ["ParameterLoop", "NyquistCrossings", "ParameterMargins", "parameter_loop", "siso_channel"]
 
@@ -266,7 +267,7 @@ class ParameterLoop:
         def unstable(p: NDArray) -> NDArray:
             return self.verdict(p) == polynomials.UNSTABLE
 
-        edges = _grid_edges(unstable(grid), grid, unstable)
+        edges = grid_edges(unstable(grid), grid, unstable)
         below, above = edges[edges < p0], edges[edges > p0]
         return ParameterMargins(
             self.param, self.unit, p0, bool(self.verdict(p0) == polynomials.STABLE),
@@ -321,14 +322,9 @@ class ParameterLoop:
                  "boundary": bool(b)}
                 for p, w, b in zip(c.p_star, c.omega, c.boundary, strict=True)
             ],
-            "margins": {"stable": mg.stable, **{k: _or_none(getattr(mg, k)) for k in
+            "margins": {"stable": mg.stable, **{k: finite_or_none(getattr(mg, k)) for k in
                                                 ("lower", "upper", "lower_factor", "upper_factor")}},
         }
-
-
-def _or_none(x: float) -> float | None:
-    """NaN (no boundary) as None, so that JSON stays valid."""
-    return None if np.isnan(x) else float(x)
 
 
 def _im_cross_polynomial(a0: NDArray, a1: NDArray) -> NDArray:
@@ -366,7 +362,7 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
         If ``param`` does not enter the model, does not change the characteristic
         polynomial (T0, F0, and R, Omega which enter only through their sign), or
         does not enter it affinely (mu in the support model, rm, lam_deg): then
-        :func:`leadscrew.sweep.sweep` gives the tracked numeric locus instead.
+        :func:`leadscrew.loci.sweep` gives the tracked numeric locus instead.
     """
     import control
 
@@ -383,7 +379,7 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
     if not np.all(np.abs(poly - fit) <= _AFFINE_RTOL * magnitude + 1e-300):
         raise ParameterError(
             param, f"does not enter the {model.name!r} model's characteristic polynomial as a rank-one "
-            "affine term, so there is no loop L(s) with it as gain; leadscrew.sweep.sweep (CLI: "
+            "affine term, so there is no loop L(s) with it as gain; leadscrew.loci.sweep (CLI: "
             "'leadscrew sweep') gives the tracked numeric eigenvalue locus instead"
         )
     if not np.any(np.abs(a1) > _AFFINE_RTOL * magnitude):

@@ -49,10 +49,10 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from . import criteria, polynomials
+from ._grid import check_parameter, check_values, is_log_spaced
 from .errors import ParameterError
 from .models import LeadScrewModel, get_model
 from .params import UNITS, Drive
-from .sweep import check_parameter
 
 __all__ = [
     "StabilityMap",
@@ -168,7 +168,7 @@ class StabilityMap:
         -------
         list of (float, float)
             First and last unstable grid value of x of each run [:attr:`x_unit`]
-            (grid resolution; use :func:`leadscrew.sweep.unstable_intervals` for
+            (grid resolution; use :func:`leadscrew.loci.unstable_intervals` for
             refined edges).
         """
         row = int(np.argmin(np.abs(self.y - y_value)))
@@ -252,19 +252,8 @@ def _axis(axis: Any, label: str) -> tuple[str, NDArray, bool]:
         name, values = axis
     except (TypeError, ValueError):
         raise ParameterError(label, "must be a (name, values) pair") from None
-    values = np.asarray(values, dtype=float)
-    if values.ndim != 1 or values.size < 2:
-        raise ParameterError(label, f"values of {name} must be a 1-D array of at least 2 numbers")
-    if not np.all(np.isfinite(values)):
-        raise ParameterError(label, f"values of {name} must be finite")
-    steps = np.diff(values)
-    if not np.all(steps > 0):
-        raise ParameterError(label, f"values of {name} must be strictly increasing")
-    log = False
-    if values.size > 2 and values[0] > 0:
-        ratios = np.diff(np.log(values))
-        log = bool(np.allclose(ratios, ratios[0], rtol=1e-6) and not np.allclose(steps, steps[0], rtol=1e-6))
-    return str(name), values, log
+    values = check_values(str(name), values, label=label)
+    return str(name), values, is_log_spaced(values)
 
 
 def _routh_hurwitz_mechanism(rh: criteria.RouthHurwitz, *, kinematic: bool) -> NDArray:

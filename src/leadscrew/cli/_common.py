@@ -10,6 +10,8 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .._grid import axis_values, check_points, check_range
+from .._json import to_jsonable
 from ..errors import ParameterError
 from ..models import MODELS, LeadScrewModel, get_model
 from ..params import Drive
@@ -21,7 +23,6 @@ __all__ = [
     "drive_from_args",
     "model_from_args",
     "parse_assignment",
-    "to_jsonable",
     "print_json",
     "GridSpec",
     "parse_grid",
@@ -135,31 +136,6 @@ def model_from_args(args: argparse.Namespace) -> LeadScrewModel:
     return get_model(args.model, drive_from_args(args))
 
 
-def to_jsonable(obj: Any) -> Any:
-    """Convert NumPy scalars and arrays (complex as ``[re, im]``) to plain JSON data.
-
-    Parameters
-    ----------
-    obj : object
-        Nested dicts, lists and tuples of numbers, NumPy scalars and arrays.
-    """
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (complex, np.complexfloating)):
-        return [float(obj.real), float(obj.imag)]
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    return obj
-
-
 def print_json(data: Any) -> None:
     """Print ``data`` as one JSON document on stdout.
 
@@ -197,7 +173,7 @@ class GridSpec:
         """The grid values (``n`` points, log-spaced when ``log``)."""
         if self.n is None:
             raise ParameterError(self.name, "this option needs a number of points: NAME:LO:HI:N[:log]")
-        return np.geomspace(self.lo, self.hi, self.n) if self.log else np.linspace(self.lo, self.hi, self.n)
+        return axis_values(self.name, self.lo, self.hi, self.n, log=self.log)
 
 
 def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
@@ -239,12 +215,9 @@ def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
         n = int(parts[3]) if with_n else None
     except ValueError:
         raise ParameterError(option, f"expects {form} with numbers, got {text!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
-        raise ParameterError(option, f"range of {name} must satisfy LO < HI, got {lo:g} .. {hi:g}")
-    if n is not None and n < 2:
-        raise ParameterError(option, f"N must be at least 2, got {n}")
-    if log and lo <= 0:
-        raise ParameterError(option, f"a log axis of {name} needs LO > 0, got {lo:g}")
+    check_range(name, lo, hi, log=log, label=option)
+    if n is not None:
+        check_points(n, option)
     return GridSpec(name, lo, hi, n, log)
 
 

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ..bifurcation import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
+from ..sweeps import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
 from ._common import (
     add_drive_options,
     add_figure_options,

@@ -18,9 +18,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
+from .._grid import check_parameter, check_range
 from ..errors import ParameterError
 from ..models import LeadScrewModel
-from ..params import PARAMETER_NAMES, unknown_name_error
 
 __all__ = ["UncertaintyBox", "WorstCase", "margins", "worst_case", "worst_case_map"]
 
@@ -76,23 +76,15 @@ class UncertaintyBox:
             raise ParameterError(option, "give at least one uncertain parameter, as name: (lo, hi[, log])")
         names, lo, hi, log = [], [], [], []
         for name, spec in uncertain.items():
-            if name not in PARAMETER_NAMES:
-                raise unknown_name_error(name, PARAMETER_NAMES)
-            if name not in model.parameters:
-                raise ParameterError(name, f"does not enter the {model.name!r} model "
-                                           f"(its parameters: {', '.join(model.parameters)})")
+            check_parameter(model, name)
             try:
                 a, b, *rest = spec
-                a, b = float(a), float(b)
             except (TypeError, ValueError):
                 rest = [None, None]
             if len(rest) > 1:
                 raise ParameterError(name, f"an uncertain range must be (lo, hi[, log]), got {spec!r}")
             is_log = bool(rest[0]) if rest else False
-            if not (np.isfinite(a) and np.isfinite(b)) or a >= b:
-                raise ParameterError(name, f"uncertain range must satisfy lo < hi, got {a:g} .. {b:g}")
-            if is_log and a <= 0:
-                raise ParameterError(name, f"a log range needs lo > 0, got {a:g}")
+            a, b = check_range(name, a, b, log=is_log)
             names.append(name)
             lo.append(a)
             hi.append(b)
@@ -158,6 +150,28 @@ class UncertaintyBox:
         """
         u = np.linspace(0.0, 1.0, n)
         return tuple(self.to_physical(np.outer(u, np.ones(self.ndim)))[:, i] for i in range(self.ndim))
+
+    def grid(self, n: int, lead: int = 0) -> dict[str, NDArray]:
+        """The box's ``n``-point axes as broadcastable arrays, after ``lead`` leading dimensions.
+
+        Parameters
+        ----------
+        n : int
+            Points per axis (:meth:`axes`).
+        lead : int, optional
+            Leading dimensions left free for a batch of designs.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``{name: values}``, axis ``lead + i`` of length ``n`` for the ``i``-th name.
+        """
+        out = {}
+        for i, (name, ax) in enumerate(zip(self.names, self.axes(n), strict=True)):
+            shape = [1] * (lead + self.ndim)
+            shape[lead + i] = n
+            out[name] = ax.reshape(shape)
+        return out
 
     def corners(self) -> NDArray:
         """The 2**d corners and the centre, shape (2**d + 1, d), parameter values."""
@@ -269,16 +283,6 @@ def default_scan_points(ndim: int) -> int:
     return max(9, int(round(2500 ** (1.0 / ndim))))
 
 
-def _grid_values(box: UncertaintyBox, n: int, lead: int = 0) -> dict[str, NDArray]:
-    """Box grid as broadcastable arrays, after ``lead`` leading (design) dimensions."""
-    out = {}
-    for i, (name, ax) in enumerate(zip(box.names, box.axes(n), strict=True)):
-        shape = [1] * (lead + box.ndim)
-        shape[lead + i] = n
-        out[name] = ax.reshape(shape)
-    return out
-
-
 def worst_case(model: LeadScrewModel, box: UncertaintyBox, design: Mapping[str, float], *,
                n: int | None = None, refine: int = 3) -> WorstCase:
     """Worst-case margin of one design over a box: dense scan, then local refinement.
@@ -303,7 +307,7 @@ def worst_case(model: LeadScrewModel, box: UncertaintyBox, design: Mapping[str, 
     WorstCase
     """
     n = default_scan_points(box.ndim) if n is None else n
-    grid = _grid_values(box, n)
+    grid = box.grid(n)
     alpha, zeta = margins(model, {**dict(design), **grid})
     axes = box.axes(n)
 
@@ -372,7 +376,7 @@ def worst_case_map(model: LeadScrewModel, box: UncertaintyBox, designs: Mapping[
     out_a, out_z = np.empty(len(flat[0])), np.empty(len(flat[0]))
     for s in range(0, len(flat[0]), per):
         part = {k: v[s:s + per].reshape((-1,) + (1,) * box.ndim) for k, v in zip(designs, flat, strict=True)}
-        alpha, zeta = margins(model, {**part, **_grid_values(box, n, lead=1)})
+        alpha, zeta = margins(model, {**part, **box.grid(n, lead=1)})
         axes = tuple(range(1, 1 + box.ndim))
         out_a[s:s + per] = alpha.min(axis=axes)
         out_z[s:s + per] = zeta.min(axis=axes)

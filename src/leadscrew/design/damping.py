@@ -32,11 +32,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import maximum_filter
 
+from .._grid import check_range
 from ..errors import ParameterError
 from ..maps import MECHANISMS, stability_map
 from ..models import LeadScrewModel
 from ..params import Drive
-from .box import UncertaintyBox, WorstCase, _grid_values, default_scan_points, worst_case, worst_case_map
+from .box import UncertaintyBox, WorstCase, default_scan_points, worst_case, worst_case_map
 from .nlp import ScenarioNLP, scenario_data
 
 __all__ = ["DampingDesign", "optimize_damping", "DAMPING_COEFFICIENTS", "OBJECTIVES", "STATUSES"]
@@ -264,7 +265,7 @@ def _mass_determinant(model: LeadScrewModel, values: Mapping[str, Any]) -> NDArr
 
 def _kinematic_point(model: LeadScrewModel, box: UncertaintyBox, n: int) -> dict[str, float] | None:
     """The box point of smallest det M when the kinematic constraint D1 <= 0 is reached on the scan grid."""
-    det = _mass_determinant(model, _grid_values(box, n))
+    det = _mass_determinant(model, box.grid(n))
     det = np.broadcast_to(det, (n,) * box.ndim)
     k = int(np.argmin(det))
     if det.flat[k] > 0:
@@ -296,11 +297,10 @@ def _check_tune(model: LeadScrewModel, tune: Mapping[str, Any]) -> dict[str, tup
             raise ParameterError(name, f"is not {what} the {model.name!r} model; "
                                        f"tunable: {', '.join(tunable)}")
         try:
-            lo, hi = (float(v) for v in spec)
+            lo, hi = spec
         except (TypeError, ValueError):
             raise ParameterError(name, f"a tuned range must be (lo, hi), got {spec!r}") from None
-        if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
-            raise ParameterError(name, f"tuned range must satisfy lo < hi, got {lo:g} .. {hi:g}")
+        lo, hi = check_range(name, lo, hi)
         if lo < 0:
             raise ParameterError(name, f"damping cannot be negative: lower bound {lo:g} < 0")
         out[name] = (lo, hi)

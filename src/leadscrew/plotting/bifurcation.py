@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._grid import is_log_spaced
 from ._base import PlotHandle, new_axes
 
 __all__ = ["plot_bifurcation", "plot_amplitude_map", "plot_poincare_lines"]
@@ -15,11 +16,6 @@ _GREY = "0.55"
 #: [rad] Below this max |y1| the motion has decayed to steady sliding and has no frequency.
 _MIN_AMPLITUDE = 1e-6
 _SHADE = "0.92"
-
-
-def _is_log(values: np.ndarray) -> bool:
-    """Log axis for positive values spanning more than a decade and a half."""
-    return bool(values.size > 1 and values.min() > 0 and values.max() / values.min() > 30)
 
 
 def _poincare(ax: Any, result: Any, *, markersize: float = 1.5, color: str = "k") -> Any:
@@ -32,7 +28,7 @@ def _poincare(ax: Any, result: Any, *, markersize: float = 1.5, color: str = "k"
         ax.plot(result.values[bad], np.zeros(bad.sum()), "x", color="tab:red", label="failed point")
         ax.legend(loc="best", fontsize="small")
     ax.set_ylabel("y1 at y1' = 0 [rad]")
-    ax.set_xscale("log" if _is_log(result.values) else "linear")
+    ax.set_xscale("log" if is_log_spaced(result.values) else "linear")
     return line
 
 
@@ -129,7 +125,7 @@ def plot_amplitude_map(amap: Any, ax: Any = None, *, row: int | None = None, col
     fig, axes = new_axes(ax, figsize=(6.8, 5.2))
     a = axes.flat[0]
     xs, ys = amap.x_values, amap.y_values
-    xlog, ylog = _is_log(xs), _is_log(ys)
+    xlog, ylog = is_log_spaced(xs), is_log_spaced(ys)
     mesh = a.pcolormesh(_edges(xs, xlog), _edges(ys, ylog), np.ma.masked_invalid(amap.mean_amplitude_rad),
                         cmap=cmap, shading="flat")
     cbar = fig.colorbar(mesh, ax=a)

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._base import PlotHandle, new_axes
-from .sweep import parameter_label
+from .loci import parameter_label
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..linear import LinearModel

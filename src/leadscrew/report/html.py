@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import __version__
-from .params import DEFAULTS, DESCRIPTIONS, UNITS
-from .plotting import new_axes
-from .report import default_tuning, default_uncertainty, fmt, load_direction
+from .. import __version__
+from ..params import DEFAULTS, DESCRIPTIONS, UNITS
+from ..plotting import new_axes
+from .design import default_tuning, default_uncertainty, fmt, load_direction
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .report import DesignReport
+    from .design import DesignReport
 
 __all__ = ["render_html", "report_figures", "png_data_uri"]
 
@@ -418,7 +418,7 @@ _CRITERIA = {
 
 def _command(report: DesignReport) -> str:
     """The ``leadscrew report`` command line that reproduces the report."""
-    from .models import get_model
+    from ..models import get_model
 
     d = report.drive
     parts = ["leadscrew report", f"--model {report.model}"]

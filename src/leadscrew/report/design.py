@@ -10,11 +10,11 @@ frozen :class:`DesignReport`:
   constraint) together with the chapter's closed-form criteria
   (:mod:`leadscrew.criteria`);
 * the eigenvalue loci in the stiffness (``kc``; ``k1`` for the support model) and in
-  ``mu`` (:func:`leadscrew.sweep.sweep`) and a stability map over both around the
+  ``mu`` (:func:`leadscrew.loci.eigenvalue_loci`) and a stability map over both around the
   design (:func:`leadscrew.maps.stability_map`);
 * the nearest stability boundary in each rank-one parameter
   (:meth:`leadscrew.locus.ParameterLoop.margins`, or
-  :func:`leadscrew.sweep.unstable_intervals` where the parameter does not enter
+  :func:`leadscrew.loci.unstable_intervals` where the parameter does not enter
   affinely or its nominal value is zero);
 * a stick-slip run when steady sliding is unstable
   (:func:`leadscrew.simulation.simulate`);
@@ -22,7 +22,7 @@ frozen :class:`DesignReport`:
   (:func:`leadscrew.design.optimize_damping`), by default :func:`default_uncertainty`.
 
 :meth:`DesignReport.summary` gives every number as plain data (``summary.json``),
-:meth:`DesignReport.write_html` a self-contained HTML page (:mod:`leadscrew.report_html`).
+:meth:`DesignReport.write_html` a self-contained HTML page (:mod:`leadscrew.report.html`).
 """
 
 from __future__ import annotations
@@ -37,12 +37,14 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, criteria
-from .design import DAMPING_COEFFICIENTS, DampingDesign, UncertaintyBox, optimize_damping
-from .errors import ParameterError
-from .linear import ModalAnalysis
-from .locus import parameter_loop
-from .maps import (
+from .. import __version__, criteria
+from .._json import to_jsonable
+from ..design import DAMPING_COEFFICIENTS, DampingDesign, UncertaintyBox, optimize_damping
+from ..errors import ParameterError
+from ..linear import ModalAnalysis
+from ..loci import EigenvalueLoci, eigenvalue_loci, unstable_intervals
+from ..locus import parameter_loop
+from ..maps import (
     KINEMATIC_CONSTRAINT,
     MECHANISMS,
     MODE_COUPLING,
@@ -50,10 +52,9 @@ from .maps import (
     StabilityMap,
     stability_map,
 )
-from .models import LeadScrewModel, get_model
-from .params import DEFAULTS, DESCRIPTIONS, UNITS, Drive
-from .simulation import SimulationResult, default_ic, simulate
-from .sweep import EigenSweep, sweep, unstable_intervals
+from ..models import LeadScrewModel, get_model
+from ..params import DEFAULTS, DESCRIPTIONS, UNITS, Drive
+from ..simulation import SimulationResult, default_ic, simulate
 
 __all__ = [
     "DesignReport",
@@ -151,7 +152,7 @@ class BoundaryDistance:
         ``lower / nominal`` and ``upper / nominal`` (NaN for a zero nominal value).
     method : str
         "loop margins" (:meth:`leadscrew.locus.ParameterLoop.margins`) or
-        "unstable intervals" (:func:`leadscrew.sweep.unstable_intervals`).
+        "unstable intervals" (:func:`leadscrew.loci.unstable_intervals`).
     """
 
     param: str
@@ -224,7 +225,7 @@ class DesignReport:
         The mechanism at the design point.
     stiffness : str
         The stiffness of the loci and the map: "kc", or "k1" for the support model.
-    stiffness_sweep, mu_sweep : EigenSweep
+    stiffness_sweep, mu_sweep : EigenvalueLoci
         Eigenvalue loci over a factor 100 either way in the stiffness (log) and over
         mu from 0 to twice its value (below cot(lam)).
     stability_map : StabilityMap
@@ -260,8 +261,8 @@ class DesignReport:
     undamped: ModalAnalysis
     mechanism: Mechanism
     stiffness: str
-    stiffness_sweep: EigenSweep
-    mu_sweep: EigenSweep
+    stiffness_sweep: EigenvalueLoci
+    mu_sweep: EigenvalueLoci
     stability_map: StabilityMap
     design_index: tuple[int, int]
     boundaries: tuple[BoundaryDistance, ...]
@@ -349,7 +350,7 @@ class DesignReport:
                        "why": self.answer.why, "fix": self.answer.fix},
             "timings_s": dict(self.timings),
         }
-        return _jsonable(out)
+        return to_jsonable(out)
 
     def to_json(self) -> str:
         """:meth:`summary` as a JSON document (NaN written as null)."""
@@ -367,7 +368,7 @@ class DesignReport:
         -------
         Path
         """
-        from .report_html import render_html
+        from .html import render_html
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -394,20 +395,6 @@ class DesignReport:
 
 
 # ---------------------------------------------------------------------------------------- helpers
-def _jsonable(obj: Any) -> Any:
-    """Plain JSON data (:func:`leadscrew.cli._common.to_jsonable`), NaN and infinity as None."""
-    from .cli._common import to_jsonable
-
-    def strict(x: Any) -> Any:
-        if isinstance(x, dict):
-            return {k: strict(v) for k, v in x.items()}
-        if isinstance(x, list):
-            return [strict(v) for v in x]
-        return None if isinstance(x, float) and not np.isfinite(x) else x
-
-    return strict(to_jsonable(obj))
-
-
 def load_direction(drive: Drive) -> str:
     """Which way the axial load acts relative to the nut's motion, in words.
 
@@ -845,8 +832,8 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
           f"({_MAP_SHAPE[1]} x {_MAP_SHAPE[0]})")
     kv = _stiffness_values(float(getattr(d, stiff)), _LOCUS_POINTS)
     mv = _mu_values(d, 301)
-    stiff_sweep = sweep(model, stiff, kv)
-    mu_sweep = sweep(model, "mu", mv)
+    stiff_sweep = eigenvalue_loci(model, stiff, kv)
+    mu_sweep = eigenvalue_loci(model, "mu", mv)
     map_ = stability_map(model, (stiff, _stiffness_values(float(getattr(d, stiff)), _MAP_SHAPE[1])),
                          ("mu", _mu_values(d, _MAP_SHAPE[0])))
     ix = int(np.flatnonzero(map_.x == getattr(d, stiff))[0])

@@ -1,7 +1,7 @@
 """Where the points of a sweep run: this process, a local process pool, or a Dask cluster.
 
 :func:`run_sweep` is the one entry point. It looks every point up in a
-:class:`~leadscrew.store.SweepStore`, sends only the missing ones to an
+:class:`~leadscrew.sweeps.store.SweepStore`, sends only the missing ones to an
 :class:`Executor`, and writes each result to the store the moment it arrives, so
 an interrupted sweep (Ctrl-C, SIGKILL, a lost node) resumes where it stopped.
 
@@ -30,7 +30,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any
 
-from .errors import ParameterError
+from ..errors import ParameterError
 from .store import PointRecord, SweepStore
 
 __all__ = ["PointTimeout", "evaluate", "Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor",

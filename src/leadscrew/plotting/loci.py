@@ -9,9 +9,9 @@ import numpy as np
 from ._base import PlotHandle, new_axes
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..sweep import EigenSweep
+    from ..loci import EigenvalueLoci
 
-__all__ = ["plot_sweep", "plot_pole_cloud", "parameter_label"]
+__all__ = ["plot_loci", "plot_pole_cloud", "parameter_label"]
 
 _SHADE = dict(color="0.85", zorder=0, lw=0)
 
@@ -31,12 +31,12 @@ def parameter_label(param: str, unit: str) -> str:
     return f"{symbols.get(param, param)} [{unit}]"
 
 
-def _shade(ax: Any, sw: EigenSweep) -> None:
+def _shade(ax: Any, sw: EigenvalueLoci) -> None:
     for lo, hi in sw.unstable:
         ax.axvspan(lo, hi, **_SHADE)
 
 
-def plot_sweep(sw: EigenSweep, ax: Any = None, *, title: str | None = None,
+def plot_loci(sw: EigenvalueLoci, ax: Any = None, *, title: str | None = None,
                label_coalescence: bool = True) -> PlotHandle:
     """Real parts (a) and frequencies (b) of the tracked eigenvalues against the parameter.
 
@@ -46,7 +46,7 @@ def plot_sweep(sw: EigenSweep, ax: Any = None, *, title: str | None = None,
 
     Parameters
     ----------
-    sw : EigenSweep
+    sw : EigenvalueLoci
     ax : array of 2 Axes, optional
         Axes for the two panels; a new two-row figure if omitted.
     title : str, optional
@@ -103,7 +103,7 @@ def plot_sweep(sw: EigenSweep, ax: Any = None, *, title: str | None = None,
     return PlotHandle(fig, axes, lines)
 
 
-def plot_pole_cloud(sw: EigenSweep, ax: Any = None, *, hz: bool = False, cmap: str = "viridis",
+def plot_pole_cloud(sw: EigenvalueLoci, ax: Any = None, *, hz: bool = False, cmap: str = "viridis",
                     size: float = 6.0, zoom: bool = True) -> PlotHandle:
     """Every eigenvalue of a sweep in the complex plane, coloured by the parameter value.
 
@@ -113,7 +113,7 @@ def plot_pole_cloud(sw: EigenSweep, ax: Any = None, *, hz: bool = False, cmap: s
 
     Parameters
     ----------
-    sw : EigenSweep
+    sw : EigenvalueLoci
     ax : matplotlib Axes, optional
     hz : bool, optional
         Divide both axes by 2 pi (Hz instead of 1/s).

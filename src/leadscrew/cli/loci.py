@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._grid import axis_values, check_points, verdicts
 from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ._common import add_drive_options, add_figure_options, model_from_args, print_json
@@ -67,14 +68,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _values(args: argparse.Namespace) -> np.ndarray:
-    lo, hi = args.range
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
-        raise ParameterError("--range", f"must satisfy LO < HI, got {lo:g} .. {hi:g}")
-    if args.log and lo <= 0:
-        raise ParameterError("--range", f"a log range needs LO > 0, got {lo:g}")
-    if args.n < 2:
-        raise ParameterError("--n", f"needs at least 2 values, got {args.n}")
-    return np.geomspace(lo, hi, args.n) if args.log else np.linspace(lo, hi, args.n)
+    check_points(args.n, "--n")
+    return axis_values(args.param, *args.range, args.n, log=args.log, label="--range")
 
 
 def _check_npz(path: str) -> None:
@@ -95,20 +90,19 @@ def _written(args: argparse.Namespace) -> None:
 
 
 def cmd_intervals(args: argparse.Namespace) -> int:
-    from ..sweep import sweep, unstable_intervals
+    from ..loci import eigenvalue_loci, unstable_intervals
 
     model = model_from_args(args)
     values = _values(args)
     intervals = unstable_intervals(model, args.param, values[0], values[-1], log=args.log, n=args.n)
     if args.output:
         title = f"{model.title}: unstable {args.param}"
-        sweep(model, args.param, values).plot(title=title).savefig(args.output)
+        eigenvalue_loci(model, args.param, values).plot(title=title).savefig(args.output)
     if args.data:
         from ..params import UNITS
-        from ..sweep import _verdicts
 
         _save_npz(args.data, {"values": UNITS[args.param], "unstable": UNITS[args.param]},
-                  values=values, verdict=_verdicts(model, args.param, values),
+                  values=values, verdict=verdicts(model, args.param, values),
                   unstable=np.asarray(intervals, dtype=float).reshape(-1, 2), param=args.param)
     if args.json:
         print_json({"param": args.param, "unstable": [list(iv) for iv in intervals]})
@@ -124,10 +118,10 @@ def cmd_intervals(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ..sweep import sweep
+    from ..loci import eigenvalue_loci
 
     model = model_from_args(args)
-    sw = sweep(model, args.param, _values(args))
+    sw = eigenvalue_loci(model, args.param, _values(args))
     if args.output:
         sw.plot(title=f"{model.title}: eigenvalues against {args.param}").savefig(args.output)
     if args.data:
@@ -212,11 +206,11 @@ def cmd_nyquist(args: argparse.Namespace) -> int:
 def cmd_poles(args: argparse.Namespace) -> int:
     model = model_from_args(args)
     if args.param:
-        from ..sweep import sweep
+        from ..loci import eigenvalue_loci
 
         if not args.range:
             raise ParameterError("--range", "a pole cloud over --param needs --range LO HI")
-        sw = sweep(model, args.param, _values(args))
+        sw = eigenvalue_loci(model, args.param, _values(args))
         if args.output:
             sw.plot_poles().savefig(args.output)
         if args.data:

@@ -1,6 +1,6 @@
 """Eigenvalues of the linear models along one parameter, and the unstable ranges.
 
-:func:`sweep` evaluates the eigenvalues of a model's state matrix over a grid of one
+:func:`eigenvalue_loci` evaluates the eigenvalues of a model's state matrix over a grid of one
 parameter in one batched call, tracks the branches by continuity (each mode is one
 curve, as in Figs. 7.2, 7.4, 7.6 and 7.8), gives the exact stability verdict at every
 value and locates the coalescence points (two eigenvalues meeting) and the stability
@@ -11,7 +11,6 @@ relative accuracy of 1e-6 or better.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,94 +20,29 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
 from . import polynomials
-from .errors import ParameterError
+from ._grid import (
+    axis_values,
+    batched_model,
+    check_parameter,
+    check_values,
+    grid_edges,
+    intervals,
+    is_log_spaced,
+    verdicts,
+)
 from .models import LeadScrewModel
-from .params import DEFAULTS, UNITS
+from .params import UNITS
 
-__all__ = ["EigenSweep", "sweep", "unstable_intervals", "COALESCENCE_KINDS"]
+__all__ = ["EigenvalueLoci", "eigenvalue_loci", "unstable_intervals", "COALESCENCE_KINDS"]
 
 #: Kinds of coalescence: two modes' frequencies merge on the imaginary axis (the
 #: undamped flutter boundary, mode coupling), or a conjugate pair meets on the real
 #: axis (a mode becomes overdamped, or a real pair appears).
 COALESCENCE_KINDS = ("mode coupling", "real axis")
 
-#: Relative width to which edges are bisected: far below the promised 1e-6, far above
-#: rounding, so the edge is exact to the verdict's own resolution.
-_EDGE_RTOL = 1e-10
-
-
-def check_parameter(model: LeadScrewModel, param: str) -> None:
-    """Raise :class:`ParameterError` unless ``param`` enters ``model`` and the drive is single."""
-    if param not in DEFAULTS:
-        from .params import PARAMETER_NAMES, unknown_name_error
-
-        raise unknown_name_error(param, PARAMETER_NAMES)
-    if param not in model.parameters:
-        raise ParameterError(
-            param, f"does not enter the {model.name!r} model; its parameters are "
-            f"{', '.join(model.parameters)}"
-        )
-    if model.drive.shape != ():
-        raise ParameterError("drive", "a parameter sweep needs a single drive, not a batch")
-
-
-def batched_model(model: LeadScrewModel, param: str, values: ArrayLike) -> LeadScrewModel:
-    """The model with ``param`` replaced by an array of values (a batched drive)."""
-    return type(model)(model.drive.replace(**{param: np.asarray(values, dtype=float)}))
-
-
-def _verdicts(model: LeadScrewModel, param: str, values: NDArray) -> NDArray:
-    """Exact verdicts (0 stable, 1 marginal, 2 unstable) at each value."""
-    return polynomials.classify(batched_model(model, param, values).characteristic_polynomial())
-
-
 def _eigenvalues(model: LeadScrewModel, param: str, values: NDArray) -> NDArray:
     """Eigenvalues of the state matrix at each value, shape (len(values), 2n)."""
     return np.linalg.eigvals(batched_model(model, param, values).state_matrix())
-
-
-def _bisect(predicate: Callable[[NDArray], NDArray], a: NDArray, b: NDArray) -> NDArray:
-    """Edges where a boolean ``predicate`` changes between ``a`` and ``b``, all at once.
-
-    ``predicate(a) != predicate(b)`` element-wise; the brackets are halved together
-    until each is narrower than ``_EDGE_RTOL`` relative to its ends.
-    """
-    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
-    if a.size == 0:
-        return a
-    fa = predicate(a)
-    while np.any(np.abs(b - a) > _EDGE_RTOL * np.maximum(np.abs(a), np.abs(b))):
-        mid = 0.5 * (a + b)
-        fm = predicate(mid)
-        same = fm == fa
-        a = np.where(same, mid, a)
-        b = np.where(same, b, mid)
-    return 0.5 * (a + b)
-
-
-def _grid_edges(flags: NDArray, values: NDArray, predicate) -> NDArray:
-    """Refined positions where the boolean ``flags`` on the grid ``values`` change."""
-    i = np.flatnonzero(flags[1:] != flags[:-1])
-    return _bisect(predicate, values[i], values[i + 1])
-
-
-def _intervals(flags: NDArray, values: NDArray, edges: NDArray) -> list[tuple[float, float]]:
-    """Unstable intervals from the grid flags and the refined edges between them."""
-    bounds = [float(values[0])] if flags[0] else []
-    bounds += [float(e) for e in edges]
-    if flags[-1]:
-        bounds.append(float(values[-1]))
-    return [(bounds[j], bounds[j + 1]) for j in range(0, len(bounds), 2)]
-
-
-def _grid(lo: float, hi: float, n: int, log: bool, param: str) -> NDArray:
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
-        raise ParameterError(param, f"range must satisfy LO < HI, got {lo:g} .. {hi:g}")
-    if n < 2:
-        raise ParameterError("n", f"needs at least 2 points, got {n}")
-    if log and lo <= 0:
-        raise ParameterError(param, f"a log range needs LO > 0, got {lo:g}")
-    return np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
 
 
 def unstable_intervals(model: LeadScrewModel, param: str, lo: float, hi: float, *, log: bool = False,
@@ -146,18 +80,18 @@ def unstable_intervals(model: LeadScrewModel, param: str, lo: float, hi: float, 
         break a rule of the drive.
     """
     check_parameter(model, param)
-    values = _grid(float(lo), float(hi), int(n), log, param)
+    values = axis_values(param, lo, hi, n, log=log)
 
     def unstable(v: NDArray) -> NDArray:
-        return _verdicts(model, param, v) == polynomials.UNSTABLE
+        return verdicts(model, param, v) == polynomials.UNSTABLE
 
     flags = unstable(values)
-    return _intervals(flags, values, _grid_edges(flags, values, unstable))
+    return intervals(flags, values, grid_edges(flags, values, unstable))
 
 
 @dataclass(frozen=True, eq=False)
-class EigenSweep:
-    """Eigenvalues of a linear model along one parameter (result of :func:`sweep`).
+class EigenvalueLoci:
+    """Eigenvalues of a linear model along one parameter (result of :func:`eigenvalue_loci`).
 
     Attributes
     ----------
@@ -281,15 +215,15 @@ class EigenSweep:
         ax : array of 2 matplotlib Axes, optional
             Axes for (a) the real parts and (b) the frequencies; new figure if omitted.
         **kwargs
-            Passed to :func:`leadscrew.plotting.sweep.plot_sweep`.
+            Passed to :func:`leadscrew.plotting.loci.plot_loci`.
 
         Returns
         -------
         PlotHandle
         """
-        from .plotting.sweep import plot_sweep
+        from .plotting.loci import plot_loci
 
-        return plot_sweep(self, ax=ax, **kwargs)
+        return plot_loci(self, ax=ax, **kwargs)
 
     def plot_poles(self, ax: Any = None, **kwargs: Any):
         """Pole cloud: every eigenvalue of the sweep coloured by the parameter value.
@@ -298,13 +232,13 @@ class EigenSweep:
         ----------
         ax : matplotlib Axes, optional
         **kwargs
-            Passed to :func:`leadscrew.plotting.sweep.plot_pole_cloud`.
+            Passed to :func:`leadscrew.plotting.loci.plot_pole_cloud`.
 
         Returns
         -------
         PlotHandle
         """
-        from .plotting.sweep import plot_pole_cloud
+        from .plotting.loci import plot_pole_cloud
 
         return plot_pole_cloud(self, ax=ax, **kwargs)
 
@@ -338,14 +272,7 @@ def _closest_pair(ev: NDArray) -> NDArray:
     return mean.real + 1j * np.abs(mean.imag)
 
 
-def _is_geometric(values: NDArray) -> bool:
-    if np.any(values <= 0) or values.size < 3:
-        return False
-    r = np.diff(np.log(values))
-    return bool(np.allclose(r, r[0], rtol=1e-6)) and not np.allclose(np.diff(values), np.diff(values)[0])
-
-
-def sweep(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenSweep:
+def eigenvalue_loci(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenvalueLoci:
     """Eigenvalues of the linear model as one parameter varies.
 
     Parameters
@@ -359,7 +286,7 @@ def sweep(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenSweep:
 
     Returns
     -------
-    EigenSweep
+    EigenvalueLoci
         Tracked eigenvalue branches, verdicts, unstable intervals with edges refined
         to 1e-10 relative, and coalescence points.
 
@@ -379,26 +306,24 @@ def sweep(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenSweep:
     boundary (``boundaries``).
     """
     check_parameter(model, param)
-    values = np.asarray(values, dtype=float)
-    if values.ndim != 1 or values.size < 2 or np.any(np.diff(values) <= 0):
-        raise ParameterError(param, "sweep values must be a 1-D strictly increasing array of >= 2 values")
+    values = check_values(param, values)
     batch = batched_model(model, param, values)
     ev = _track(np.linalg.eigvals(batch.state_matrix()))
     poly = batch.characteristic_polynomial()
     verdict = polynomials.classify(poly)
 
     def unstable(v: NDArray) -> NDArray:
-        return _verdicts(model, param, v) == polynomials.UNSTABLE
+        return verdicts(model, param, v) == polynomials.UNSTABLE
 
     flags = verdict == polynomials.UNSTABLE
-    edges = _grid_edges(flags, values, unstable)
-    intervals = _intervals(flags, values, edges)
+    edges = grid_edges(flags, values, unstable)
+    ranges = intervals(flags, values, edges)
     boundary_ev = _critical(_eigenvalues(model, param, edges)) if edges.size else np.zeros(0, complex)
 
     def n_real(v: NDArray) -> NDArray:
         return np.sum(_eigenvalues(model, param, v).imag == 0, axis=-1)
 
-    real_edges = _grid_edges(np.sum(ev.imag == 0, axis=-1), values, n_real)
+    real_edges = grid_edges(np.sum(ev.imag == 0, axis=-1), values, n_real)
     def flutter(v: NDArray) -> NDArray:
         """Unstable with an even polynomial: past an undamped frequency coalescence."""
         a = batched_model(model, param, v).characteristic_polynomial()
@@ -406,7 +331,7 @@ def sweep(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenSweep:
         return even & (polynomials.classify(a) == polynomials.UNSTABLE)
 
     even = np.all(poly[:, -2::-2] == 0, axis=-1)
-    flutter_edges = _grid_edges(even & flags, values, flutter)
+    flutter_edges = grid_edges(even & flags, values, flutter)
     co = np.concatenate([flutter_edges, real_edges])
     kinds = np.array([COALESCENCE_KINDS[0]] * flutter_edges.size + [COALESCENCE_KINDS[1]] * real_edges.size,
                      dtype=object)
@@ -415,10 +340,24 @@ def sweep(model: LeadScrewModel, param: str, values: ArrayLike) -> EigenSweep:
     co_ev = _closest_pair(_eigenvalues(model, param, co)) if co.size else np.zeros(0, complex)
 
     mode = np.arange(ev.shape[1]) // 2  # _track sorts the first row by |lambda|: pairs
-    return EigenSweep(
+    return EigenvalueLoci(
         model=model.name, param=param, unit=UNITS[param], values=values, eigenvalues=ev,
-        verdict=verdict, unstable=tuple(intervals), boundaries=edges,
+        verdict=verdict, unstable=tuple(ranges), boundaries=edges,
         boundary_eigenvalues=np.asarray(boundary_ev), coalescence=co,
         coalescence_eigenvalues=np.asarray(co_ev), coalescence_kinds=tuple(kinds), mode=mode,
-        log=_is_geometric(values),
+        log=is_log_spaced(values),
     )
+
+
+_DEPRECATED = {"sweep": "eigenvalue_loci", "EigenSweep": "EigenvalueLoci"}
+
+
+def __getattr__(name: str) -> Any:
+    """The 0.1 names ``sweep`` and ``EigenSweep``, for one release, with a warning."""
+    if name in _DEPRECATED:
+        import warnings
+
+        warnings.warn(f"leadscrew.loci.{name} is deprecated and will be removed in 0.3: use "
+                      f"{_DEPRECATED[name]}", DeprecationWarning, stacklevel=2)
+        return globals()[_DEPRECATED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

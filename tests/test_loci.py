@@ -1,4 +1,4 @@
-"""Eigenvalue sweeps and unstable intervals in one parameter (leadscrew.sweep)."""
+"""Eigenvalue sweeps and unstable intervals in one parameter (leadscrew.loci)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from leadscrew import Drive, ParameterError, criteria, get_model
-from leadscrew.sweep import sweep, unstable_intervals
+from leadscrew.loci import eigenvalue_loci, unstable_intervals
 
 
 def abscissa(model_name, drive, param, values):
@@ -82,7 +82,7 @@ def test_supports_k1_edge_matches_routh_hurwitz():
 
 def test_3dof_sweep_boundaries_match_direct_eigenvalues():
     drive = Drive(c=3e-4)
-    sw = sweep(get_model("3dof", drive), "kc", np.geomspace(1e4, 1e8, 200))
+    sw = eigenvalue_loci(get_model("3dof", drive), "kc", np.geomspace(1e4, 1e8, 200))
     assert sw.boundaries.size == 1
     e = sw.boundaries[0]
     left, right = abscissa("3dof", drive, "kc", [e * (1 - 1e-6), e * (1 + 1e-6)])
@@ -95,7 +95,7 @@ def test_sweep_tracks_branches_and_marks_coalescence():
     # Fig. 7.2 (mu = 0.2, m = 5, undamped): two frequency coalescences at the roots of (7.25)
     drive = Drive(m=5.0, mu=0.2, c=0.0, cc=0.0)
     values = np.geomspace(1e4, 1e8, 300)
-    sw = sweep(get_model("threads", drive), "kc", values)
+    sw = eigenvalue_loci(get_model("threads", drive), "kc", values)
     np.testing.assert_allclose(sw.coalescence, criteria.flutter_kc(drive), rtol=1e-6)
     assert sw.coalescence_kinds == ("mode coupling", "mode coupling")
     # every row is the spectrum of the state matrix, reordered
@@ -113,7 +113,7 @@ def test_sweep_tracks_branches_and_marks_coalescence():
 def test_overdamped_lower_mode_fig_7_8():
     # Sect. 7.2.4: the lower mode is overdamped for kc below roughly 1.96e5 N/m (chapter)
     drive = Drive(m=5.0, mu=0.15, cc=2e3, c=4e-4)
-    sw = sweep(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 300))
+    sw = eigenvalue_loci(get_model("threads", drive), "kc", np.geomspace(1e4, 1e8, 300))
     real = [v for v, k in zip(sw.coalescence, sw.coalescence_kinds, strict=True) if k == "real axis"]
     assert real[0] == pytest.approx(1.96e5, rel=3e-3)
     assert abs(sw.coalescence_eigenvalues[0].imag) < 1e-3 * abs(sw.coalescence_eigenvalues[0].real)
@@ -122,11 +122,11 @@ def test_overdamped_lower_mode_fig_7_8():
 def test_sweep_errors_name_the_parameter():
     model = get_model("supports")
     with pytest.raises(ParameterError, match="kc: does not enter the 'supports' model"):
-        sweep(model, "kc", [1e5, 2e5])
+        eigenvalue_loci(model, "kc", [1e5, 2e5])
     with pytest.raises(ParameterError, match="did you mean 'kc'"):
         unstable_intervals(get_model("threads"), "kcc", 1e4, 1e5)
     with pytest.raises(ParameterError, match="strictly increasing"):
-        sweep(get_model("threads"), "kc", [2e5, 1e5])
+        eigenvalue_loci(get_model("threads"), "kc", [2e5, 1e5])
     with pytest.raises(ParameterError, match="LO < HI"):
         unstable_intervals(get_model("threads"), "kc", 1e6, 1e4)
     with pytest.raises(ParameterError, match="mu"):
@@ -134,7 +134,7 @@ def test_sweep_errors_name_the_parameter():
 
 
 def test_save_and_plot(tmp_path):
-    sw = sweep(get_model("threads", Drive(m=1.0, c=4e-4)), "kc", np.geomspace(1e4, 1e6, 50))
+    sw = eigenvalue_loci(get_model("threads", Drive(m=1.0, c=4e-4)), "kc", np.geomspace(1e4, 1e6, 50))
     data = np.load(sw.save(tmp_path / "s.npz"))
     np.testing.assert_array_equal(data["eigenvalues"], sw.eigenvalues)
     assert str(data["unit"]) == "N/m" and data["unstable"].shape == (1, 2)

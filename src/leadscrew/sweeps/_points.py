@@ -1,0 +1,170 @@
+"""What every point of a simulation sweep shares: its inputs, its store, its columns.
+
+A sweep is a spec (model, fixed drive, axes, settings and the fingerprint of the code
+that computes a point); its points are simulated by :func:`simulate_point` in workers,
+kept in a :class:`~.store.SweepStore` and read back as per-point columns.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import polynomials
+from .._grid import check_parameter, check_values, is_log_spaced
+from ..errors import ParameterError, SolverError
+from ..loci import EigenvalueLoci, eigenvalue_loci
+from ..models import LeadScrewModel, get_model
+from ..params import Drive
+from .executors import run_sweep
+from .store import SweepStore
+
+__all__: list[str] = []
+
+#: Values at which the linear model is evaluated for the eigenvalue panels, and per map axis.
+LINEAR_POINTS = 300
+LINEAR_MAP_POINTS = 120
+
+#: What each point records, with units (also the variable names of ``to_xarray``).
+SCALARS = {
+    "dominant_frequency_hz": ("Hz", "dominant frequency of y1 in the kept window"),
+    "amplitude_rad": ("rad", "max |y1| in the kept window"),
+    "mean_amplitude_rad": ("rad", "averaged amplitude of y1 (Fig. 7.15)"),
+    "stick_fraction": ("1", "fraction of the kept window spent stuck"),
+}
+
+
+# ------------------------------------------------------------------ one point
+def simulate_point(inputs: dict) -> dict:
+    """Simulate one point (runs in a worker); raises SolverError when the run failed."""
+    from ..simulation import simulate
+
+    model = get_model(inputs["model"], Drive(**inputs["drive"]))
+    s = inputs["settings"]
+    res = simulate(model, t_end=s["t_end"], ic=s["ic"], friction=s["friction"], rtol=s["rtol"],
+                   atol=s["atol"], **s["options"])
+    if not res.success:
+        raise SolverError(f"{res.message} (status {res.status})")
+    summary = res.summary(s["discard"])
+    return {"poincare": summary["poincare"], **{k: float(summary[k]) for k in SCALARS}}
+
+
+def point_settings(model: LeadScrewModel, *, t_end: float, discard: float, ic: Mapping[str, float] | None,
+              friction: str, rtol: float, atol: float, options: Mapping[str, Any] | None) -> dict:
+    """Validated, JSON-able simulation settings shared by every point."""
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ParameterError("t_end", f"must be a positive time in s, got {t_end!r}")
+    if not (0 <= discard < t_end):
+        raise ParameterError("discard", f"must satisfy 0 <= discard < t_end = {t_end:g} s, got {discard!r}")
+    if ic is not None:
+        unknown = sorted(set(ic) - set(model.state_names))
+        if unknown:
+            raise ParameterError("ic", f"unknown state {unknown[0]!r}; the {model.name!r} model's states are "
+                                 f"{', '.join(model.state_names)}")
+        ic = {k: float(v) for k, v in ic.items()}
+    return {"t_end": float(t_end), "discard": float(discard), "ic": ic, "friction": friction,
+            "rtol": float(rtol), "atol": float(atol), "options": dict(options or {})}
+
+
+def checked_axis(model: LeadScrewModel, param: str, values: ArrayLike) -> list[float]:
+    """Checked, strictly increasing values of a swept parameter."""
+    check_parameter(model, param)
+    v = check_values(param, values, min_size=1)
+    model.drive.replace(**{param: v})  # every value must satisfy the drive's rules
+    return v.tolist()
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """Hash of the sources that decide a point's result (models and simulator).
+
+    Part of every sweep's spec, so a store written by other code is refused rather
+    than silently mixed with new results.
+    """
+    from .. import models, params, simulation
+
+    digest = hashlib.sha256()
+    files = [Path(models.__file__), Path(params.__file__),
+             *sorted(Path(simulation.__file__).parent.glob("*.py"))]
+    for path in files:
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def sweep_spec(kind: str, model: LeadScrewModel, axes: list[tuple[str, list[float]]], settings: dict) -> dict:
+    swept = {name for name, _ in axes}
+    fixed = {k: float(v) for k, v in model.drive.as_dict().items() if k not in swept}
+    return {"kind": kind, "model": model.name, "drive": fixed,
+            "axes": [[name, values] for name, values in axes], "settings": settings,
+            "code": code_fingerprint()}
+
+
+def points(spec: dict) -> list[dict]:
+    """The full inputs of every point, the last axis varying fastest."""
+    grids = np.meshgrid(*[np.asarray(v) for _, v in spec["axes"]], indexing="ij")
+    names = [name for name, _ in spec["axes"]]
+    return [{"model": spec["model"], "drive": {**spec["drive"], **dict(zip(names, combo, strict=True))},
+             "settings": spec["settings"]}
+            for combo in zip(*(g.ravel().tolist() for g in grids), strict=True)]
+
+
+def compute(spec: dict, out_dir: str | Path | None, *, workers: int | None, scheduler: Any,
+             retry_failed: bool, timeout_s: float | None, progress: bool) -> tuple[list, Path | None]:
+    """Run (or resume) the sweep of ``spec``; records in point order and the kept directory."""
+    desc = f"{spec['kind']} {' x '.join(name for name, _ in spec['axes'])}"
+    run = {"workers": workers, "scheduler": scheduler, "retry_failed": retry_failed, "timeout_s": timeout_s,
+           "progress": progress, "desc": desc}
+    if out_dir is None:
+        with tempfile.TemporaryDirectory(prefix="leadscrew-sweep-") as tmp:
+            return run_sweep(simulate_point, points(spec), SweepStore(tmp, spec), **run), None
+    return run_sweep(simulate_point, points(spec), SweepStore(out_dir, spec), **run), Path(out_dir)
+
+
+def columns(records: Sequence) -> dict[str, Any]:
+    """Per-point arrays from records (None = not computed): scalars NaN where failed."""
+    out: dict[str, Any] = {k: np.full(len(records), np.nan) for k in SCALARS}
+    poincare, errors = [], []
+    for i, rec in enumerate(records):
+        if rec is None or not rec.ok:
+            poincare.append(np.zeros(0))
+            errors.append("not computed (interrupted; run again to resume)" if rec is None else rec.error)
+            continue
+        for k in SCALARS:
+            out[k][i] = rec.result[k]
+        poincare.append(np.asarray(rec.result["poincare"], dtype=float))
+        errors.append(None)
+    out["poincare"], out["errors"] = poincare, errors
+    return out
+
+
+def fine(values: NDArray, n: int) -> NDArray:
+    """``n`` values spanning ``values`` (log-spaced over a wide positive range)."""
+    lo, hi = float(values[0]), float(values[-1])
+    if lo == hi:
+        lo, hi = lo * 0.99, hi * 1.01
+    return np.geomspace(lo, hi, n) if is_log_spaced(values) else np.linspace(lo, hi, n)
+
+
+def linear_loci(model: LeadScrewModel, param: str, values: NDArray) -> EigenvalueLoci:
+    """Eigenvalues of the linear model on a fine grid spanning ``values``."""
+
+    return eigenvalue_loci(model, param, fine(values, LINEAR_POINTS))
+
+
+def abscissa(spec: dict, xp: str, xs: NDArray, yp: str, ys: NDArray) -> NDArray:
+    """Spectral abscissa [1/s] of the linear model over the grid (ys.size, xs.size), batched."""
+    batch = model_of(spec, **{xp: xs[None, :], yp: ys[:, None]})
+    return polynomials.spectral_abscissa(batch.characteristic_polynomial())
+
+
+def model_of(spec: dict, **assign: Any) -> LeadScrewModel:
+    return get_model(spec["model"], Drive(**{**spec["drive"], **assign}))
+
+
