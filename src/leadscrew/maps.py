@@ -297,16 +297,13 @@ def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray
     a = model.characteristic_polynomial()
     verdict, margin = polynomials.verdict_and_margin(a)
     unstable = verdict == polynomials.UNSTABLE
-    if model.name == "3dof":
+    rh = model.routh_hurwitz()
+    if rh is None:  # no closed form: the mechanism from the eigenvalues
         z, abscissa = polynomials.roots_and_abscissa(a)
         mechanism = _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(verdict.shape)
     else:
         abscissa = polynomials.spectral_abscissa(a)
-        if model.name == "threads":
-            rh = criteria.routh_hurwitz_threads(model.drive)
-        else:
-            rh = criteria.routh_hurwitz_supports(model.drive)
-        mechanism = np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.name == "supports"), 0)
+        mechanism = np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.kinematic_constraint), 0)
     return verdict.astype(np.int8), abscissa, margin, mechanism.astype(np.int8)
 
 

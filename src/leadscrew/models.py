@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from . import criteria
 from .errors import ParameterError
 from .linear import LinearModel
 from .params import Drive
@@ -81,6 +82,15 @@ class LeadScrewModel(ABC):
     input_units: ClassVar[tuple[str, ...]] = INPUT_UNITS
     #: Parameters that enter this model (others are ignored by it).
     parameters: ClassVar[tuple[str, ...]]
+    #: Whether the model has the kinematic constraint of the support model ((7.38): the
+    #: mass determinant can vanish, and then no motion is consistent).
+    kinematic_constraint: ClassVar[bool] = False
+    #: The state that the chapter's initial condition perturbs (Sect. 7.4.1).
+    perturbed_state: ClassVar[str] = "y1dot"
+    #: Equation numbers of the chapter's closed-form criteria of this model, by role:
+    #: ``"coefficients"`` (positive coefficients), ``"hurwitz"`` (D4 > 0, D5 > 0),
+    #: ``"boundary"`` (the stability boundary) and ``"flutter"`` (undamped flutter range).
+    criteria_equations: ClassVar[dict[str, str]] = {}
 
     def __init__(self, drive: Drive | None = None) -> None:
         self.drive = Drive() if drive is None else drive
@@ -137,6 +147,45 @@ class LeadScrewModel(ABC):
 
     #: Permutation from the stacked order (q, q') to the model's state order.
     _state_order: ClassVar[tuple[int, ...]]
+
+    @property
+    def state_order(self) -> tuple[int, ...]:
+        """Permutation from the stacked order (q, q') to :attr:`state_names`."""
+        return self._state_order
+
+    def default_ic(self) -> dict[str, float]:
+        """The chapter's initial condition (Sect. 7.4.1): the perturbed rate -Omega/2, the rest zero.
+
+        Returns
+        -------
+        dict of str to float
+            ``{perturbed_state: -Omega / 2}`` [rad/s, or m/s for a nut state].
+        """
+        return {self.perturbed_state: -float(self.drive.Omega) / 2}
+
+    def routh_hurwitz(self) -> criteria.RouthHurwitz | None:
+        """The chapter's closed-form Routh-Hurwitz determinants of this model, or None.
+
+        Returns
+        -------
+        RouthHurwitz or None
+            D1 .. D5 and the coefficients ((7.31)-(7.34) for the thread model,
+            (7.38)-(7.42) for the support model); None for a model without a closed form.
+        """
+        return None
+
+    def closed_form_criteria(self) -> dict[str, Any]:
+        """The chapter's closed-form stability numbers at this (single) drive, as plain data.
+
+        Returns
+        -------
+        dict
+            ``D1`` .. ``D5`` where :meth:`routh_hurwitz` exists; the undamped
+            criteria (``undamped_a2``, ``undamped_discriminant``, ``undamped_flutter_kc``
+            [N/m], (7.21)-(7.25)) where the model has them; empty for none.
+        """
+        rh = self.routh_hurwitz()
+        return {} if rh is None else {f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)}
 
     def mck(self) -> tuple[NDArray, NDArray, NDArray]:
         """Mass, damping and stiffness matrices, shape (..., n, n)."""
@@ -379,7 +428,21 @@ class CompliantThreads(LeadScrewModel):
     output_names = ("theta", "x", "N")
     output_units = ("rad", "m", "N")
     parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "kc", "cc")
+    criteria_equations = {"coefficients": "(7.31)-(7.32)", "hurwitz": "(7.33)-(7.34)", "D4": "(7.33)",
+                          "D5": "(7.34)", "flutter": "(7.25)"}
     _state_order = (0, 1, 2, 3)
+
+    def routh_hurwitz(self) -> criteria.RouthHurwitz:
+        """D1 .. D5 of the thread model, (7.31)-(7.34) (see :meth:`LeadScrewModel.routh_hurwitz`)."""
+        return criteria.routh_hurwitz_threads(self.drive)
+
+    def closed_form_criteria(self) -> dict[str, Any]:
+        """D1 .. D5 and the undamped criteria (7.21)-(7.25) (:meth:`LeadScrewModel.closed_form_criteria`)."""
+        lo, hi = criteria.flutter_kc(self.drive)
+        und = criteria.undamped_threads(self.drive)
+        return {**super().closed_form_criteria(), "undamped_a2": float(und.a2),
+                "undamped_discriminant": float(und.discriminant),
+                "undamped_flutter_kc": [float(lo), float(hi)]}
 
     def _second_order(self):
         d, lam, sl, cl, t = self._common()
@@ -454,7 +517,13 @@ class CompliantSupports(LeadScrewModel):
     output_names = ("theta", "x", "N", "x1")
     output_units = ("rad", "m", "N", "m")
     parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "m1", "k1", "c1")
+    kinematic_constraint = True
+    criteria_equations = {"coefficients": "(7.38)-(7.40)", "hurwitz": "(7.41)-(7.42)", "boundary": "(7.49)"}
     _state_order = (0, 1, 2, 3)
+
+    def routh_hurwitz(self) -> criteria.RouthHurwitz:
+        """D1 .. D5 of the support model, (7.38)-(7.42) (see :meth:`LeadScrewModel.routh_hurwitz`)."""
+        return criteria.routh_hurwitz_supports(self.drive)
 
     def _second_order(self):
         d, lam, sl, cl, t = self._common()
@@ -524,6 +593,7 @@ class ThreeDOF(LeadScrewModel):
     output_names = ("theta", "x", "N", "x1")
     output_units = ("rad", "m", "N", "m")
     parameters = tuple(Drive().as_dict())
+    perturbed_state = "y2"
     _state_order = (0, 3, 1, 4, 2, 5)
 
     def _second_order(self):

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import criteria
 from ..linear import LinearModel, ModalAnalysis
 from ..models import LeadScrewModel
 from ..params import DESCRIPTIONS, UNITS
@@ -87,19 +86,9 @@ def info_summary(model: LeadScrewModel) -> dict:
     out["parameters"] = {k: float(getattr(d, k)) for k in model.parameters}
     out["derived"] = {k: (bool(v) if k == "self_locking" else float(v)) for k, v in d.derived().items()}
     out["natural_frequencies_hz"] = an.natural_frequencies_hz.tolist()
-    if model.name == "threads":
-        rh = criteria.routh_hurwitz_threads(d)
-        und = criteria.undamped_threads(d)
-        lo, hi = criteria.flutter_kc(d)
-        out["criteria"] = {
-            **{f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)},
-            "undamped_a2": float(und.a2),
-            "undamped_discriminant": float(und.discriminant),
-            "undamped_flutter_kc": [float(lo), float(hi)],
-        }
-    elif model.name == "supports":
-        rh = criteria.routh_hurwitz_supports(d)
-        out["criteria"] = {f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)}
+    crit = model.closed_form_criteria()
+    if crit:
+        out["criteria"] = crit
     return out
 
 

@@ -78,7 +78,7 @@ class Mode:
 
 def _state_text(system: System, x: NDArray) -> str:
     names = system.model.state_names
-    order = system.model._state_order
+    order = system.model.state_order
     return ", ".join(f"{names[i]}={x[order[i]]:.6g}" for i in range(len(names)))
 
 

@@ -32,8 +32,7 @@ def default_ic(model: LeadScrewModel) -> dict[str, float]:
     dict of str to float
         ``{state name: -Omega / 2}`` [rad/s].
     """
-    name = "y2" if model.name == "3dof" else "y1dot"
-    return {name: -float(model.drive.Omega) / 2}
+    return model.default_ic()
 
 
 def simulate(
@@ -126,7 +125,7 @@ def simulate(
         raise ParameterError("max_wall_s", f"must be a positive time in s or None, got {max_wall_s!r}")
     ic = default_ic(model) if ic is None else ic
     n = model.dof
-    order = model._state_order
+    order = model.state_order
     x0 = np.zeros(2 * n)
     for name, value in ic.items():
         if name not in model.state_names:
@@ -145,7 +144,7 @@ def simulate(
 
 
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
-    n, order = system.n, list(model._state_order)
+    n, order = system.n, list(model.state_order)
     t, x, z, mode = raw["t"], raw["x"], raw["z"], raw["mode"]
     xdot = system.rates(x.T, z.T).T
     T = system.T
