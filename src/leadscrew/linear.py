@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import polynomials
+from .errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -129,6 +130,30 @@ class LinearModel:
         )
 
     # ------------------------------------------------------------ exports
+    def channel(self, input: str, output: str):
+        """One input-output channel as a SISO ``control.StateSpace``.
+
+        Parameters
+        ----------
+        input : str
+            One of :attr:`input_names` (theta_i [rad], R [N], T_d [N m]).
+        output : str
+            One of :attr:`output_names` (theta [rad], x [m], N [N], x1 [m]).
+
+        Returns
+        -------
+        control.StateSpace
+
+        Raises
+        ------
+        ParameterError
+            For a name the model does not have.
+        """
+        for name, names, what in ((input, self.input_names, "input"), (output, self.output_names, "output")):
+            if name not in names:
+                raise ParameterError(what, f"{name!r} is not one of {', '.join(names)}")
+        return self.to_statespace()[self.output_names.index(output), self.input_names.index(input)]
+
     def to_statespace(self) -> control.StateSpace:
         """The model as a named :class:`control.StateSpace`.
 
@@ -184,8 +209,6 @@ class LinearModel:
         cellstr(s.state_names), 'InputName', cellstr(s.input_names), 'OutputName',
         cellstr(s.output_names))``.
         """
-        from .errors import ParameterError
-
         path = Path(path)
         fmt = format or path.suffix.lstrip(".").lower()
         data = self.to_dict()

@@ -27,7 +27,7 @@ from .linear import LinearModel
 from .models import LeadScrewModel
 from .params import DEFAULTS, UNITS
 
-__all__ = ["ParameterLoop", "NyquistCrossings", "ParameterMargins", "parameter_loop", "siso_channel"]
+__all__ = ["ParameterLoop", "NyquistCrossings", "ParameterMargins", "parameter_loop"]
 
 #: Multiples of the reference value at which the characteristic polynomial is sampled
 #: to fit and check the affine form.
@@ -395,23 +395,12 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
     return ParameterLoop(model.name, param, UNITS[param], p0, a0, a1, loop)
 
 
-def siso_channel(lin: LinearModel, input: str, output: str):
-    """One input-output channel of an exported linear model as a SISO ``control.StateSpace``.
+def __getattr__(name: str) -> Any:
+    """``siso_channel`` of 0.1, for one release, with a warning: use :meth:`LinearModel.channel`."""
+    if name == "siso_channel":
+        import warnings
 
-    Parameters
-    ----------
-    lin : LinearModel
-    input : str
-        One of ``lin.input_names`` (theta_i [rad], R [N], T_d [N m]).
-    output : str
-        One of ``lin.output_names`` (theta [rad], x [m], N [N], x1 [m]).
-
-    Raises
-    ------
-    ParameterError
-        For a name the model does not have.
-    """
-    for name, names, what in ((input, lin.input_names, "input"), (output, lin.output_names, "output")):
-        if name not in names:
-            raise ParameterError(what, f"{name!r} is not one of {', '.join(names)}")
-    return lin.to_statespace()[lin.output_names.index(output), lin.input_names.index(input)]
+        warnings.warn("leadscrew.locus.siso_channel is deprecated and will be removed in 0.3: use "
+                      "LinearModel.channel(input, output)", DeprecationWarning, stacklevel=2)
+        return LinearModel.channel
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

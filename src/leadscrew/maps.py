@@ -51,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import criteria, polynomials
 from ._grid import check_parameter, check_values, is_log_spaced
 from .errors import ParameterError
+from .mechanisms import KINEMATIC_CONSTRAINT, MECHANISMS, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
 from .models import LeadScrewModel, get_model
 from .params import UNITS, Drive
 
@@ -63,13 +64,6 @@ __all__ = [
     "KINEMATIC_CONSTRAINT",
 ]
 
-#: Mechanism flags (bits of :attr:`StabilityMap.mechanism`; 0 where not unstable).
-MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY, KINEMATIC_CONSTRAINT = 1, 2, 4
-MECHANISMS: dict[int, str] = {
-    MODE_COUPLING: "mode coupling (7.22 / 7.36): two modes merge, flutter",
-    NEGATIVE_SQUARED_FREQUENCY: "(7.21)-type: a squared frequency with negative real part",
-    KINEMATIC_CONSTRAINT: "kinematic constraint (7.48): D1 <= 0",
-}
 
 #: Grid points per chunk: small enough for the temporaries to stay in cache.
 _CHUNK_POINTS = 1 << 16

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
@@ -29,6 +31,11 @@ __all__ = [
     "add_figure_options",
     "parse_ranges",
     "add_simulation_options",
+    "add_param_options",
+    "param_values",
+    "save_npz",
+    "check_npz",
+    "emit",
 ]
 
 
@@ -289,3 +296,93 @@ def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 
     parser.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
     parser.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
 
+
+# ------------------------------------------------------------------ one varied parameter
+def add_param_options(p: argparse.ArgumentParser, *, required: bool = True, range_required: bool = True,
+                      n: int = 400) -> None:
+    """Add ``--param NAME``, ``--range LO HI``, ``--log`` and ``-n N``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    required : bool, optional
+        Whether ``--param`` is required.
+    range_required : bool, optional
+        Whether ``--range`` is required.
+    n : int, optional
+        Default number of values.
+    """
+    p.add_argument("--param", required=required, metavar="NAME",
+                   help="the varied parameter (SI units, lam_deg in degrees)")
+    p.add_argument("--range", nargs=2, type=float, metavar=("LO", "HI"), required=range_required,
+                   help="range of the parameter")
+    p.add_argument("--log", action="store_true", help="log-spaced values (needs LO > 0)")
+    p.add_argument("-n", "--n", type=int, default=n, help=f"number of values (default {n})")
+
+
+def param_values(args: argparse.Namespace) -> np.ndarray:
+    """The values of ``--param`` from ``--range``, ``--log`` and ``-n`` (checked).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of :func:`add_param_options`.
+    """
+    check_points(args.n, "--n")
+    return axis_values(args.param, *args.range, args.n, log=args.log, label="--range")
+
+
+def save_npz(path: str, units: dict[str, str], **arrays: Any) -> None:
+    """Write ``arrays`` and their ``units`` (JSON) to a ``.npz`` file given by ``--data``.
+
+    Parameters
+    ----------
+    path : str
+        The file; must end in ``.npz``.
+    units : dict of str to str
+        Unit of each array.
+    **arrays : array_like
+        The arrays.
+    """
+    check_npz(path)
+    np.savez(path, units=json.dumps(units), **arrays)
+
+
+def check_npz(path: str) -> None:
+    """Refuse a ``--data`` path that is not a ``.npz`` file.
+
+    Parameters
+    ----------
+    path : str
+        The path given.
+    """
+    if Path(path).suffix.lower() != ".npz":
+        raise ParameterError("--data", f"this command writes .npz files, got {path!r}")
+
+
+def emit(args: argparse.Namespace, summary: dict, print_text: Callable[[dict], None]) -> int:
+    """Print a summary (JSON with ``--json``, else text by ``print_text``) and the files written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options with ``json``, ``output`` and ``data``.
+    summary : dict
+        The result's summary.
+    print_text : callable
+        Prints the summary as text.
+
+    Returns
+    -------
+    int
+        Exit status 0.
+    """
+    if args.json:
+        print_json(summary)
+    else:
+        print_text(summary)
+        for f in (args.output, args.data):
+            if f:
+                print(f"wrote {f}")
+    return 0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..maps import MECHANISMS, stability_map
+from ..maps import stability_map
+from ..mechanisms import MECHANISMS
 from ._common import add_drive_options, add_figure_options, model_from_args, parse_grid, print_json
 
 __all__ = ["register"]

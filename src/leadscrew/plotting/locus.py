@@ -156,9 +156,7 @@ def plot_pole_zero(lin: LinearModel, ax: Any = None, *, input: str = "theta_i",
     """
     import control
 
-    from ..locus import siso_channel
-
-    sys = siso_channel(lin, input, output)
+    sys = lin.channel(input, output)
     fig, axes = new_axes(ax)
     a = axes.flat[0]
     cplt = control.pole_zero_plot(sys, ax=a)

@@ -91,7 +91,7 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     """
     from matplotlib.patches import Patch
 
-    from ..maps import MECHANISMS
+    from ..mechanisms import MECHANISMS
     from ..polynomials import UNSTABLE
 
     if style not in ("hatch", "bw"):

@@ -1,4 +1,4 @@
-"""The `intervals`, `sweep`, `locus`, `nyquist` and `poles` commands."""
+"""The `intervals`, `loci` (formerly `sweep`), `locus`, `nyquist` and `poles` commands."""
 
 from __future__ import annotations
 
@@ -35,11 +35,11 @@ def test_intervals_reaching_the_range_end_end_there(cli):
     ["intervals", "--param", "kcc", "--range", "1e4", "1e6"],             # unknown name
     ["intervals", "--model", "supports", "--param", "kc", "--range", "1e4", "1e6"],  # not in model
     ["intervals", "--param", "kc"],                                       # --range missing
-    ["sweep", "--param", "kc", "--range", "1e4", "1e6", "-n", "1"],
+    ["loci", "--param", "kc", "--range", "1e4", "1e6", "-n", "1"],
     ["locus", "--model", "supports", "--param", "mu"],                    # not rank-one affine
     ["nyquist", "--param", "T0"],
     ["poles", "--channel", "theta_i:y"],
-    ["sweep", "--param", "kc", "--range", "1e4", "1e6", "--data", "x.csv"],
+    ["loci", "--param", "kc", "--range", "1e4", "1e6", "--data", "x.csv"],
 ])
 def test_bad_input_exits_2_with_one_line(cli, argv):
     code, out, err = cli(*argv)
@@ -47,9 +47,9 @@ def test_bad_input_exits_2_with_one_line(cli, argv):
     assert err.startswith("leadscrew: error:") and len(err.strip().splitlines()) == 1
 
 
-def test_sweep_json_data_and_figure(cli, tmp_path):
+def test_loci_json_data_and_figure(cli, tmp_path):
     fig, data = tmp_path / "s.png", tmp_path / "s.npz"
-    code, out, err = cli("sweep", "--param", "kc", "--range", "1e4", "1e8", "--log", "-n", "120",
+    code, out, err = cli("loci", "--param", "kc", "--range", "1e4", "1e8", "--log", "-n", "120",
                          "--set", "mu=0.15", "--set", "cc=2e3", "--set", "c=4e-4", "--json",
                          "-o", str(fig), "--data", str(data))
     assert code == 0, err
@@ -85,3 +85,13 @@ def test_poles_json(cli):
     code, out, err = cli("poles", "--model", "3dof", "--param", "k1", "--range", "1e5", "1e9",
                          "--log", "-n", "60", "--json")
     assert code == 0 and len(json.loads(out)["boundaries"]) == 1
+
+
+def test_sweep_is_the_deprecated_name_of_loci(cli):
+    # the 0.1 command name still works for one release: same JSON, and a warning on stderr
+    argv = ["--param", "kc", "--range", "1e4", "1e6", "--log", "-n", "60", *FIG_7_9, "--json"]
+    code_new, out_new, err_new = cli("loci", *argv)
+    code_old, out_old, err_old = cli("sweep", *argv)
+    assert code_new == code_old == 0
+    assert json.loads(out_old) == json.loads(out_new)
+    assert err_new == "" and "deprecated" in err_old and "loci" in err_old
