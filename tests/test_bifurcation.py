@@ -34,7 +34,7 @@ def fig79(tmp_path_factory) -> BifurcationResult:
 
 def test_fig_7_9_points_follow_the_chapter(fig79):
     lin = fig79.linear
-    # spec section 5: the Fig. 7.9 case is unstable for 2.18e5 < kc < 6.64e5, so the linear
+    # physics.rst, checks: the Fig. 7.9 case is unstable for 2.18e5 < kc < 6.64e5, so the linear
     # panel over 3e5 .. 5e5 is unstable throughout; its ends equal a direct eigenvalue solve
     assert lin.unstable == ((3e5, 5e5),)
     an = [get_model("threads", FIG_7_9.replace(kc=k)).linearize().analyze() for k in fig79.values]
@@ -43,7 +43,7 @@ def test_fig_7_9_points_follow_the_chapter(fig79):
     f3, f5 = fig79.dominant_frequency_hz
     # Sect. 7.4.1: the frequency starts between the two damped eigenfrequencies ...
     assert min(f_lin[0]) < f3 < max(f_lin[0])
-    # ... and at kc = 5e5 (Fig. 7.10) exceeds the upper one (spec section 6, issue 4)
+    # ... and at kc = 5e5 (Fig. 7.10) exceeds the upper one (Sect. 7.4 of the chapter)
     assert f5 > max(f_lin[1])
     # a stick-slip limit cycle (Fig. 7.10: flat segments at y1' = -Omega): sticks, and y1 of both signs
     assert np.all(fig79.stick_fraction > 0.05) and np.all(fig79.amplitude_rad > 1e-2)

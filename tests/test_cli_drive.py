@@ -28,7 +28,7 @@ def test_eig_json_interface(cli):
 
 
 def test_eig_undamped_marginal(cli):
-    # spec section 5: m = 5, kc = 2e7 undamped, frequencies 147.9 and 195.0 Hz, marginal
+    # physics.rst, checks: m = 5, kc = 2e7 undamped, frequencies 147.9 and 195.0 Hz, marginal
     code, out, _ = cli("eig", "--set", "c=0", "--set", "cc=0", "--json")
     data = json.loads(out)
     assert data["verdict"] == "marginal"
@@ -51,7 +51,7 @@ def test_design_file(cli, tmp_path):
     Drive(m=1.0, kc=3e5, c=4e-4).save(path)
     code, out, _ = cli("eig", "--design", str(path), "--set", "cc=100", "--json")
     data = json.loads(out)
-    # Fig. 7.9 drive inside its unstable range 2.18e5 .. 6.64e5 (spec section 5)
+    # Fig. 7.9 drive inside its unstable range 2.18e5 .. 6.64e5 (physics.rst, checks)
     assert data["verdict"] == "unstable" and data["parameters"]["m"] == 1.0
 
 

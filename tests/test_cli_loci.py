@@ -18,7 +18,7 @@ def test_intervals_json_is_the_stable_interface(cli):
     assert code == 0, err
     data = json.loads(out)
     assert set(data) == {"param", "unstable"} and data["param"] == "kc"
-    # spec section 5: 2.18e5 .. 6.64e5 N/m
+    # physics.rst, checks: 2.18e5 .. 6.64e5 N/m
     assert np.allclose(data["unstable"], [[2.18e5, 6.64e5]], rtol=2e-3)
 
 
@@ -68,7 +68,7 @@ def test_locus_and_nyquist_json(cli, tmp_path):
     assert code == 0, err
     s = json.loads(out)
     p = [c["p_star"] for c in s["crossings"] if c["boundary"]]
-    assert np.allclose(p, [2.18e5, 6.64e5], rtol=2e-3)  # spec section 5
+    assert np.allclose(p, [2.18e5, 6.64e5], rtol=2e-3)  # physics.rst, checks
     assert s["margins"]["stable"] is False
     code, out, err = cli("locus", "--param", "cc", *FIG_7_9, "--set", "kc=4e5", "--json",
                          "--data", str(tmp_path / "l.npz"))

@@ -55,7 +55,7 @@ def test_study_list_and_unknown(cli, monkeypatch, tmp_path):
 
 
 def test_study_runs_fig7_03(cli, tmp_path):
-    # spec section 5: m = 15, G0 = 0 at mu = 0.1784; flutter onset at mu = 0.218 near 9.66e5 N/m
+    # physics.rst, checks: m = 15, G0 = 0 at mu = 0.1784; flutter onset at mu = 0.218 near 9.66e5 N/m
     code, out, _ = cli("study", "fig7_03", "--out", str(tmp_path), "--json")
     assert code == 0
     result = json.loads(out[out.index("{"):])

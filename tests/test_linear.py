@@ -1,4 +1,4 @@
-"""Linear analysis: the chapter's numbers (spec section 5), the lemmas, verdicts
+"""Linear analysis: the chapter's numbers (physics.rst, checks), the lemmas, verdicts
 against eigenvalues, and the python-control / MATLAB / JSON exports."""
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ def eigen_verdict(model, rtol=1e-7) -> int | None:
     return UNSTABLE if re > 0 else STABLE
 
 
-# ---------------------------------------------------------------- spec section 5
+# ---------------------------------------------------------------- physics.rst, checks
 def test_flutter_onset_m15_undamped():
-    # spec section 5 / Fig. 7.4: m = 15, undamped, mu = 0.218: onset at 9.65e5 (reconstruction 9.66e5)
+    # physics.rst, checks / Fig. 7.4: m = 15, undamped, mu = 0.218: onset at 9.65e5 (reconstruction 9.66e5)
     d = Drive(m=15.0, **UNDAMPED)
     lo, hi = criteria.flutter_kc(d)
     assert float(lo) == pytest.approx(9.66e5, rel=5e-4)
@@ -44,7 +44,7 @@ def test_flutter_onset_m15_undamped():
 
 
 def test_flutter_boundary_tangent_to_mu_tan_lam_at_m_k_over_I():
-    # spec section 5 / Fig. 7.1: m = 5, the undamped flutter boundary touches mu = tan(lam)
+    # physics.rst, checks / Fig. 7.1: m = 5, the undamped flutter boundary touches mu = tan(lam)
     # at kc = m k / I = 1.60e6: there the two roots of (7.25) coincide.
     d = Drive(m=5.0, **UNDAMPED)
     lo, hi = criteria.flutter_kc(d.replace(mu=d.tan_lam * (1 + 1e-9)))
@@ -57,7 +57,7 @@ def test_flutter_boundary_tangent_to_mu_tan_lam_at_m_k_over_I():
 
 @pytest.mark.parametrize(
     ("c", "cc", "lo", "hi"),
-    [  # spec section 5 reconstruction of Figs. 7.9, 7.11, 7.13 (m = 1)
+    [  # physics.rst, checks reconstruction of Figs. 7.9, 7.11, 7.13 (m = 1)
         (4e-4, 1e2, 2.18e5, 6.64e5),
         (5e-5, 1e2, 7.14e4, 7.21e5),
         (5e-5, 10.0, 1.84e5, 7.82e5),
@@ -75,7 +75,7 @@ def test_damped_unstable_kc_ranges(c, cc, lo, hi):
 
 
 def test_undamped_natural_frequencies_m5_kc_2e7():
-    # spec section 5: about 148.2 and 194.6 Hz in the chapter, 147.9 and 195.0 reconstructed
+    # physics.rst, checks: about 148.2 and 194.6 Hz in the chapter, 147.9 and 195.0 reconstructed
     an = CompliantThreads(Drive(m=5.0, kc=2e7, **UNDAMPED)).linearize().analyze()
     assert an.verdict == "marginal"
     f = np.unique(np.round(an.frequencies_hz, 1))
@@ -84,7 +84,7 @@ def test_undamped_natural_frequencies_m5_kc_2e7():
 
 
 def test_mtilde1_ratio():
-    # spec section 5 / (7.43)-(7.47): m~1 / m = -0.0115 for mu = 0.218 (chapter: about -0.012)
+    # physics.rst, checks / (7.43)-(7.47): m~1 / m = -0.0115 for mu = 0.218 (chapter: about -0.012)
     assert float(criteria.mtilde1(Drive()) / Drive().m) == pytest.approx(-0.0115, abs=5e-5)
 
 
@@ -149,7 +149,7 @@ def test_hurwitz_verdict_equals_eigenvalue_verdict(d, name):
 @settings(max_examples=60, deadline=None)
 @given(drives(damped=False), st.sampled_from(list(MODELS)))
 def test_undamped_models_are_at_best_marginal(d, name):
-    # spec section 4: an undamped system has no asymptotic stability
+    # physics.rst, stability: an undamped system has no asymptotic stability
     model = MODELS[name](d)
     v = verdict(model)
     assert v in (MARGINAL, UNSTABLE)

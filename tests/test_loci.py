@@ -17,7 +17,7 @@ def abscissa(model_name, drive, param, values):
     return np.linalg.eigvals(model.state_matrix()).real.max(axis=-1)
 
 
-# spec section 5 (the chapter's Figs. 7.9, 7.11, 7.13, reconstructed to 3 digits)
+# physics.rst, checks (the chapter's Figs. 7.9, 7.11, 7.13, reconstructed to 3 digits)
 SPEC_DAMPED = [
     (dict(m=1.0, c=4e-4, cc=1e2), (2.18e5, 6.64e5)),
     (dict(m=1.0, c=5e-5, cc=1e2), (7.14e4, 7.21e5)),
@@ -29,7 +29,7 @@ SPEC_DAMPED = [
 def test_damped_intervals_match_spec_and_direct_eigenvalues(kw, expected):
     drive = Drive(**kw)
     (iv,) = unstable_intervals(get_model("threads", drive), "kc", 1e4, 1e6, log=True)
-    # spec section 5 states 3 digits, truncated rather than rounded (7.2225e5 is quoted as 7.21e5,
+    # physics.rst, checks states 3 digits, truncated rather than rounded (7.2225e5 is quoted as 7.21e5,
     # 7.829e5 as 7.82e5): one unit in the third digit, 3e-3 relative
     np.testing.assert_allclose(iv, expected, rtol=3e-3)
     # edges to 1e-6: direct eigenvalues change sign of the abscissa across edge*(1 -+ 1e-6)
@@ -39,7 +39,7 @@ def test_damped_intervals_match_spec_and_direct_eigenvalues(kw, expected):
 
 
 def test_m15_undamped_onset():
-    # spec section 5 / Fig. 7.4: flutter onset 9.66e5 (chapter 9.65e5); (7.21) keeps it unstable
+    # physics.rst, checks / Fig. 7.4: flutter onset 9.66e5 (chapter 9.65e5); (7.21) keeps it unstable
     drive = Drive(m=15.0, c=0.0, cc=0.0)
     ivs = unstable_intervals(get_model("threads", drive), "kc", 1e4, 1e8, log=True)
     assert len(ivs) == 1 and ivs[0][1] == 1e8  # reaches the end of the range, ends there

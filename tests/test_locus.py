@@ -10,7 +10,7 @@ from leadscrew.loci import unstable_intervals
 from leadscrew.locus import parameter_loop
 from matching import match_roots
 
-FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2, kc=4e5)  # spec section 5: unstable for 2.18e5 < kc < 6.64e5
+FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2, kc=4e5)  # physics.rst, checks: unstable for 2.18e5 < kc < 6.64e5
 
 AFFINE = [
     ("threads", "kc"), ("threads", "cc"), ("threads", "mu"), ("threads", "m"), ("threads", "c"),
@@ -21,7 +21,7 @@ AFFINE = [
 
 @pytest.mark.parametrize(("model_name", "param"), AFFINE)
 def test_root_locus_equals_direct_eigenvalues(model_name, param):
-    # spec section 3: the root locus of L in the gain p is exactly the eigenvalue locus in p
+    # physics.rst, linear: the root locus of L in the gain p is exactly the eigenvalue locus in p
     drive = Drive(c=3e-4)
     model = get_model(model_name, drive)
     loop = parameter_loop(model, param)
@@ -66,7 +66,7 @@ def test_nyquist_crossing_in_cc_matches_interval():
 def test_margins_read_as_distance_to_flutter():
     loop = parameter_loop(get_model("threads", Drive(**FIG_7_9)), "kc")
     mg = loop.margins()
-    assert not mg.stable  # kc = 4e5 lies inside 2.18e5 .. 6.64e5 (spec section 5)
+    assert not mg.stable  # kc = 4e5 lies inside 2.18e5 .. 6.64e5 (physics.rst, checks)
     assert (mg.lower, mg.upper) == pytest.approx((2.18e5, 6.64e5), rel=2e-3)
     assert mg.upper_factor == pytest.approx(mg.upper / 4e5)
     # a stable design at kc = 1e5 can grow by the factor 2.18e5 / 1e5 before flutter

@@ -60,13 +60,13 @@ def test_undamped_boundary_is_the_flutter_boundary():
         lo, hi = criteria.flutter_kc(d.replace(mu=float(result.y[np.argmin(np.abs(result.y - mu))])))
         (run,) = result.unstable_runs(mu)
         assert lo <= run[0] <= lo * step and hi / step <= run[1] <= hi
-    # Fig. 7.1 / spec section 5: the boundary touches mu = tan(lam), nothing unstable below it
+    # Fig. 7.1 / physics.rst, checks: the boundary touches mu = tan(lam), nothing unstable below it
     assert not result.unstable[result.y < float(d.tan_lam)].any()
     assert np.all(result.has_mechanism(MODE_COUPLING) == result.unstable)
 
 
 def test_negative_squared_frequency_line_at_m15():
-    # spec section 5: for m = 15 the (7.21) condition a2 > 0 appears beyond G0 = 0 (mu = 0.1784) as
+    # physics.rst, checks: for m = 15 the (7.21) condition a2 > 0 appears beyond G0 = 0 (mu = 0.1784) as
     # kc grows; pointwise it equals criteria.undamped_threads(...).divergence_like
     d = Drive(m=15.0, c=0.0, cc=0.0)
     mu_g0 = brentq(lambda mu: float(d.replace(mu=mu).G0), 0.0, 0.3)

@@ -84,7 +84,7 @@ def test_closed_form_equals_ad_jacobian_random(d):
 @pytest.mark.parametrize("name", list(MODELS))
 def test_steady_sliding_is_an_equilibrium(name):
     # The nonlinear equations at the closed-form steady state give zero acceleration
-    # and the normal force N0 = (R - F0 s) / r20 (spec section 3).
+    # and the normal force N0 = (R - F0 s) / r20 (physics.rst, linear).
     d = Drive(T0=2e-3, F0=3.0)
     model = get_model(name, d)
     eom = model.equations_of_motion()
@@ -115,7 +115,7 @@ def test_friction_makes_matrices_asymmetric():
 
 
 def test_3dof_limit_k1_to_infinity_is_threads_model():
-    # spec section 5: the 3-DOF model with k1 -> infinity equals the compliant-thread model (4 digits)
+    # physics.rst, checks: the 3-DOF model with k1 -> infinity equals the compliant-thread model (4 digits)
     d = Drive(kc=5e5)
     e2 = CompliantThreads(d).linearize().eigenvalues
     e3 = ThreeDOF(d.replace(k1=1e13)).linearize().eigenvalues[:4]
@@ -123,7 +123,7 @@ def test_3dof_limit_k1_to_infinity_is_threads_model():
 
 
 def test_3dof_limit_kc_to_infinity_is_supports_model():
-    # spec section 5: the 3-DOF model with kc -> infinity equals the support model (4 digits)
+    # physics.rst, checks: the 3-DOF model with kc -> infinity equals the support model (4 digits)
     d = Drive(k1=3e6)
     e2 = CompliantSupports(d).linearize().eigenvalues
     e3 = ThreeDOF(d.replace(kc=1e13)).linearize().eigenvalues[:4]

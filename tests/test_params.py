@@ -25,7 +25,7 @@ def test_derived_quantities_closed_form():
     # self-locking: 0.218 > tan(5.57 deg) = 0.0975 (chapter, Sect. 7.2.2)
     assert d.self_locking and np.isclose(d.tan_lam, 0.0975, atol=5e-5)
     assert d.s == 1.0
-    # (7.3) and the shorthands of spec section 1
+    # (7.3) and the shorthands of physics.rst, drive
     assert np.isclose(d.xi0, (0.218 - np.tan(lam)) / (1 + 0.218 * np.tan(lam)), rtol=1e-15)
     assert np.isclose(d.xi0, d.r10 / d.r20, rtol=1e-14)
     assert np.isclose(d.kbar_c, 5.18e-3**2 * np.sin(lam) ** 2 * 2e7, rtol=1e-15)
@@ -37,7 +37,7 @@ def test_derived_quantities_closed_form():
 
 
 def test_g0_vanishes_at_mu_0_1784_for_m_15():
-    # spec section 5 / Fig. 7.3: m = 15 gives G0 = 0 at mu ~ 0.178 (reconstruction 0.1784)
+    # physics.rst, checks / Fig. 7.3: m = 15 gives G0 = 0 at mu ~ 0.178 (reconstruction 0.1784)
     from scipy.optimize import brentq
 
     mu0 = brentq(lambda mu: Drive(m=15.0, mu=mu).G0, 0.1, 0.3, xtol=1e-12)

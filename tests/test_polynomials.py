@@ -70,7 +70,7 @@ def test_classify_matches_eigenvalues_of_random_drives(name, drive):
 @settings(max_examples=40, deadline=None)
 @given(drives(damped=False, R=100.0, Omega=40.0))
 def test_undamped_is_never_stable(drive):
-    # spec section 4: an undamped system is at best marginally stable; Lemma 7.1: with
+    # physics.rst, stability: an undamped system is at best marginally stable; Lemma 7.1: with
     # mu < tan(lam) the undamped compliant-thread model cannot flutter, so it is marginal
     for name in MODELS:
         assert int(classify(get_model(name, drive).characteristic_polynomial())) in (MARGINAL, UNSTABLE)

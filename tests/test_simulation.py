@@ -32,7 +32,7 @@ def short_run(fig710):
 
 
 def test_small_disturbance_follows_the_linear_model():
-    # kc = 1e5 lies below the unstable range 2.18e5 .. 6.64e5 of Fig. 7.9 (spec section 5): stable.
+    # kc = 1e5 lies below the unstable range 2.18e5 .. 6.64e5 of Fig. 7.9 (physics.rst, checks): stable.
     # A disturbance far smaller than Omega never reaches stick, and each slip mode is linear in the
     # deviations, so the solution is exp(A t) y0 with the chapter's closed-form A, to the tolerance.
     model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e5))
@@ -69,7 +69,7 @@ def test_first_stick_time_matches_the_matrix_exponential(fig710):
 
 
 def test_stick_exit_matches_an_independent_integration(fig710, short_run):
-    # Second method: spec section 2 written out in physical coordinates for the stuck screw
+    # Second method: physics.rst, models written out in physical coordinates for the stuck screw
     # (theta fixed, nut moving), integrated by solve_ivp at rtol 1e-12 with its event finder.
     d = fig710.drive
     lam = np.radians(d.lam_deg)
@@ -114,7 +114,7 @@ def _energy_terms(res):
 
 
 def test_energy_balance_closes_over_a_stick_slip_run(short_run):
-    # Work of motor, load, dampers and friction (spec section 2) against the change in energy.
+    # Work of motor, load, dampers and friction (physics.rst, models) against the change in energy.
     res = short_run
     assert len(res.events) > 40 and (res.mode == 0).any()
     E, power, friction_power = _energy_terms(res)
@@ -230,7 +230,7 @@ def test_static_friction_lengthens_stick(fig710):
 
 
 def test_exact_sliding_velocity_is_close_to_the_books(fig710, short_run):
-    # spec section 2: the two laws agree at steady sliding; in stick-slip they differ slightly
+    # physics.rst, models: the two laws agree at steady sliding; in stick-slip they differ slightly
     exact = simulate(fig710, t_end=0.3, friction="exact")
     assert exact.success and len(exact.events) > 40
     f_book, f_exact = short_run.dominant_frequency(0.1), exact.dominant_frequency(0.1)
@@ -338,7 +338,7 @@ def test_buffered_integrator_equals_a_plain_call(fig710):
 
 #: Points of the Fig. 7.9 sweep (m = 1, kc over geomspace(1e4, 1e6, 25), t_end 4 s, default ic) that
 #: failed or stalled before: (c, cc, kc, kind). Unstable range at c = 4e-4, cc = 1e2: 2.18e5 .. 6.64e5
-#: (spec section 5); the decaying runs near its ends are stable.
+#: (physics.rst, checks); the decaying runs near its ends are stable.
 FIG_7_9_POINTS = [
     (4e-4, 1e2, 1e4, "decayed"),  # IDA_TOO_MUCH_WORK at t ~ 0.7 s on the decayed motion
     (4e-4, 1e2, 2.15443e5, "decaying"),  # just below the lower boundary

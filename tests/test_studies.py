@@ -1,4 +1,4 @@
-"""The studies reproduce the chapter's numbers (spec section 5) and write their figures.
+"""The studies reproduce the chapter's numbers (physics.rst, checks) and write their figures.
 
 Each study runs as `leadscrew study NAME` runs it. The nonlinear sweeps of Figs. 7.9, 7.11,
 7.13, 7.15 and 7.16 take minutes and are marked slow; CI runs the Fig. 7.9 one
@@ -27,19 +27,19 @@ def run(name, tmp_path):
 
 def test_fig7_01_flutter_boundary_tangent_to_mu_tan_lam(tmp_path):
     r = run("fig7_01", tmp_path)
-    # spec section 5: tangent at kc = m k / I = 1.60e6; no instability below mu = tan(lam) (Lemma 7.1)
+    # physics.rst, checks: tangent at kc = m k / I = 1.60e6; no instability below mu = tan(lam) (Lemma 7.1)
     assert r["tangent_kc_closed_form"] == pytest.approx(1.60e6, rel=3e-3)
     assert r["tan_lam"] < r["lowest_unstable_mu"] < 1.01 * r["tan_lam"]
 
 
 def test_fig7_03_g0_and_flutter_onset_m15(tmp_path):
     r = run("fig7_03", tmp_path)
-    assert round(r["mu_G0_zero"], 4) == 0.1784  # spec section 5
+    assert round(r["mu_G0_zero"], 4) == 0.1784  # physics.rst, checks
     assert r["flutter_onset_kc_mu_0.218"] == pytest.approx(9.66e5, rel=5e-4)
 
 
 @pytest.mark.parametrize(("name", "key", "value", "rel"), [
-    ("fig7_04", "onset", 9.66e5, 5e-4),  # spec section 5 (chapter 9.65e5)
+    ("fig7_04", "onset", 9.66e5, 5e-4),  # physics.rst, checks (chapter 9.65e5)
     ("fig7_08", "overdamped_below", 1.96e5, 3e-3),  # chapter, Sect. 7.2.4
 ])
 def test_eigenvalue_sweeps(tmp_path, name, key, value, rel):
@@ -93,7 +93,7 @@ def test_damper_sizing_study(tmp_path):
 @pytest.mark.slow
 def test_fig7_09_11_13_bifurcation(tmp_path):
     r = run("fig7_09", tmp_path)
-    # spec section 5 unstable ranges; the vibration lives where steady sliding is unstable
+    # physics.rst, checks unstable ranges; the vibration lives where steady sliding is unstable
     ranges = {"7.9": (2.18e5, 6.64e5), "7.11": (7.14e4, 7.21e5), "7.13": (1.84e5, 7.82e5)}
     for fig, (lo, hi) in ranges.items():
         entry = r[fig]

@@ -1,8 +1,8 @@
 """Root locus and Nyquist in a physical parameter: the loop L(s) = a1(s) / a0(s).
 
 Each of kc, cc, k, c, k1, c1, m, m1 and mu (except mu in the support model, which
-enters through xi0) enters the linear model as a rank-one affine term (spec section
-3), so the characteristic polynomial is ``a0(s) + p a1(s)``. Its roots are then the
+enters through xi0) enters the linear model as a rank-one affine term (the physics
+page, 'Stability conditions'), so the characteristic polynomial is ``a0(s) + p a1(s)``. Its roots are then the
 closed-loop poles of the loop gain ``L = a1 / a0`` under the gain ``p``: the root
 locus of L in the gain *is* the eigenvalue locus in the parameter, and the Nyquist
 plot of L crosses the negative real axis at ``-1 / p*`` for every value ``p*`` at
