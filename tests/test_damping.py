@@ -54,7 +54,7 @@ def three_dof():
 
 
 def test_damping_matrix_is_affine_in_the_tuned_coefficients():
-    # spec section 3: c, cc, c1 enter as rank-one affine terms, so the scenario data
+    # physics.rst, linear: c, cc, c1 enter as rank-one affine terms, so the scenario data
     # (C_base + u_i C_i) rebuilds the model's own damping matrix at any tuned values.
     model = get_model("3dof", Drive(m=5.0))
     box = UncertaintyBox.from_mapping(BOX, model)
@@ -138,7 +138,7 @@ def test_lemmas_7_5_and_7_6_one_damping_zero_is_unstable(threads, study):
 
 
 def test_nominal_table_7_1_damping_is_unstable_over_the_box(study):
-    # c = 2e-4, cc = 100 is unstable at kc = 2e7 > 6.6e5 (Fig. 7.9 range for m = 1; spec section 5),
+    # c = 2e-4, cc = 100 is unstable at kc = 2e7 > 6.6e5 (Fig. 7.9 range for m = 1; physics.rst, checks),
     # and over this box the worst case is at the corner mu = 0.3, kc = 1e7.
     assert study.nominal_margin < 0
     assert study.nominal_worst_case == pytest.approx({"mu": 0.3, "kc": 1e7})
@@ -183,7 +183,7 @@ def test_three_dof_tuning_c_cc_c1(three_dof):
     assert res.success
     assert res.margin == pytest.approx(res.claimed_margin, rel=0.01)
     assert res.margin > 0 > res.nominal_margin
-    assert res.history_damping.shape == (res.iterations, 3)
+    assert res.nlp.history_damping.shape == (res.iterations, 3)
 
 
 def test_three_dof_brute_force_grid_finds_no_better_design(three_dof):
@@ -307,8 +307,8 @@ def test_an_nlp_that_ends_worse_falls_back_to_the_start_design(monkeypatch, supp
 
     monkeypatch.setattr(damping_module, "ScenarioNLP", DefaultBarrier)
     res = optimize_damping(supports, default_tuning(supports), default_uncertainty(supports))
-    assert res.history_margin[0] == pytest.approx(-623.2, abs=0.1)  # the reported bad design
-    assert res.history_damping[0] == pytest.approx([0.05, 5000.0])
+    assert res.nlp.history_margin[0] == pytest.approx(-623.2, abs=0.1)  # the reported bad design
+    assert res.nlp.history_damping[0] == pytest.approx([0.05, 5000.0])
     assert res.damping == res.start_damping == pytest.approx({"c": 5e-4, "c1": 5000.0})
     assert res.margin == res.start_margin > res.nominal_margin  # -390.8 > -482.6 1/s
     assert "worse than the start design" in res.message and res.sensitivity == {}
@@ -327,7 +327,7 @@ def test_fallback_status_when_the_nlp_returns_a_poor_design(monkeypatch, threads
     monkeypatch.setattr(damping_module, "ScenarioNLP", Corner)
     res = optimize_damping(threads, TUNE, BOX, max_iter=3)
     assert res.status == "fallback" and not res.success
-    assert res.history_margin[-1] == pytest.approx(20.00, abs=0.01)
+    assert res.nlp.history_margin[-1] == pytest.approx(20.00, abs=0.01)
     assert res.damping == res.start_damping == pytest.approx({"c": 0.015, "cc": 3000.0})
     assert res.margin == res.start_margin == pytest.approx(35.40, abs=0.01)
     assert res.margin < study.margin  # a safe design, not the optimum
@@ -347,9 +347,9 @@ def test_minimum_damping_ratio_is_met(threads):
 
 
 def test_result_history_and_plot(study, tmp_path):
-    assert study.history_claimed.shape == (study.iterations,)
-    assert study.history_worst.shape == (study.iterations, 2)
-    assert study.scenarios.shape[1] == 2 and len(study.scenarios) >= 5  # corners + centre at least
+    assert study.nlp.history_claimed.shape == (study.iterations,)
+    assert study.nlp.history_worst.shape == (study.iterations, 2)
+    assert study.nlp.scenarios.shape[1] == 2 and len(study.nlp.scenarios) >= 5  # corners + centre at least
     assert set(study.sensitivity) == {"c.lo", "c.hi", "cc.lo", "cc.hi", "mu.lo", "mu.hi", "kc.lo", "kc.hi"}
     assert study.drive.c == study.damping["c"]
     h = study.plot()

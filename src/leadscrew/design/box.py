@@ -22,7 +22,8 @@ from .._grid import check_parameter, check_range
 from ..errors import ParameterError
 from ..models import LeadScrewModel
 
-__all__ = ["UncertaintyBox", "WorstCase", "margins", "worst_case", "worst_case_map"]
+__all__ = ["UncertaintyBox", "WorstCase", "margins", "worst_case", "worst_case_map", "mass_determinant",
+           "kinematic_point"]
 
 #: Largest number of eigenvalue problems evaluated in one batch (memory bound).
 _CHUNK = 200_000
@@ -35,7 +36,7 @@ class UncertaintyBox:
     Attributes
     ----------
     names : tuple of str
-        Parameter names (spec section 1).
+        Parameter names (docs/physics.rst, 'The drive').
     lo, hi : ndarray, shape (d,)
         Bounds, SI units (``lam_deg`` in degrees), ``lo < hi``.
     log : ndarray of bool, shape (d,)
@@ -75,14 +76,14 @@ class UncertaintyBox:
         if not uncertain:
             raise ParameterError(option, "give at least one uncertain parameter, as name: (lo, hi[, log])")
         names, lo, hi, log = [], [], [], []
-        for name, spec in uncertain.items():
+        for name, entry in uncertain.items():
             check_parameter(model, name)
             try:
-                a, b, *rest = spec
+                a, b, *rest = entry
             except (TypeError, ValueError):
                 rest = [None, None]
             if len(rest) > 1:
-                raise ParameterError(name, f"an uncertain range must be (lo, hi[, log]), got {spec!r}")
+                raise ParameterError(name, f"an uncertain range must be (lo, hi[, log]), got {entry!r}")
             is_log = bool(rest[0]) if rest else False
             a, b = check_range(name, a, b, log=is_log)
             names.append(name)
@@ -183,11 +184,69 @@ class UncertaintyBox:
         c = self.corners()
         return {name: c[:, i] for i, name in enumerate(self.names)}
 
+    def named(self, point: ArrayLike) -> dict[str, float]:
+        """One point of the box as ``{name: value}``.
+
+        Parameters
+        ----------
+        point : array_like, shape (d,)
+            Parameter values, SI units, in the order of :attr:`names`.
+
+        Returns
+        -------
+        dict of str to float
+        """
+        return {name: float(v) for name, v in zip(self.names, np.asarray(point, dtype=float), strict=True)}
+
     def as_dict(self) -> dict[str, tuple[float, float, bool]]:
         """``{name: (lo, hi, log)}``."""
         return {n: (float(a), float(b), bool(g)) for n, a, b, g in zip(self.names, self.lo, self.hi,
                                                                        self.log, strict=True)}
 
+
+def mass_determinant(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> NDArray:
+    """det M of the linear model with some parameters replaced: independent of the damping.
+
+    For the support model it is ``r_m^2 tan^2(lam) D1`` (7.38), the quantity of the
+    kinematic constraint (7.48); the other models' mass matrices are always positive.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        Supplies the model equations and the parameters not in ``values``.
+    values : mapping of str to array_like
+        Parameter values (SI units) that broadcast to one batch shape.
+
+    Returns
+    -------
+    ndarray, shape (batch)
+        The determinant of the mass matrix, SI units of its entries' product.
+    """
+    return np.linalg.det(type(model)(model.drive.replace(**values)).second_order()[0])
+
+
+def kinematic_point(model: LeadScrewModel, box: UncertaintyBox, n: int) -> dict[str, float] | None:
+    """The scan-grid point of smallest det M when the box reaches the kinematic constraint D1 <= 0.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        Model and the fixed parameters.
+    box : UncertaintyBox
+        The uncertain parameters.
+    n : int
+        Points per axis of the scan grid (:meth:`UncertaintyBox.axes`).
+
+    Returns
+    -------
+    dict of str to float or None
+        ``{name: value}`` (SI units) of that point; None when det M > 0 on the whole grid.
+    """
+    det = np.broadcast_to(mass_determinant(model, box.grid(n)), (n,) * box.ndim)
+    k = int(np.argmin(det))
+    if det.flat[k] > 0:
+        return None
+    return box.named([ax[j] for ax, j in zip(box.axes(n), np.unravel_index(k, det.shape), strict=True)])
 
 
 def margins(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> tuple[NDArray, NDArray]:

@@ -1,7 +1,12 @@
-"""Figures of damper sizing: worst-case margin maps and the margin over the uncertainty box."""
+"""Figures of damper sizing: worst-case margin maps and the margin over the uncertainty box.
+
+The functions draw the data they are given (arrays, the box and its scans); they know
+nothing of the optimizer's result.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -11,7 +16,7 @@ from ..params import UNITS
 from ._base import PlotHandle, new_axes
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..design.damping import DampingDesign
+    from ..design.box import UncertaintyBox, WorstCase
 
 __all__ = ["plot_margin_map", "plot_design"]
 
@@ -91,16 +96,21 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     return PlotHandle(fig, axes, lines)
 
 
-def plot_design(design: DampingDesign, ax: Any = None, **kwargs: Any) -> PlotHandle:
-    """Decay margin over the uncertainty box, nominal damping beside the recommended one.
+def plot_design(box: UncertaintyBox, panels: Sequence[tuple[str, WorstCase]], ax: Any = None,
+                **kwargs: Any) -> PlotHandle:
+    """Decay margin over an uncertainty box for two designs, side by side.
 
     For two or more uncertain parameters the maps are over the first two (the worst
-    over any others); for one, both margins are curves on one axes. The worst case of
-    each design is marked.
+    over any others); for one, both margins are curves on one axes (the first dashed).
+    The worst case of each design is marked, and its worst-case margin added to its label.
 
     Parameters
     ----------
-    design : DampingDesign
+    box : UncertaintyBox
+        The box the scans cover (its names and log axes label the plot).
+    panels : sequence of (str, WorstCase), length 2
+        A label of each design (e.g. ``"nominal: c = 0.0002, cc = 100"``) and its dense
+        scan of the box, left to right.
     ax : array of two matplotlib.axes.Axes (one for a single uncertain parameter), optional
     **kwargs
         Passed to :func:`plot_margin_map`.
@@ -109,22 +119,12 @@ def plot_design(design: DampingDesign, ax: Any = None, **kwargs: Any) -> PlotHan
     -------
     PlotHandle
     """
-    box = design.box
-
-    def fmt(d):
-        return ", ".join(f"{k} = {v:.3g}" for k, v in d.items())
-
-    panels = [
-        (design.nominal_scan, f"nominal: {fmt(design.nominal_damping)}\n"
-                              f"worst-case alpha = {design.nominal_margin:.4g} 1/s"),
-        (design.scan, f"recommended: {fmt(design.damping)}\n"
-                      f"worst-case alpha = {design.margin:.4g} 1/s"),
-    ]
+    panels = [(f"{label}\nworst-case alpha = {scan.margin:.4g} 1/s", scan) for label, scan in panels]
     if box.ndim == 1:
         fig, axes = new_axes(ax)
         a = axes.flat[0]
         lines = []
-        for (scan, label), style in zip(panels, ("--", "-"), strict=True):
+        for (label, scan), style in zip(panels, ("--", "-"), strict=True):
             lines += a.plot(scan.axes[0], scan.grid_margin, style, label=label.replace("\n", "; "))
             lines += a.plot(scan.point[0], scan.margin, "o", color=lines[-1].get_color())
         a.axhline(0.0, color="k", linewidth=0.8)
@@ -135,7 +135,7 @@ def plot_design(design: DampingDesign, ax: Any = None, **kwargs: Any) -> PlotHan
         return PlotHandle(fig, axes, lines)
     fig, axes = new_axes(ax, ncols=2, figsize=(11.5, 4.4))
     lines = []
-    for a, (scan, title) in zip(axes.flat, panels, strict=True):
+    for a, (title, scan) in zip(axes.flat, panels, strict=True):
         z = scan.grid_margin
         if z.ndim > 2:
             z = z.min(axis=tuple(range(2, z.ndim)))
