@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,6 +53,22 @@ def test_study_list_and_unknown(cli, monkeypatch, tmp_path):
     monkeypatch.setenv("LEADSCREW_STUDIES", str(tmp_path / "missing"))
     code, _, err = cli("study", "--list")
     assert code == 2 and "LEADSCREW_STUDIES" in err
+
+
+def test_study_from_a_plain_install(cli, tmp_path, monkeypatch):
+    # a non-editable install has no studies beside the package: found in ./studies, else one line
+    import leadscrew
+
+    repo = Path(leadscrew.__file__).resolve().parents[2]
+    monkeypatch.delenv("LEADSCREW_STUDIES", raising=False)
+    monkeypatch.setattr(leadscrew, "__file__", str(tmp_path / "site-packages" / "leadscrew" / "__init__.py"))
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli("study", "--list")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "not installed with the package" in err and "LEADSCREW_STUDIES" in err
+    monkeypatch.chdir(repo)
+    code, out, _ = cli("study", "--list")
+    assert code == 0 and "fig7_01" in out
 
 
 def test_study_runs_fig7_03(cli, tmp_path):

@@ -78,11 +78,15 @@ class Study:
 def studies_dir() -> Path:
     """The folder of the study scripts.
 
+    The scripts live in the ``studies/`` folder of the source repository; they are not
+    installed with the package. Looked for, in order: ``LEADSCREW_STUDIES``, the
+    checkout the package runs from (an editable install), ``./studies`` in the current
+    directory (a plain install run from a checkout).
+
     Raises
     ------
     ParameterError
-        If ``LEADSCREW_STUDIES`` names a missing folder, or, without it, the package
-        is not a source checkout with a ``studies`` folder.
+        If ``LEADSCREW_STUDIES`` names a missing folder, or no studies folder is found.
     """
     env = os.environ.get("LEADSCREW_STUDIES")
     if env:
@@ -92,13 +96,14 @@ def studies_dir() -> Path:
         return path
     import leadscrew
 
-    path = Path(leadscrew.__file__).resolve().parents[2] / "studies"
-    if not path.is_dir():
-        raise ParameterError(
-            "studies", f"no studies folder at {path}; the studies ship with the source checkout: "
-            "set LEADSCREW_STUDIES to the repository's studies/ folder"
-        )
-    return path
+    checkout = Path(leadscrew.__file__).resolve().parents[2]
+    for path in (checkout / "studies", Path.cwd() / "studies"):
+        if path.is_dir() and any(path.glob("fig*.py")):
+            return path
+    raise ParameterError(
+        "studies", "the study scripts are not installed with the package: run this command in a "
+        "checkout of the repository (its studies/ folder) or set LEADSCREW_STUDIES to that folder"
+    )
 
 
 def _title(path: Path) -> str:
