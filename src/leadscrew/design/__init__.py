@@ -1,7 +1,8 @@
 """Design tools: robust damper sizing over an uncertainty box.
 
 :func:`optimize_damping` is the front door; :mod:`.box` holds the uncertainty box and
-the dense worst-case scans, :mod:`.nlp` the CasADi scenario problem.
+the dense worst-case scans, :mod:`.nlp` the CasADi scenario problem and
+:mod:`.exchange` the scenario exchange between them (rounds, safeguard, ranking).
 """
 
 from .box import UncertaintyBox, WorstCase, margins, worst_case, worst_case_map

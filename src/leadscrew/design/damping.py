@@ -511,7 +511,7 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     run, choice = _run_phases(model, exchange, starts)
     if choice is None:  # the kinematic constraint, which no damping removes
         choice, message, mechanism = _kinematic_outcome(model, exchange)
-        status = "infeasible"
+        status = choice.status
     else:
         status, message, mechanism = _outcome(model, exchange, run, choice)
     sensitivity = exchange.sensitivity(run) if choice.from_nlp else {}
@@ -521,7 +521,6 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
         success=status == "converged", status=status, message=message, mechanism=mechanism, damping=damping,
         tune_bounds=tuning.bounds, box=box, required_margin=acceptance.required_margin,
         required_damping_ratio=min_damping_ratio, cost=tuning.cost(choice.u), nominal_damping=nominal,
-        start_damping=tuning.values(u_start), scan=choice.scan, nominal_scan=nominal_scan,
-        start_scan=start.scan,
-        nlp=exchange.stats(run, sensitivity), wall_s=time.perf_counter() - start_time,
+        start_damping=tuning.values(start.u), scan=choice.scan, nominal_scan=nominal_scan,
+        start_scan=start.scan, nlp=exchange.stats(run, sensitivity), wall_s=time.perf_counter() - start_time,
     )
