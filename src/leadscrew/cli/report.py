@@ -17,8 +17,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import TYPE_CHECKING
 
+from ..models import get_model
+from ..params import DEFAULTS
 from ._common import add_drive_options, model_from_args, parse_ranges, print_json
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..report import DesignReport
 
 __all__ = ["register"]
 
@@ -48,7 +54,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_report)
 
 
-
 def cmd_report(args: argparse.Namespace) -> int:
     from ..report import design_report
 
@@ -59,7 +64,7 @@ def cmd_report(args: argparse.Namespace) -> int:
                         simulation=not args.no_simulation, t_end=args.t_end, discard=args.discard,
                         progress=True)
     print("leadscrew report: figures and HTML", file=sys.stderr, flush=True)
-    html, summary = rep.save(args.out)
+    html, summary = rep.save(args.out, command=_command(rep))
     print(f"leadscrew report: wrote {html} and {summary} ({time.perf_counter() - start:.1f} s)",
           file=sys.stderr, flush=True)
     if args.json:
@@ -72,3 +77,26 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"What fixes it? {a.fix}")
         print(f"Report: {html}")
     return 0
+
+
+def _command(report: DesignReport) -> str:
+    """The ``leadscrew report`` command line that reproduces a report, quoted on its page.
+
+    Every parameter that differs from the default drive as ``--set``, the uncertainty box
+    and the tuned bounds where they are not the defaults, ``--no-simulation`` where an
+    unstable drive was not simulated; the output folder as ``DIR``.
+    """
+    from ..report import default_tuning, default_uncertainty
+
+    d = report.drive
+    parts = ["leadscrew report", f"--model {report.model}"]
+    parts += [f"--set {k}={float(v)!r}" for k, v in d.as_dict().items() if float(v) != DEFAULTS[k]]
+    model = get_model(report.model, d)
+    if report.uncertain != default_uncertainty(model):
+        parts += [f"--uncertain {k}:{lo!r}:{hi!r}" + (":log" if log else "")
+                  for k, (lo, hi, log) in report.uncertain.items()]
+    if report.damping is not None and report.damping.tune_bounds != default_tuning(model):
+        parts += [f"--tune {k}:{lo!r}:{hi!r}" for k, (lo, hi) in report.damping.tune_bounds.items()]
+    if report.simulation is None and report.analysis.verdict == "unstable":
+        parts.append("--no-simulation")
+    return " ".join(parts + ["--out DIR"])

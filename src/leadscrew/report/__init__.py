@@ -1,23 +1,21 @@
 """The design report: will a drive chatter, why, and what fixes it.
 
-:func:`design_report` runs the analyses and returns a :class:`DesignReport`
-(:mod:`.design`); :mod:`.html` renders it as a self-contained page.
+:func:`design_report` (:mod:`.design`) runs the analyses and returns a
+:class:`DesignReport` (:mod:`.results`), whose prose comes from :mod:`._narrative`;
+:mod:`.html` renders it as a self-contained page with the figures of
+:mod:`leadscrew.plotting.report`. Data flows one way: design -> results -> html.
 """
 
+from ._format import fmt, load_direction
 from .design import (
     BOUNDARY_PARAMETERS,
     DEFAULT_BOX_TEXT,
     DEFAULT_TUNE_BOUNDS,
-    Answer,
-    BoundaryDistance,
-    DesignReport,
-    Mechanism,
     default_tuning,
     default_uncertainty,
     design_report,
-    fmt,
-    load_direction,
 )
+from .results import Answer, BoundaryDistance, DesignReport, Mechanism
 
 __all__ = [
     "DesignReport",

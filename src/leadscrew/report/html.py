@@ -1,5 +1,10 @@
 """The design report as one self-contained HTML page.
 
+:func:`render_html` lays out a :class:`~leadscrew.report.DesignReport` it is given and
+embeds the PNG figures it is given (drawn by :mod:`leadscrew.plotting.report` when
+omitted); it imports nothing of the analysis, and the command line it quotes comes
+from the caller.
+
 Figures are PNG images embedded as base64 ``data:`` URIs, the style sheet is inline and
 there is no external resource of any kind, so the file opens offline in any browser.
 Every image carries ``onload``/``onerror`` handlers that set ``data-loaded="1"`` (or
@@ -11,20 +16,19 @@ from __future__ import annotations
 
 import base64
 import html
-import io
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import __version__
-from ..params import DEFAULTS, DESCRIPTIONS, UNITS
-from ..plotting import new_axes
-from .design import default_tuning, default_uncertainty, fmt, load_direction
+from ..params import DESCRIPTIONS, UNITS
+from ._format import fmt, load_direction
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .design import DesignReport
+    from .results import DesignReport
 
-__all__ = ["render_html", "report_figures", "png_data_uri"]
+__all__ = ["render_html"]
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 0;
@@ -65,89 +69,9 @@ window.addEventListener("load", function () {
 """
 
 
-def png_data_uri(fig: Any, *, dpi: int = 100) -> str:
-    """A matplotlib figure as a ``data:image/png;base64,...`` URI.
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-        The figure.
-    dpi : int, optional
-        Resolution.
-    """
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def _mark_design(ax: Any, value: float) -> None:
-    ax.axvline(value, color="tab:red", ls=":", lw=1.6, label="design")
-
-
-def _number_modes_at(handle: Any, sw: Any, value: float) -> None:
-    """Label the branches "mode 1, 2, ..." by their natural frequency at the design, as the tables do."""
-    i = int(np.argmin(np.abs(sw.values - value)))
-    upper = [j for j in range(sw.eigenvalues.shape[1]) if j % 2 == 0]  # plot_sweep labels every other branch
-    order = sorted(upper, key=lambda j: abs(sw.eigenvalues[i, j]))
-    for rank, j in enumerate(order):
-        handle.lines[2 * j].set_label(f"mode {rank + 1}")
-
-
-def report_figures(report: DesignReport) -> dict[str, Any]:
-    """The report's figures, by name: "loci", "map", "simulation" (if run), "damping".
-
-    Parameters
-    ----------
-    report : DesignReport
-        The report.
-
-    Returns
-    -------
-    dict of str to matplotlib.figure.Figure
-    """
-    d = report.drive
-    figs: dict[str, Any] = {}
-    fig, axes = new_axes(nrows=2, ncols=2, figsize=(11.5, 6.8), sharex="col")
-    for col, (sw, value) in enumerate(((report.stiffness_sweep, float(getattr(d, report.stiffness))),
-                                       (report.mu_sweep, float(d.mu)))):
-        h = sw.plot(ax=axes[:, col])
-        _number_modes_at(h, sw, value)
-        for a in axes[:, col]:
-            _mark_design(a, value)
-        axes[0, col].legend(fontsize=8, loc="best")
-    axes[0, 0].set_title(f"(a) real parts against {report.stiffness}", loc="left", fontsize=10)
-    axes[1, 0].set_title("(b) frequencies", loc="left", fontsize=10)
-    axes[0, 1].set_title("(c) real parts against mu", loc="left", fontsize=10)
-    axes[1, 1].set_title("(d) frequencies", loc="left", fontsize=10)
-    fig.suptitle(f"{report.title}: eigenvalues along {report.stiffness} and mu (grey: unstable)", fontsize=11)
-    figs["loci"] = fig
-
-    m = report.stability_map
-    h = m.plot(title=f"{report.title}: stability of steady sliding", legend_loc="upper left")
-    ax = h.axes.flat[0]
-    iy, ix = report.design_index
-    ax.plot([m.x[ix]], [m.y[iy]], marker="*", ms=17, color="gold", mec="k", ls="", label="design", zorder=5)
-    handles, labels = ax.get_legend_handles_labels()
-    legend = ax.get_legend()
-    if legend is not None:
-        handles = list(legend.legend_handles) + handles[-1:]
-        labels = [t.get_text() for t in legend.get_texts()] + labels[-1:]
-    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")
-    h.figure.set_size_inches(8.0, 6.4)
-    figs["map"] = h.figure
-
-    if report.simulation is not None:
-        sim = report.simulation
-        fig, axes = new_axes(ncols=2, figsize=(11.5, 4.4))
-        sim.plot("phase", ax=axes.flat[0], discard=report.discard, lw=0.3,
-                 title=f"phase portrait, t >= {report.discard:g} s (stick: dashed line)")
-        sim.plot("spectrum", ax=axes.flat[1], discard=report.discard)
-        axes.flat[1].set_title(f"spectrum of y1, t >= {report.discard:g} s", fontsize=10)
-        figs["simulation"] = fig
-
-    if report.damping is not None:
-        figs["damping"] = report.damping.plot().figure
-    return figs
+def _data_uri(png: bytes) -> str:
+    """PNG bytes as a ``data:image/png;base64,...`` URI."""
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
 def _e(text: Any) -> str:
@@ -206,24 +130,35 @@ def _intervals(sw: Any) -> str:
     return "unstable for " + "; ".join(parts)
 
 
-def render_html(report: DesignReport) -> str:
+def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *,
+                command: str | None = None) -> str:
     """The complete HTML page of a report.
 
     Parameters
     ----------
     report : DesignReport
         The report (:func:`leadscrew.report.design_report`).
+    pngs : mapping of str to bytes, optional
+        The figures as PNG images by name, as :func:`leadscrew.plotting.report.report_pngs`
+        gives them ("loci", "map", "simulation" when the report has a run, "damping" when
+        it has a damper sizing); drawn by it when omitted.
+    command : str, optional
+        The command that reproduces the report, quoted in the footer; none when omitted.
 
     Returns
     -------
     str
         One self-contained HTML document.
     """
+    if pngs is None:
+        from ..plotting.report import report_pngs
+
+        pngs = report_pngs(report)
     d = report.drive
     an = report.analysis
     mech = report.mechanism
     ans = report.answer
-    figs = {k: png_data_uri(f) for k, f in report_figures(report).items()}
+    figs = {k: _data_uri(png) for k, png in pngs.items()}
     summary = report.summary()
     kind = {"unstable": "bad", "marginal": "edge"}.get(an.verdict, "good")
     out: list[str] = []
@@ -298,7 +233,8 @@ def render_html(report: DesignReport) -> str:
         w("<p>Classification of the stability map at the design point: "
           + "; ".join(_e(n) for n in mech.names) + ".</p>")
     crit_rows = []
-    for k, v in mech.criteria.items():
+    order = list(_CRITERIA)  # rows in the order of the glossary, quantities it does not know last
+    for k, v in sorted(mech.criteria.items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 99):
         if k == "undamped_verdict":
             continue
         if isinstance(v, list):
@@ -396,7 +332,8 @@ def render_html(report: DesignReport) -> str:
     w("<footer>")
     total = sum(report.timings.values())
     w(f"<p>leadscrew {_e(__version__)}; the analysis took {total:.1f} s. Every number of this page is in "
-      f"<code>summary.json</code> beside it. Reproduce with <code>{_e(_command(report))}</code>.</p>")
+      "<code>summary.json</code> beside it."
+      + (f" Reproduce with <code>{_e(command)}</code>." if command else "") + "</p>")
     w("</footer></main>")
     w(f"<script>{_SCRIPT}</script>")
     w("</body></html>")
@@ -416,19 +353,21 @@ _CRITERIA = {
 }
 
 
-def _command(report: DesignReport) -> str:
-    """The ``leadscrew report`` command line that reproduces the report."""
-    from ..models import get_model
+#: Names of 0.1 that moved to :mod:`leadscrew.plotting.report`, for one release.
+_MOVED = {"report_figures": "leadscrew.plotting.report.report_figures",
+          "png_data_uri": "leadscrew.plotting.report.figure_png"}
 
-    d = report.drive
-    parts = ["leadscrew report", f"--model {report.model}"]
-    parts += [f"--set {k}={float(v)!r}" for k, v in d.as_dict().items() if float(v) != DEFAULTS[k]]
-    model = get_model(report.model, d)
-    if report.uncertain != default_uncertainty(model):
-        parts += [f"--uncertain {k}:{lo!r}:{hi!r}" + (":log" if log else "")
-                  for k, (lo, hi, log) in report.uncertain.items()]
-    if report.damping is not None and report.damping.tune_bounds != default_tuning(model):
-        parts += [f"--tune {k}:{lo!r}:{hi!r}" for k, (lo, hi) in report.damping.tune_bounds.items()]
-    if report.simulation is None and report.analysis.verdict == "unstable":
-        parts.append("--no-simulation")
-    return " ".join(parts + ["--out DIR"])
+
+def __getattr__(name: str) -> Any:
+    """The 0.1 names ``report_figures`` and ``png_data_uri``, for one release, with a warning."""
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import warnings
+
+    from ..plotting import report as plots
+
+    warnings.warn(f"leadscrew.report.html.{name} is deprecated and will be removed in 0.3: use "
+                  f"{_MOVED[name]}", DeprecationWarning, stacklevel=2)
+    if name == "png_data_uri":
+        return lambda fig, *, dpi=100: _data_uri(plots.figure_png(fig, dpi=dpi))
+    return lambda report: {k: h.figure for k, h in plots.report_figures(report).items()}
