@@ -1,7 +1,7 @@
 """The design report: its answers for the default drive checked against independent computations.
 
 The default drive (Table 7.1 with m = 5 kg, kc = 2e7 N/m, cc = 100 N s/m) is unstable in the
-thread model by mode coupling of its two modes near 140 and 200 Hz (README, spec section 5).
+thread model by mode coupling of its two modes near 140 and 200 Hz (README, physics.rst, checks).
 Every number the report's ``summary.json`` states is recomputed here by a second route: the
 eigenvalues of the state matrix, the chapter's closed-form criteria, the exact verdict on
 either side of each boundary, a direct call of the damper sizing and a dense eigenvalue scan.
@@ -9,9 +9,11 @@ either side of each boundary, a direct call of the damper sizing and a dense eig
 
 from __future__ import annotations
 
+import ast
 import base64
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +27,10 @@ from leadscrew.report import (
     default_uncertainty,
     design_report,
     fmt,
+    html,
 )
+from leadscrew.report._narrative import explain_mechanism
+from leadscrew.report.design import _criteria, _mode_numbers, _undamped
 
 
 def _strict_json(text: str):
@@ -69,8 +74,8 @@ def test_verdict_frequencies_and_damping_ratios_are_the_eigenvalues(summary):
     assert summary["spectral_abscissa_per_s"] == pytest.approx(91.677, abs=1e-3)
 
 
-def test_undamped_frequencies_are_the_spec_values(summary):
-    # spec section 5: m = 5, kc = 2e7, undamped: 147.9 and 195.0 Hz (chapter: about 148.2 and 194.6)
+def test_undamped_frequencies_are_the_checked_values(summary):
+    # physics.rst, checks: m = 5, kc = 2e7, undamped: 147.9 and 195.0 Hz (chapter: about 148.2 and 194.6)
     f = [m["natural_frequency_hz"] for m in summary["undamped_modes"]]
     assert f == pytest.approx([147.9, 195.0], abs=0.06)
     assert summary["mechanism"]["criteria"]["undamped_verdict"] == "marginal"
@@ -232,3 +237,68 @@ def test_cli_help_states_the_default_bounds(cli):
     text = " ".join(out.split())
     for name, (lo, hi) in DEFAULT_TUNE_BOUNDS.items():
         assert f"{name} {lo:g}..{hi:g}" in text
+
+
+@pytest.mark.parametrize("name, change, sentence", [
+    ("threads", {"cc": 0.0}, "so it is the damping acting through the asymmetric coupling that destabilizes "
+                             "them: the Routh-Hurwitz conditions D4 > 0 (7.33) and D5 > 0 (7.34) fail."),
+    ("threads", {"kc": 1e6}, "Without damping the model flutters for 5.46e5 < kc < 1.8e7 N/m (7.25), which "
+                             "contains kc = 1e6 N/m."),
+    ("supports", {"c1": 0.0}, "All coefficients (7.38)-(7.40) are positive; the Routh-Hurwitz conditions "
+                              "D4 > 0 and D5 > 0 of (7.41)-(7.42) fail; the boundary is (7.49)."),
+    ("3dof", {}, "here mu = 0.218 > tan(lam) = 0.0975 and R Omega > 0."),
+])
+def test_mode_coupling_quotes_the_models_own_equations(name, change, sentence):
+    # the equation numbers come from model.criteria_equations and model.closed_form_criteria();
+    # the 3-DOF model has no closed form, so its explanation ends with the lemmas
+    model = get_model(name, Drive(**change))
+    an = model.linearize().analyze()
+    modes, partner = _mode_numbers(an)
+    crit = _criteria(model, _undamped(model).linearize().analyze())
+    assert crit.keys() >= model.closed_form_criteria().keys()
+    text = explain_mechanism(model, an, MODE_COUPLING, modes, partner, crit)
+    assert text.startswith("Mode coupling (flutter)") and text.endswith(sentence)
+
+
+def _runtime_imports(path: Path) -> set[str]:
+    """Modules a source file imports when it runs (``if TYPE_CHECKING:`` blocks left out)."""
+    tree = ast.parse(path.read_text())
+    skipped = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If)
+               and getattr(node.test, "id", "") == "TYPE_CHECKING" for n in ast.walk(node)}
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and id(node) not in skipped:
+            out.add("." * node.level + (node.module or ""))
+    return out
+
+
+def test_data_flows_one_way_from_the_analysis_to_the_page():
+    src = Path(html.__file__).parent
+    imports = {p.stem: _runtime_imports(p) for p in src.glob("*.py")}
+    report_modules = {"design", "results", "_narrative", "_format", "html"}
+    inside = {k: {m.lstrip(".") for m in v if m.startswith(".") and not m.startswith("..")} & report_modules
+              for k, v in imports.items()}
+    assert inside["_format"] == set()
+    assert inside["results"] == {"_format", "html"}  # html only inside DesignReport.write_html
+    assert inside["_narrative"] == {"_format", "results"}
+    assert inside["design"] == {"_narrative", "results"}
+    assert inside["html"] == {"_format"}
+    plots = _runtime_imports(src.parent / "plotting" / "report.py")
+    assert plots <= {"__future__", "typing", "._base"}  # the figures import no analysis
+
+
+def test_page_quotes_the_command_only_when_given(report):
+    pngs = dict.fromkeys(("loci", "map", "simulation", "damping"), b"\x89PNG\r\n\x1a\n")
+    assert "Reproduce with" not in html.render_html(report, pngs)
+    page = html.render_html(report, pngs, command="leadscrew report --model threads --out DIR")
+    assert "Reproduce with <code>leadscrew report --model threads --out DIR</code>." in page
+
+
+def test_figure_names_of_0_1_warn_and_still_work():
+    from matplotlib.figure import Figure
+
+    with pytest.warns(DeprecationWarning, match=r"leadscrew\.plotting\.report\.figure_png"):
+        png_data_uri = html.png_data_uri
+    assert png_data_uri(Figure(figsize=(1, 1))).startswith("data:image/png;base64,iVBORw0KGgo")
+    with pytest.warns(DeprecationWarning, match=r"leadscrew\.plotting\.report\.report_figures"):
+        assert callable(html.report_figures)
