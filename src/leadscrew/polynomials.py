@@ -38,6 +38,7 @@ __all__ = [
     "UNSTABLE",
     "VERDICTS",
     "characteristic_polynomial",
+    "determinant_polynomial",
     "hurwitz_determinants",
     "hurwitz_margin",
     "classify",
@@ -84,6 +85,35 @@ def _pmul(a: list, b: list) -> list:
     return out
 
 
+def determinant_polynomial(entries: list[list[list]]) -> list:
+    """Determinant of a square matrix of polynomials, by the Leibniz expansion.
+
+    Parameters
+    ----------
+    entries : list of list of list
+        ``entries[i][j]`` is the polynomial in row i, column j as its coefficients,
+        lowest power first, each a number, an array or any other ring element (an
+        interval, say) and ``None`` for an exact zero; all of the same length.
+
+    Returns
+    -------
+    list
+        Coefficients of the determinant, lowest power first (``None`` for exact zeros),
+        of length n (len(entries[0][0]) - 1) + 1.
+    """
+    n = len(entries)
+    total: list = [None] * (n * (len(entries[0][0]) - 1) + 1)
+    for perm in itertools.permutations(range(n)):
+        term = entries[0][perm[0]]
+        for row in range(1, n):
+            term = _pmul(term, entries[row][perm[row]])
+        sign = _permutation_sign(perm)
+        for p, x in enumerate(term):
+            if x is not None:
+                total[p] = sign * x if total[p] is None else total[p] + sign * x
+    return total
+
+
 def _entries(X: ArrayLike | list) -> list[list[NDArray]]:
     """Entries of a matrix given as an array (..., n, n) or as nested lists of entries."""
     if isinstance(X, (list, tuple)) and all(isinstance(row, (list, tuple)) for row in X):
@@ -119,16 +149,7 @@ def characteristic_polynomial(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> NDArr
         # K + C s + M s^2, lowest power first; entries that are zero everywhere are exact zeros
         return [E[i][j] if np.any(E[i][j]) else None for E in ents[::-1]]
 
-    entries = [[entry(i, j) for j in range(n)] for i in range(n)]
-    total: list = [None] * (2 * n + 1)
-    for perm in itertools.permutations(range(n)):
-        term = entries[0][perm[0]]
-        for row in range(1, n):
-            term = _pmul(term, entries[row][perm[row]])
-        sign = _permutation_sign(perm)
-        for p, x in enumerate(term):
-            if x is not None:
-                total[p] = sign * x if total[p] is None else total[p] + sign * x
+    total = determinant_polynomial([[entry(i, j) for j in range(n)] for i in range(n)])
     out = np.zeros(batch + (2 * n + 1,))
     for p, x in enumerate(total):
         if x is not None:
