@@ -40,11 +40,12 @@ which trusts nothing but the file and the model.
 
 from __future__ import annotations
 
+import heapq
 import json
 import time
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -84,7 +85,7 @@ class CertificateError(LeadscrewError):
     """A certificate file does not prove what it states; the message says which check failed."""
 
 
-# ------------------------------------------------------------------ ball arithmetic
+# ------------------------------------------------------------- Taylor models in arb
 def _arb():
     try:
         import flint
@@ -93,129 +94,195 @@ def _arb():
     return flint.arb
 
 
-class _Ball:
-    """An arb ball with an enclosure of its gradient over the box (forward mode).
+class _Space:
+    """The local variables t in [-1, 1]^d of a box and the truncation degree of its models."""
 
-    ``g`` is a tuple of arb balls, one per box parameter, or None where the gradient
-    is exactly zero. The ufuncs the drive's derived quantities use (``np.sin``,
-    ``np.radians``, ``np.sign``, ...) dispatch here, so :class:`~leadscrew.params.Drive`
-    properties and the models' closed-form matrices evaluate unchanged.
+    def __init__(self, d: int, degree: int) -> None:
+        arb = _arb()
+        self.d, self.degree = d, degree
+        self.zero = (0,) * d
+        self.unit = arb(0, 1)  # the interval [-1, 1]
+        self.half_unit = arb(0.5, 0.5)  # [0, 1], the range of an even power
+        self._products: dict = {}
+
+    def product(self, ea: tuple, eb: tuple) -> tuple:
+        """Exponent of a product of monomials within the truncation degree (cached)."""
+        key = (ea, eb)
+        try:
+            return self._products[key]
+        except KeyError:
+            e = self._products[key] = tuple(x + y for x, y in zip(ea, eb, strict=True))
+            return e
+
+    def bound(self, e: tuple):
+        """Range of the monomial t^e over [-1, 1]^d."""
+        return self.half_unit if all(x % 2 == 0 for x in e) else self.unit
+
+
+class _TM:
+    """A Taylor model: a polynomial in the box's local variables with arb-ball coefficients.
+
+    It stands for every function f with, at each t in [-1, 1]^d, f(t) = sum c_e t^e for
+    some coefficients c_e in the balls. Products are truncated at the space's degree,
+    the dropped terms bounded on the box into the constant; elementary functions add
+    their Lagrange remainder the same way, so every operation is sound, and exact
+    polynomial dependencies (the cancellations of a determinant) cancel exactly.
+    The ufuncs the drive's derived quantities use (``np.sin``, ``np.radians``,
+    ``np.sign``, ...) dispatch here, so :class:`~leadscrew.params.Drive` properties and
+    the models' closed-form matrices evaluate unchanged.
     """
 
-    __slots__ = ("v", "g")
+    __slots__ = ("c", "space")
     __array_priority__ = 1000
 
-    def __init__(self, v, g=None) -> None:
-        self.v = v
-        self.g = g
+    def __init__(self, c: dict, space: _Space) -> None:
+        self.c = c
+        self.space = space
 
-    @staticmethod
-    def of(x) -> _Ball:
-        """A ball from a ball, an arb or an exact float (a float converts exactly)."""
-        if isinstance(x, _Ball):
+    def _of(self, x) -> _TM:
+        if isinstance(x, _TM):
             return x
         arb = _arb()
-        return _Ball(x if isinstance(x, arb) else arb(float(x)))
+        return _TM({self.space.zero: x if isinstance(x, arb) else arb(float(x))}, self.space)
 
-    def _lin(self, other, a: int, b: int) -> _Ball:  # a * self + b * other
-        o = _Ball.of(other)
-        v = self.v * a + o.v * b if a == 1 else o.v * b - self.v
-        if self.g is None and o.g is None:
-            return _Ball(v)
-        sg = self.g or (0,) * len(o.g)
-        og = o.g or (0,) * len(sg)
-        return _Ball(v, tuple(x * a + y * b for x, y in zip(sg, og, strict=True)))
+    def _scaled(self, k) -> _TM:
+        return _TM({e: v * k for e, v in self.c.items()}, self.space)
+
+    def constant(self):
+        """The constant coefficient (the value at the box centre, up to the remainder)."""
+        return self.c.get(self.space.zero, _arb()(0))
+
+    def range(self):
+        """An enclosure of the model's values over the box, as an arb ball."""
+        total = self.constant()
+        for e, v in self.c.items():
+            if e != self.space.zero:
+                total = total + v * self.space.bound(e)
+        return total
 
     def __add__(self, other):
-        return self._lin(other, 1, 1)
+        if not isinstance(other, _TM):
+            other = self._of(other)
+        c = dict(self.c)
+        for e, v in other.c.items():
+            c[e] = c[e] + v if e in c else v
+        return _TM(c, self.space)
 
     __radd__ = __add__
 
+    def __neg__(self):
+        return self._scaled(-1)
+
     def __sub__(self, other):
-        return self._lin(other, 1, -1)
+        return self + (-self._of(other))
 
     def __rsub__(self, other):
-        return self._lin(other, -1, 1)
-
-    def __neg__(self):
-        return _Ball(-self.v, None if self.g is None else tuple(-x for x in self.g))
+        return self._of(other) + (-self)
 
     def __mul__(self, other):
-        if not isinstance(other, _Ball):
-            c = _Ball.of(other).v
-            return _Ball(self.v * c, None if self.g is None else tuple(x * c for x in self.g))
-        v = self.v * other.v
-        if self.g is None and other.g is None:
-            return _Ball(v)
-        if self.g is None:
-            return _Ball(v, tuple(self.v * y for y in other.g))
-        if other.g is None:
-            return _Ball(v, tuple(x * other.v for x in self.g))
-        return _Ball(v, tuple(x * other.v + self.v * y for x, y in zip(self.g, other.g, strict=True)))
+        if not isinstance(other, _TM):
+            return self._scaled(self._of(other).constant())
+        sp = self.space
+        if len(other.c) == 1 and sp.zero in other.c:
+            return self._scaled(other.c[sp.zero])
+        if len(self.c) == 1 and sp.zero in self.c:
+            return other._scaled(self.c[sp.zero])
+        # terms by degree; pairs beyond the truncation degree are bounded by |a| |b| on the box
+        ga, gb = self._by_degree(), other._by_degree()
+        out: dict = {}
+        for k, terms_a in enumerate(ga):
+            for terms_b in gb[:sp.degree - k + 1]:
+                for ea, va in terms_a:
+                    for eb, vb in terms_b:
+                        e = sp.product(ea, eb)
+                        term = va * vb
+                        out[e] = out[e] + term if e in out else term
+        dropped = None
+        for k, terms_a in enumerate(ga):
+            size_a = None
+            for l_, terms_b in enumerate(gb):
+                if k + l_ > sp.degree and terms_a and terms_b:
+                    if size_a is None:
+                        size_a = sum((abs(v) for _, v in terms_a[1:]), abs(terms_a[0][1]))
+                    size_b = sum((abs(v) for _, v in terms_b[1:]), abs(terms_b[0][1]))
+                    dropped = size_a * size_b if dropped is None else dropped + size_a * size_b
+        if dropped is not None:
+            dropped = dropped * sp.unit
+            out[sp.zero] = out[sp.zero] + dropped if sp.zero in out else dropped
+        return _TM(out, sp)
+
+    def _by_degree(self) -> list[list]:
+        groups: list[list] = [[] for _ in range(self.space.degree + 1)]
+        for e, v in self.c.items():
+            groups[sum(e)].append((e, v))
+        return groups
 
     __rmul__ = __mul__
-
-    def __truediv__(self, other):
-        o = _Ball.of(other)
-        v = self.v / o.v
-        return _Ball(v, self._chain_quotient(o, v))
-
-    def __rtruediv__(self, other):
-        return _Ball.of(other) / self
-
-    def _chain_quotient(self, o, v):
-        if self.g is None and o.g is None:
-            return None
-        sg = self.g or (0,) * len(o.g)
-        og = o.g or (0,) * len(sg)
-        return tuple((x - v * y) / o.v for x, y in zip(sg, og, strict=True))
 
     def __pow__(self, n):
         if not isinstance(n, int) or n < 1:
             return NotImplemented
-        v = self.v ** n
-        return _Ball(v, self._chain(self.v ** (n - 1) * n))
+        out = self
+        for _ in range(n - 1):
+            out = out * self
+        return out
 
-    def _chain(self, derivative) -> tuple | None:
-        return None if self.g is None else tuple(derivative * x for x in self.g)
+    def _unary(self, f, df, half_d2) -> _TM:
+        """f(x) in f(m) + f'(m) (x - m) + f''(X) / 2 (x - m)^2, m the centre, X the range."""
+        sp = self.space
+        if len(self.c) == 1 and sp.zero in self.c:  # a point: plain ball arithmetic
+            return _TM({sp.zero: f(self.c[sp.zero])}, sp)
+        arb = _arb()
+        m = arb(self.constant().mid())
+        delta = self - m
+        out = delta * df(m) + delta * delta * half_d2(self.range())
+        return out + f(m)
+
+    def __truediv__(self, other):
+        return self * self._of(other)._unary(lambda x: 1 / x, lambda x: -1 / (x * x),
+                                             lambda x: 1 / (x * x * x))
+
+    def __rtruediv__(self, other):
+        return self._of(other) / self
 
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
         if method != "__call__" or kwargs:
             return NotImplemented
         name = ufunc.__name__
-        binary = {"add": "__add__", "subtract": "__sub__", "multiply": "__mul__", "true_divide": "__truediv__"}
+        binary = {"add": "__add__", "subtract": "__sub__", "multiply": "__mul__",
+                  "true_divide": "__truediv__"}
         if name in binary:
             a, b = inputs
-            return getattr(_Ball.of(a), binary[name])(b)
+            return getattr(self._of(a), binary[name])(b)
         (x,) = inputs
-        x = _Ball.of(x)
         if name == "negative":
             return -x
         if name == "sin":
-            return _Ball(x.v.sin(), x._chain(x.v.cos()))
+            return x._unary(lambda v: v.sin(), lambda v: v.cos(), lambda v: -v.sin() / 2)
         if name == "cos":
-            return _Ball(x.v.cos(), x._chain(-x.v.sin()))
+            return x._unary(lambda v: v.cos(), lambda v: -v.sin(), lambda v: -v.cos() / 2)
         if name == "tan":
-            t = x.v.tan()
-            return _Ball(t, x._chain(1 + t * t))
+            return x._unary(lambda v: v.tan(), lambda v: 1 + v.tan() ** 2,
+                            lambda v: v.tan() * (1 + v.tan() ** 2))
         if name in ("radians", "deg2rad"):
             return x * (_arb().pi() / 180)
         if name == "sign":  # the sliding direction: constant on a box, or the box is invalid
-            if x.v > 0:
+            r = x.range()
+            if r > 0:
                 return 1.0
-            if x.v < 0:
+            if r < 0:
                 return -1.0
             raise ParameterError("uncertain", "the sliding direction s = sgn(R Omega) changes within "
                                               "the box: R and Omega must keep their signs")
         return NotImplemented
 
 
-def _ball_drive(values: Mapping[str, Any]) -> Drive:
-    """A :class:`Drive` holding balls: its derived quantities then evaluate in ball arithmetic.
+def _model_drive(values: Mapping[str, Any]) -> Drive:
+    """A :class:`Drive` holding Taylor models: its derived quantities then evaluate in them.
 
     The drive's rules are not re-checked here: :meth:`UncertaintyBox.from_mapping` checked
     them at the box's corners, and each rule is monotone in every parameter on a box
-    where the sliding direction is constant (which :class:`_Ball` enforces).
+    where the sliding direction is constant (which :class:`_TM` enforces).
     """
     drive = object.__new__(Drive)
     for name in PARAMETER_NAMES:
@@ -223,48 +290,70 @@ def _ball_drive(values: Mapping[str, Any]) -> Drive:
     return drive
 
 
-def _interval(lo: float, hi: float):
-    arb = _arb()
-    return arb(lo).union(arb(hi)) if hi > lo else arb(lo)
-
-
 def _shifted_coefficients(model: LeadScrewModel, values: Mapping[str, Any], alpha: float) -> list:
-    """Coefficients of q(s) = det(s^2 M + s C + K) at s - alpha, highest first, as balls.
+    """Coefficients of q(s) = det(s^2 M + s C + K) at s - alpha, highest first, as Taylor models.
 
     The shift is applied to the matrices (eq. (7.6)'s M, C, K), before the determinant:
     C - 2 alpha M and K - alpha C + alpha^2 M.
     """
     twin = object.__new__(type(model))
-    twin.drive = _ball_drive(values)
+    twin.drive = _model_drive(values)
     M, C, K, _ = twin._second_order()
+    some = next(iter(values.values()))
     a = _arb()(alpha)
 
     def entry(i, j):
-        m, c, k = (X[i][j] for X in (M, C, K))
-        m, c, k = (None if isinstance(x, (int, float)) and x == 0 else _Ball.of(x) for x in (m, c, k))
-        c2 = c if m is None or alpha == 0 else (m * (-2 * a) if c is None else c - m * (2 * a))
+        m, c, k = (None if isinstance(x, (int, float)) and x == 0 else some._of(x)
+                   for x in (X[i][j] for X in (M, C, K)))
+        if alpha == 0:
+            return [k, c, m]
+        c2 = c if m is None else (m * (-2 * a) if c is None else c - m * (2 * a))
         k2 = k
-        if alpha != 0:
-            for term in (None if c is None else c * (-a), None if m is None else m * (a * a)):
-                if term is not None:
-                    k2 = term if k2 is None else k2 + term
+        for term in (None if c is None else c * (-a), None if m is None else m * (a * a)):
+            if term is not None:
+                k2 = term if k2 is None else k2 + term
         return [k2, c2, m]
 
     n = len(M)
     low_first = determinant_polynomial([[entry(i, j) for j in range(n)] for i in range(n)])
-    return [_Ball.of(0.0) if x is None else x for x in low_first[::-1]]
+    return [some._of(0.0) if x is None else x for x in low_first[::-1]]
+
+
+@cache
+def _minor_scheme(n: int, k: int) -> tuple:
+    """The monomials of the k-th Hurwitz minor (:func:`leadscrew.polynomials._minor_monomials`)
+    factored greedily, Horner fashion, to save products: a nested ``(index, factor, rest)``
+    stands for ``a[index] * factor + rest``, an int for a constant, None for zero."""
+
+    def build(terms: tuple) -> Any:
+        if not terms:
+            return None
+        counts: dict[int, int] = {}
+        for _, idx in terms:
+            for i in set(idx):
+                counts[i] = counts.get(i, 0) + 1
+        if not counts:
+            return sum(c for c, _ in terms)
+        i = max(counts, key=lambda j: (counts[j], -j))
+        with_i = tuple((c, idx[:idx.index(i)] + idx[idx.index(i) + 1:]) for c, idx in terms if i in idx)
+        return (i, build(with_i), build(tuple(t for t in terms if i not in t[1])))
+
+    return build(_minor_monomials(n, k))
 
 
 def _minor(a: list, k: int):
-    """The k-th leading Hurwitz minor of coefficients a (highest first), from its monomials."""
-    total = None
-    for coeff, idx in _minor_monomials(len(a) - 1, k):
-        term = a[idx[0]]
-        for i in idx[1:]:
-            term = term * a[i]
-        term = term * coeff
-        total = term if total is None else total + term
-    return total
+    """The k-th leading Hurwitz minor of coefficients a (highest first)."""
+
+    def value(node):
+        if node is None or isinstance(node, int):
+            return node
+        i, factor, rest = node
+        f = value(factor)
+        term = a[i] if f == 1 else a[i] * f
+        r = value(rest)
+        return term if r is None else term + r
+
+    return value(_minor_scheme(len(a) - 1, k))
 
 
 def _sign(x) -> int:
@@ -273,52 +362,56 @@ def _sign(x) -> int:
 
 
 class _Evaluator:
-    """Rigorous bounds of the Hurwitz quantities of one model and drive over boxes."""
+    """Rigorous bounds of the Hurwitz quantities of one model and drive over boxes.
 
-    def __init__(self, model: LeadScrewModel, box: UncertaintyBox, alpha: float) -> None:
+    Parameters
+    ----------
+    model : LeadScrewModel
+    box : UncertaintyBox
+    alpha : float, [1/s]
+        The decay rate of the shift.
+    degree : int, optional
+        Truncation degree of the Taylor models.
+    """
+
+    def __init__(self, model: LeadScrewModel, box: UncertaintyBox, alpha: float, degree: int = 2) -> None:
         self.model, self.box, self.alpha = model, box, float(alpha)
-        fixed = model.drive.as_dict()
-        self.fixed = {n: _Ball.of(v) for n, v in fixed.items() if n not in box.names}
+        self.fixed = {n: float(v) for n, v in model.drive.as_dict().items() if n not in box.names}
+        self.point_space = _Space(0, 0)
+        self.box_space = _Space(box.ndim, degree)
         self.count = 0
 
-    def _values(self, point=None, lo=None, hi=None) -> dict[str, _Ball]:
+    def _values(self, space: _Space, centre: NDArray, half: NDArray | None = None) -> dict[str, _TM]:
         arb = _arb()
-        out = dict(self.fixed)
-        d = self.box.ndim
+        out = {n: _TM({space.zero: arb(v)}, space) for n, v in self.fixed.items()}
         for i, name in enumerate(self.box.names):
-            if point is not None:
-                out[name] = _Ball(arb(float(point[i])))
-            else:
-                grad = tuple(arb(1.0 if j == i else 0.0) for j in range(d))
-                out[name] = _Ball(_interval(lo[i], hi[i]), grad)
+            c = {space.zero: arb(float(centre[i]))}
+            if half is not None:
+                e = tuple(int(j == i) for j in range(space.d))
+                c[e] = arb(float(half[i]))
+            out[name] = _TM(c, space)
         return out
 
     def point(self, x: NDArray) -> tuple[list, list]:
         """(coefficients, Lienard-Chipart minors Delta_{n-1}, Delta_{n-3}, ...) at a point, as balls."""
-        a = [b.v for b in _shifted_coefficients(self.model, self._values(point=x), self.alpha)]
+        q = _shifted_coefficients(self.model, self._values(self.point_space, x), self.alpha)
+        a = [t.constant() for t in q]
         n = len(a) - 1
         return a, [_minor(a, k) for k in range(n - 1, 1, -2)]
 
     def classify(self, lo: NDArray, hi: NDArray) -> tuple[str, NDArray]:
         """Status of one box (see :data:`LEAF_STATUSES`) and the centre it was decided at."""
         self.count += 1
-        c = self.box.to_physical(0.5 * (self.box.to_unit(lo) + self.box.to_unit(hi)))
-        c = np.clip(c, lo, hi)
-        a_c, minors_c = self.point(c)
-        q = _shifted_coefficients(self.model, self._values(lo=lo, hi=hi), self.alpha)
+        c = 0.5 * (lo + hi)
+        # the models cover [c - h, c + h], a superset of [lo, hi] despite the rounding of c and h
+        h = np.nextafter(np.maximum(hi - c, c - lo), np.inf)
+        q = _shifted_coefficients(self.model, self._values(self.box_space, c, h), self.alpha)
         n = len(q) - 1
-        offsets = [_interval(lo[i], hi[i]) - _arb()(float(c[i])) for i in range(self.box.ndim)]
-        signs = []
-        for ball, at_c in ((q[0], a_c[0]), (q[n], a_c[n]), (_minor(q, n - 1), minors_c[0])):
-            natural = _sign(ball.v)
-            centred = at_c
-            for g, dx in zip(ball.g or (), offsets, strict=False):
-                centred = centred + g * dx
-            signs.append(natural or _sign(centred))
-        s0, sn, sd = signs
+        s0, sn, sd = (_sign(t.range()) for t in (q[0], q[n], _minor(q, n - 1)))
         if (s0 > 0 and (sn < 0 or sd < 0)) or (s0 < 0 and sn > 0):
             return "unstable", c
         if s0 > 0 and sn > 0 and sd > 0:  # stability is the same at every point of the box
+            a_c, minors_c = self.point(c)
             centre = [_sign(x) for x in a_c + minors_c]
             if all(s > 0 for s in centre):
                 return "stable", c
@@ -333,9 +426,10 @@ class _Evaluator:
 
 
 # ---------------------------------------------------------------------- results
-def _decay_rate(model: LeadScrewModel, box: UncertaintyBox, x: NDArray) -> float:
-    """-max Re(lambda) [1/s] at one point, from NumPy eigenvalues of the state matrix."""
-    return float(margins(model, {n: float(v) for n, v in zip(box.names, x, strict=True)})[0])
+def _decay_rates(model: LeadScrewModel, box: UncertaintyBox, x: NDArray) -> NDArray:
+    """-max Re(lambda) [1/s] at points x (k, d) or one point (d,), NumPy eigenvalues of the state matrix."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    return margins(model, {n: x[:, i] for i, n in enumerate(box.names)})[0]
 
 
 @dataclass(frozen=True)
@@ -485,7 +579,7 @@ class Certificate:
         return path
 
     def plot(self, ax: Any = None, **kwargs: Any):
-        """The subdivision coloured by outcome over the stability map (:func:`leadscrew.plotting.certify.plot_certificate`).
+        """The subdivision coloured by outcome over the stability map.
 
         Parameters
         ----------
@@ -525,33 +619,37 @@ def _split(box: UncertaintyBox, lo: NDArray, hi: NDArray) -> list[tuple[NDArray,
 
 def _search(model: LeadScrewModel, box: UncertaintyBox, alpha: float, max_boxes: int,
             exhaustive: bool) -> Certificate:
+    """Branch and bound, best first: the box whose centre decays slowest is examined next."""
     start = time.perf_counter()
     if not isinstance(max_boxes, (int, np.integer)) or max_boxes < 1:
         raise ParameterError("max_boxes", f"must be a positive integer, got {max_boxes!r}")
     ev = _Evaluator(model, box, alpha)
-    queue = deque([(box.lo.astype(float).copy(), box.hi.astype(float).copy())])
+    lo, hi = box.lo.astype(float).copy(), box.hi.astype(float).copy()
+    heap = [(_decay_rates(model, box, 0.5 * (lo + hi))[0], 0, lo, hi)]
+    pushed = 1
     leaves: list[tuple[NDArray, NDArray, str]] = []
     witness, witness_rate = None, None
-    while queue:
+    while heap:
         if ev.count >= max_boxes:
-            leaves.extend((lo, hi, "undecided") for lo, hi in queue)
+            leaves.extend((a, b, "undecided") for _, _, a, b in heap)
             break
-        lo, hi = queue.popleft()
+        rate, _, lo, hi = heapq.heappop(heap)
         status, c = ev.classify(lo, hi)
-        if witness is None and status != "stable":
-            rate = _decay_rate(model, box, c)
-            if rate <= alpha and not ev.proved_stable(c):
-                witness, witness_rate = c, rate
+        if witness is None and status != "stable" and rate <= alpha and not ev.proved_stable(c):
+            witness, witness_rate = c, rate
         if status == "stable" or (status == "unstable" and witness is not None):
             leaves.append((lo, hi, status))
         else:
             halves = _split(box, lo, hi)
-            if halves:
-                queue.extend(halves)
-            else:
+            if not halves:
                 leaves.append((lo, hi, "undecided"))
+            centres = np.array([0.5 * (a + b) for a, b in halves]).reshape(-1, box.ndim)
+            rates = _decay_rates(model, box, centres)
+            for r, (a, b) in zip(rates, halves, strict=True):
+                heapq.heappush(heap, (float(r), pushed, a, b))
+                pushed += 1
         if witness is not None and not exhaustive:
-            leaves.extend((a, b, "undecided") for a, b in queue)
+            leaves.extend((a, b, "undecided") for _, _, a, b in heap)
             break
     statuses = tuple(s for _, _, s in leaves)
     if witness is not None:
@@ -778,18 +876,19 @@ def check_certificate(path: str | Path) -> Certificate:
             raise CertificateError(f"{path}: a violated certificate needs a witness point") from None
         if np.any(x < box.lo) or np.any(x > box.hi):
             raise CertificateError(f"{path}: the witness lies outside the box")
-        rate = _decay_rate(model, box, x)
+        rate = float(_decay_rates(model, box, x)[0])
         if rate > alpha:
             raise CertificateError(f"{path}: the witness decays at {rate:.6g} 1/s, faster than "
                                    f"alpha = {alpha:g} 1/s: it violates nothing")
     elif verdict != UNDECIDED:
         raise CertificateError(f"{path}: unknown verdict {verdict!r}")
-    lower, upper, worst = data.get("margin_lower_per_s"), data.get("margin_upper_per_s"), data.get("worst_point")
+    lower, upper = data.get("margin_lower_per_s"), data.get("margin_upper_per_s")
+    worst = data.get("worst_point")
     if lower is not None and (verdict != CERTIFIED or lower != alpha):
         raise CertificateError(f"{path}: margin_lower = {lower!r} is not the certified alpha")
     if upper is not None:
         x = np.array([float(worst[n]) for n in box.names])
-        found = _decay_rate(model, box, x) if np.all((x >= box.lo) & (x <= box.hi)) else np.inf
+        found = float(_decay_rates(model, box, x)[0]) if np.all((x >= box.lo) & (x <= box.hi)) else np.inf
         if not abs(found - upper) <= 1e-9 * max(1.0, abs(upper)):
             raise CertificateError(f"{path}: the decay rate at the worst point is {found:.9g} 1/s, "
                                    f"not margin_upper = {upper!r}")
