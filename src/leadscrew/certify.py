@@ -77,6 +77,8 @@ LEAF_STATUSES = ("stable", "unstable", "undecided")
 MAX_PARAMETERS = 3
 #: Default limit on the boxes examined by the branch and bound.
 MAX_BOXES = 20_000
+#: Smallest width of a box in scan coordinates (a fraction of the range) that is still halved.
+MIN_WIDTH = 1e-12
 #: File format tag of a saved certificate.
 FORMAT = "leadscrew-certificate/1"
 
@@ -606,11 +608,11 @@ def _check_box(model: LeadScrewModel, box: UncertaintyBox | Mapping[str, Any]) -
 
 
 def _split(box: UncertaintyBox, lo: NDArray, hi: NDArray) -> list[tuple[NDArray, NDArray]]:
-    """Halves of a box along its widest axis in scan coordinates (none if it cannot be halved)."""
+    """Halves of a box along its widest axis in scan coordinates (none below :data:`MIN_WIDTH`)."""
     ulo, uhi = box.to_unit(lo), box.to_unit(hi)
     axis = int(np.argmax(uhi - ulo))
     mid = float(box.to_physical(0.5 * (ulo + uhi))[axis])
-    if not lo[axis] < mid < hi[axis]:
+    if uhi[axis] - ulo[axis] < MIN_WIDTH or not lo[axis] < mid < hi[axis]:
         return []
     h1, l2 = hi.copy(), lo.copy()
     h1[axis] = l2[axis] = mid
@@ -619,38 +621,46 @@ def _split(box: UncertaintyBox, lo: NDArray, hi: NDArray) -> list[tuple[NDArray,
 
 def _search(model: LeadScrewModel, box: UncertaintyBox, alpha: float, max_boxes: int,
             exhaustive: bool) -> Certificate:
-    """Branch and bound, best first: the box whose centre decays slowest is examined next."""
+    """Branch and bound: best first (the box whose centre decays slowest) until a witness is
+    found, then (exhaustive) largest first, so that the rest of the box is classified evenly."""
     start = time.perf_counter()
     if not isinstance(max_boxes, (int, np.integer)) or max_boxes < 1:
         raise ParameterError("max_boxes", f"must be a positive integer, got {max_boxes!r}")
     ev = _Evaluator(model, box, alpha)
     lo, hi = box.lo.astype(float).copy(), box.hi.astype(float).copy()
-    heap = [(_decay_rates(model, box, 0.5 * (lo + hi))[0], 0, lo, hi)]
+    rate = float(_decay_rates(model, box, 0.5 * (lo + hi))[0])
+    heap = [(rate, 0, lo, hi, rate)]
     pushed = 1
     leaves: list[tuple[NDArray, NDArray, str]] = []
     witness, witness_rate = None, None
+
+    def key(a, b, r):
+        return r if witness is None else -float(np.prod(box.to_unit(b) - box.to_unit(a)))
+
     while heap:
         if ev.count >= max_boxes:
-            leaves.extend((a, b, "undecided") for _, _, a, b in heap)
             break
-        rate, _, lo, hi = heapq.heappop(heap)
+        _, _, lo, hi, rate = heapq.heappop(heap)
         status, c = ev.classify(lo, hi)
         if witness is None and status != "stable" and rate <= alpha and not ev.proved_stable(c):
             witness, witness_rate = c, rate
+            if not exhaustive:
+                leaves.append((lo, hi, "unstable" if status == "unstable" else "undecided"))
+                break
+            heap = [(key(a, b, r), i, a, b, r) for _, i, a, b, r in heap]
+            heapq.heapify(heap)
         if status == "stable" or (status == "unstable" and witness is not None):
             leaves.append((lo, hi, status))
-        else:
-            halves = _split(box, lo, hi)
-            if not halves:
-                leaves.append((lo, hi, "undecided"))
-            centres = np.array([0.5 * (a + b) for a, b in halves]).reshape(-1, box.ndim)
-            rates = _decay_rates(model, box, centres)
-            for r, (a, b) in zip(rates, halves, strict=True):
-                heapq.heappush(heap, (float(r), pushed, a, b))
-                pushed += 1
-        if witness is not None and not exhaustive:
-            leaves.extend((a, b, "undecided") for _, _, a, b in heap)
-            break
+            continue
+        halves = _split(box, lo, hi)
+        if not halves:
+            leaves.append((lo, hi, "undecided"))
+            continue
+        rates = _decay_rates(model, box, np.array([0.5 * (a + b) for a, b in halves]))
+        for r, (a, b) in zip(rates, halves, strict=True):
+            heapq.heappush(heap, (key(a, b, float(r)), pushed, a, b, float(r)))
+            pushed += 1
+    leaves.extend((a, b, "undecided") for _, _, a, b, _ in heap)
     statuses = tuple(s for _, _, s in leaves)
     if witness is not None:
         verdict = VIOLATED
