@@ -121,6 +121,24 @@ class _Space:
         return self.half_unit if all(x % 2 == 0 for x in e) else self.unit
 
 
+def _monotone(f, x, on=lambda x: x > 0 or x < 0):
+    """Range of f over the ball x from its endpoints, where f is monotone on x (``on(x)``).
+
+    Ball arithmetic on a wide ball overestimates (the cube of [0.07, 0.12] then contains 0);
+    the endpoints do not. Elsewhere (by default where x contains 0, for 1/x^3), f of the
+    ball itself, which may be unbounded: undecided.
+    """
+    arb = _arb()
+    if on(x):
+        return f(arb(x.lower())).union(f(arb(x.upper())))
+    return f(x)
+
+
+def _within_half_pi(x) -> bool:
+    half_pi = _arb().pi() / 2
+    return bool(x > -half_pi and x < half_pi)
+
+
 class _TM:
     """A Taylor model: a polynomial in the box's local variables with arb-ball coefficients.
 
@@ -242,7 +260,7 @@ class _TM:
 
     def __truediv__(self, other):
         return self * self._of(other)._unary(lambda x: 1 / x, lambda x: -1 / (x * x),
-                                             lambda x: 1 / (x * x * x))
+                                             lambda x: _monotone(lambda v: 1 / (v * v * v), x))
 
     def __rtruediv__(self, other):
         return self._of(other) / self
@@ -265,7 +283,7 @@ class _TM:
             return x._unary(lambda v: v.cos(), lambda v: -v.sin(), lambda v: -v.cos() / 2)
         if name == "tan":
             return x._unary(lambda v: v.tan(), lambda v: 1 + v.tan() ** 2,
-                            lambda v: v.tan() * (1 + v.tan() ** 2))
+                            lambda v: _monotone(lambda u: u.tan() * (1 + u.tan() ** 2), v, _within_half_pi))
         if name in ("radians", "deg2rad"):
             return x * (_arb().pi() / 180)
         if name == "sign":  # the sliding direction: constant on a box, or the box is invalid
@@ -780,7 +798,10 @@ def certified_margin(model: LeadScrewModel, box: UncertaintyBox | Mapping[str, A
     width = max(0.01 * abs(upper), 0.1) if tol is None else float(tol)
     gap, boxes, cert = width, 0, None
     for _ in range(max_rounds):
-        cert = _search(model, box, upper - gap, max_boxes, False)
+        alpha = upper - gap
+        while upper - alpha > gap:  # the rounding of the difference
+            alpha = float(np.nextafter(alpha, np.inf))
+        cert = _search(model, box, alpha, max_boxes, False)
         boxes += cert.boxes
         if cert.verdict == VIOLATED:
             point = np.array([cert.witness[n] for n in box.names])

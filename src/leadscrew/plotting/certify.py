@@ -50,6 +50,7 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
     -------
     PlotHandle
     """
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Rectangle
 
     from ..design.box import margins
@@ -101,7 +102,7 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
             if where is not None:
                 handles += a.plot(where[box.names[0]], where[box.names[1]], marker, color="gold",
                                   markeredgecolor="k", markersize=12, linestyle="", label=label, zorder=5)
-        handles.append(Patch(facecolor="none", edgecolor="k", label="boundary: decay rate = alpha"))
+        handles.append(Line2D([], [], color="k", linewidth=1.6, label="boundary: decay rate = alpha"))
     present = sorted(set(cert.leaves_status), key=list(STATUS_COLOURS).index)
     handles += [Patch(facecolor=STATUS_COLOURS[s][0], alpha=0.5, label=STATUS_COLOURS[s][1]) for s in present]
     a.legend(handles=handles, loc="best", fontsize="small")
