@@ -618,7 +618,7 @@ class Certificate:
 
 # ------------------------------------------------------------------ the search
 def _check_box(model: LeadScrewModel, box: UncertaintyBox | Mapping[str, Any]) -> UncertaintyBox:
-    box = box if isinstance(box, UncertaintyBox) else UncertaintyBox.from_mapping(box, model)
+    box = UncertaintyBox.from_mapping(box.as_dict() if isinstance(box, UncertaintyBox) else box, model)
     if box.ndim > MAX_PARAMETERS:
         raise ParameterError("uncertain", f"a certificate takes 1 to {MAX_PARAMETERS} uncertain "
                                           f"parameters, got {box.ndim}: {', '.join(box.names)}")

@@ -64,8 +64,8 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
     rate = margins(model, dict(zip(box.names, grid, strict=True)))[0] - cert.alpha
     if rate.ndim > 2:
         rate = rate.min(axis=2)
-    title = (f"{model.title}: {cert.verdict} for alpha = {cert.alpha:.4g} 1/s "
-             f"({cert.boxes} boxes, undecided {100 * cert.undecided_fraction:.3g} %)")
+    title = (f"{model.title}: {cert.verdict} for alpha = {cert.alpha:.4g} 1/s\n"
+             f"{cert.boxes} boxes, undecided {100 * cert.undecided_fraction:.3g} % of the box")
     handles = []
     if box.ndim == 1:
         fig, ax_arr = new_axes(ax)
