@@ -213,6 +213,16 @@ def test_recheck_rejects_a_false_witness(tmp_path):
         check_certificate(tamper(path, lambda d: d["witness"].update(mu=0.05, kc=2e7)))
     with pytest.raises(CertificateError, match="outside the box"):
         check_certificate(tamper(path, lambda d: d["witness"].update(mu=0.5)))
+    path = cert.save(tmp_path / "violated.json")
+    w = np.array([cert.witness[n] for n in cert.box.names])
+    (at,) = [i for i, (lo, hi) in enumerate(zip(cert.leaves_lo, cert.leaves_hi, strict=True))
+             if np.all((lo <= w) & (w <= hi))]
+
+    def claim_stable(d):
+        d["leaves"][at]["status"] = "stable"
+
+    with pytest.raises(CertificateError, match="claimed stable"):
+        check_certificate(tamper(path, claim_stable))
 
 
 @pytest.mark.parametrize("name", ["threads", "supports", "3dof"])

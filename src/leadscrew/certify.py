@@ -452,6 +452,12 @@ def _decay_rates(model: LeadScrewModel, box: UncertaintyBox, x: NDArray) -> NDAr
     return margins(model, {n: x[:, i] for i, n in enumerate(box.names)})[0]
 
 
+def _finite(x: float | None) -> float | None:
+    """None for a missing or non-finite number (strict JSON: an infinite growth rate at a
+    singular mass matrix, the kinematic constraint (7.48))."""
+    return x if x is not None and np.isfinite(x) else None
+
+
 @dataclass(frozen=True)
 class Certificate:
     """Outcome of :func:`certify` or :func:`certified_margin`: a proof, a witness, or what is open.
@@ -550,7 +556,7 @@ class Certificate:
             "verdict": self.verdict,
             "alpha_per_s": self.alpha,
             "witness": self.witness,
-            "witness_spectral_abscissa_per_s": self.witness_abscissa,
+            "witness_spectral_abscissa_per_s": _finite(self.witness_abscissa),
             "undecided_fraction": self.undecided_fraction,
             "boxes": self.boxes,
             "wall_s": self.wall_s,
@@ -888,10 +894,15 @@ def check_certificate(path: str | Path) -> Certificate:
         leaves = data["leaves"]
         lo = np.array([leaf["lo"] for leaf in leaves], dtype=float).reshape(-1, box.ndim)
         hi = np.array([leaf["hi"] for leaf in leaves], dtype=float).reshape(-1, box.ndim)
+        claimed = [leaf["status"] for leaf in leaves]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CertificateError(f"{path}: unreadable certificate ({exc})") from None
     ev = _Evaluator(model, box, alpha)
     statuses = tuple(ev.classify(a, b)[0] for a, b in zip(lo, hi, strict=True))
+    for i, (was, now) in enumerate(zip(claimed, statuses, strict=True)):
+        if was != "undecided" and was != now:  # every proved leaf must prove again
+            raise CertificateError(f"{path}: leaf {i} ({lo[i]} .. {hi[i]}) is claimed {was} but is "
+                                   f"not proved {was} at alpha = {alpha:g} 1/s")
     witness, rate = data.get("witness"), None
     if verdict == CERTIFIED:
         if not _tiles(box.lo, box.hi, lo, hi):
