@@ -14,12 +14,11 @@ from leadscrew.certify import (
     UNDECIDED,
     VIOLATED,
     CertificateError,
-    _Evaluator,
-    _shifted_coefficients,
     certified_margin,
     certify,
     check_certificate,
 )
+from leadscrew.certify._taylor import _Evaluator, _shifted_coefficients
 from leadscrew.design.box import UncertaintyBox, margins
 from leadscrew.errors import ParameterError
 from leadscrew.plotting import PlotHandle
