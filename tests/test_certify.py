@@ -18,7 +18,7 @@ from leadscrew.certify import (
     certify,
     check_certificate,
 )
-from leadscrew.certify._taylor import _Evaluator, _shifted_coefficients
+from leadscrew.certify._taylor import Evaluator, _shifted_coefficients
 from leadscrew.design.box import UncertaintyBox, margins
 from leadscrew.errors import ParameterError
 from leadscrew.plotting import PlotHandle
@@ -233,7 +233,7 @@ def test_enclosures_contain_the_float_coefficients(name):
     box = UncertaintyBox.from_mapping({"mu": (0.15, 0.28), stiff: (1e7, 5e7, True), "lam_deg": (4.0, 7.0)},
                                       model)
     alpha = 30.0
-    ev = _Evaluator(model, box, alpha)
+    ev = Evaluator(model, box, alpha)
     c, h = 0.5 * (box.lo + box.hi), 0.5 * (box.hi - box.lo) * (1 + 1e-12)
     ranges = [t.range() for t in _shifted_coefficients(model, ev._values(ev.box_space, c, h), alpha)]
     rng = np.random.default_rng(7)
@@ -247,8 +247,8 @@ def test_enclosures_contain_the_float_coefficients(name):
 
 @pytest.mark.parametrize("box, match", [
     ({}, "at least one"),
-    ({"mu": (0.3, 0.2)}, "lo < hi"),
-    ({"mu": (0.2, 0.2)}, "lo < hi"),
+    ({"mu": (0.3, 0.2)}, "LO < HI"),
+    ({"mu": (0.2, 0.2)}, "LO < HI"),
     ({"kc": (-1e6, 1e7, True)}, "log range"),
     ({"m1": (0.1, 0.3)}, "does not enter"),
     ({"mu": (0.1, 0.2), "kc": (1e6, 2e6), "cc": (1, 2), "c": (0.0, 1e-3)}, "1 to 3"),

@@ -46,6 +46,7 @@ __all__ = [
     "roots",
     "roots_and_abscissa",
     "spectral_abscissa",
+    "minor_monomials",
 ]
 
 #: Verdict codes used in batched results (index into :data:`VERDICTS`).
@@ -170,12 +171,24 @@ def _hurwitz_matrix(a: NDArray) -> NDArray:
 
 
 @cache
-def _minor_monomials(n: int, k: int) -> tuple[tuple[int, tuple[int, ...]], ...]:
+def minor_monomials(n: int, k: int) -> tuple[tuple[int, tuple[int, ...]], ...]:
     """Closed-form expansion of the k-th leading Hurwitz minor of a degree-n polynomial.
 
-    Returns (integer coefficient, coefficient indices) pairs: Delta_k = sum of
-    coeff * prod(a[i] for i in indices), with a highest power first. Built once per
-    (n, k) by the Leibniz expansion of the Hurwitz matrix H[i, j] = a[2 j - i + 1].
+    Built once per (n, k) by the Leibniz expansion of the Hurwitz matrix
+    H[i, j] = a[2 j - i + 1], so any arithmetic (floats, intervals) can evaluate it.
+
+    Parameters
+    ----------
+    n : int
+        Degree of the polynomial.
+    k : int
+        Order of the leading minor (1 .. n).
+
+    Returns
+    -------
+    tuple of (int, tuple of int)
+        (integer coefficient, coefficient indices) pairs: Delta_k = sum of
+        coeff * prod(a[i] for i in indices), with ``a`` highest power first.
     """
     terms: dict[tuple[int, ...], int] = defaultdict(int)
     for perm in itertools.permutations(range(k)):
@@ -265,7 +278,7 @@ def _margin_source(n: int) -> str:
         body += ["scale *= rho", f"b{i} = a[p, {i}] * scale"]
     body += ["m = b0"] + [f"m = _nanmin(m, {x})" for x in b[1:]]
     for k in range(n - 1, 1, -2):
-        terms = [f"{float(c)!r} * " + " * ".join(b[i] for i in idx) for c, idx in _minor_monomials(n, k)]
+        terms = [f"{float(c)!r} * " + " * ".join(b[i] for i in idx) for c, idx in minor_monomials(n, k)]
         body += [f"t{t} = {term}" for t, term in enumerate(terms)]
         body.append("m = _nanmin(m, _relative(" + " + ".join(f"t{t}" for t in range(len(terms)))
                     + ", " + " + ".join(f"abs(t{t})" for t in range(len(terms))) + "))")

@@ -62,7 +62,7 @@ from ._result import (
     CertificateError,
     _decay_rates,
 )
-from ._taylor import _Evaluator
+from ._taylor import Evaluator
 
 __all__ = [
     "CERTIFIED",
@@ -114,7 +114,7 @@ def _search(model: LeadScrewModel, box: UncertaintyBox, alpha: float, max_boxes:
     start = time.perf_counter()
     if not isinstance(max_boxes, (int, np.integer)) or max_boxes < 1:
         raise ParameterError("max_boxes", f"must be a positive integer, got {max_boxes!r}")
-    ev = _Evaluator(model, box, alpha)
+    ev = Evaluator(model, box, alpha)
     lo, hi = box.lo.astype(float).copy(), box.hi.astype(float).copy()
     rate = float(_decay_rates(model, box, 0.5 * (lo + hi))[0])
     heap = [(rate, 0, lo, hi, rate)]
@@ -361,7 +361,7 @@ def check_certificate(path: str | Path) -> Certificate:
         claimed = [leaf["status"] for leaf in leaves]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CertificateError(f"{path}: unreadable certificate ({exc})") from None
-    ev = _Evaluator(model, box, alpha)
+    ev = Evaluator(model, box, alpha)
     statuses = tuple(ev.classify(a, b)[0] for a, b in zip(lo, hi, strict=True))
     for i, (was, now) in enumerate(zip(claimed, statuses, strict=True)):
         if was != "undecided" and was != now:  # every proved leaf must prove again

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from ..design.box import UncertaintyBox, margins
 from ..errors import LeadscrewError
-from ..models import LeadScrewModel
+from ..models import LeadScrewModel, get_model
 from ..params import Drive
 
 __all__ = ["CERTIFIED", "VIOLATED", "UNDECIDED", "LEAF_STATUSES", "FORMAT", "Certificate", "CertificateError"]
@@ -186,6 +186,35 @@ class Certificate:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(data, indent=1) + "\n")
         return path
+
+    def decay_map(self, n: int = 101, n_other: int = 9) -> tuple[str, list[NDArray], NDArray]:
+        """The decay rate minus ``alpha`` over the box (NumPy eigenvalues), the plot's background.
+
+        Parameters
+        ----------
+        n : int, optional
+            Grid points per axis of the first two parameters.
+        n_other : int, optional
+            Points of a third parameter, over which the worst is taken.
+
+        Returns
+        -------
+        title : str
+            The model's title.
+        axes : list of ndarray
+            The grid values of the first (up to) two parameters [their units].
+        rate : ndarray, shape (n,) or (n, n), [1/s]
+            ``-max Re(lambda) - alpha``: negative where the requirement fails.
+        """
+        model = get_model(self.model, self.drive)
+        box = self.box
+        counts = [n] * min(box.ndim, 2) + [n_other] * (box.ndim - 2)
+        axes = [np.asarray(box.axes(k)[i]) for i, k in enumerate(counts)]
+        grid = np.meshgrid(*axes, indexing="ij")
+        rate = margins(model, dict(zip(box.names, grid, strict=True)))[0] - self.alpha
+        if rate.ndim > 2:
+            rate = rate.min(axis=2)
+        return model.title, axes[:2], rate
 
     def plot(self, ax: Any = None, **kwargs: Any):
         """The subdivision coloured by outcome over the stability map.

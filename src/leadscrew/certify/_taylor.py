@@ -21,7 +21,7 @@ from ..design.box import UncertaintyBox
 from ..errors import LeadscrewError, ParameterError
 from ..models import LeadScrewModel
 from ..params import PARAMETER_NAMES, Drive
-from ..polynomials import _minor_monomials, determinant_polynomial
+from ..polynomials import determinant_polynomial, minor_monomials
 
 __all__: list[str] = []
 
@@ -280,7 +280,7 @@ def _shifted_coefficients(model: LeadScrewModel, values: Mapping[str, Any], alph
 
 @cache
 def _minor_scheme(n: int, k: int) -> tuple:
-    """The monomials of the k-th Hurwitz minor (:func:`leadscrew.polynomials._minor_monomials`)
+    """The monomials of the k-th Hurwitz minor (:func:`leadscrew.polynomials.minor_monomials`)
     factored greedily, Horner fashion, to save products: a nested ``(index, factor, rest)``
     stands for ``a[index] * factor + rest``, an int for a constant, None for zero."""
 
@@ -297,7 +297,7 @@ def _minor_scheme(n: int, k: int) -> tuple:
         with_i = tuple((c, idx[:idx.index(i)] + idx[idx.index(i) + 1:]) for c, idx in terms if i in idx)
         return (i, build(with_i), build(tuple(t for t in terms if i not in t[1])))
 
-    return build(_minor_monomials(n, k))
+    return build(minor_monomials(n, k))
 
 
 def _minor(a: list, k: int):
@@ -320,7 +320,7 @@ def _sign(x) -> int:
     return 1 if x > 0 else (-1 if x < 0 else 0)
 
 
-class _Evaluator:
+class Evaluator:
     """Rigorous bounds of the Hurwitz quantities of one model and drive over boxes.
 
     Parameters

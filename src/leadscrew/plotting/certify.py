@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from ..params import UNITS
 from ._base import PlotHandle, new_axes
 from .damping import plot_margin_map
@@ -53,18 +51,9 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Rectangle
 
-    from ..design.box import margins
-    from ..models import get_model
-
-    model = get_model(cert.model, cert.drive)
+    model_title, axes, rate = cert.decay_map(n, n_other)
     box = cert.box
-    counts = [n] * min(box.ndim, 2) + [n_other] * (box.ndim - 2)
-    axes = [np.asarray(box.axes(k)[i]) for i, k in enumerate(counts)]
-    grid = np.meshgrid(*axes, indexing="ij")
-    rate = margins(model, dict(zip(box.names, grid, strict=True)))[0] - cert.alpha
-    if rate.ndim > 2:
-        rate = rate.min(axis=2)
-    title = (f"{model.title}: {cert.verdict} for alpha = {cert.alpha:.4g} 1/s\n"
+    title = (f"{model_title}: {cert.verdict} for alpha = {cert.alpha:.4g} 1/s\n"
              f"{cert.boxes} boxes, undecided {100 * cert.undecided_fraction:.3g} % of the box")
     handles = []
     if box.ndim == 1:
@@ -80,11 +69,13 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
         a.set_ylabel("decay rate - alpha [1/s]")
         a.set_title(title, fontsize="medium")
         handles += lines
-        point = [(cert.witness, "witness"), (cert.worst_point, "worst point")]
-        for where, label in point:
+        # decay rate - alpha at each point: the witness's is -abscissa, the worst point's margin_upper
+        point = [(cert.witness, "witness", None if cert.witness_abscissa is None else -cert.witness_abscissa),
+                 (cert.worst_point, "worst point", cert.margin_upper)]
+        for where, label, decay in point:
             if where is not None:
                 x = where[box.names[0]]
-                y = float(margins(model, {box.names[0]: x})[0]) - cert.alpha
+                y = decay - cert.alpha
                 handles += a.plot(x, y, "*" if label == "witness" else "o", color="k", markersize=10,
                                   linestyle="", label=label)
     else:
