@@ -1,6 +1,9 @@
-"""Hybrid stick-slip integration: modes, mode switches and event location around IDAS.
+"""Hybrid stick-slip integration: modes, mode switches and event location, on IDAS or in closed form.
 
-Internal module (the public entry is :func:`leadscrew.simulation.simulate`). A run is a
+Internal module (the public entry is :func:`leadscrew.simulation.simulate`). One driver,
+:class:`HybridRun`, holds the mode logic; a segment propagator advances a mode and
+locates the first guard zero: :class:`IdasPropagator` (below) or
+:class:`._exact.ExactPropagator` (the affine modes in closed form). A run is a
 sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1`` (friction
 ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick (``w = 0`` held
 by the friction force ``F_f`` [N], an algebraic unknown). A segment is integrated by
@@ -9,7 +12,7 @@ doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per cal
 with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
 coordinates every mode of the chapter's models is affine, so the consistent algebraic
 unknowns, the state rate and the guards are exact affine maps of ``x`` taken once
-from the DAE (``System.affine_z``) and evaluated in NumPy. The first sign change of a
+from the DAE (``System.affine_z``) and evaluated in NumPy. On IDAS, the first sign change of a
 guard on the grid is located by safeguarded Newton iteration on the cubic Hermite
 interpolant of the states (values and rates at the grid points); an affine guard
 along that interpolant is the Hermite interpolant of its own values and rates. The
@@ -38,6 +41,7 @@ from numpy.typing import NDArray
 
 from . import _hermite as hermite
 from ._dae import System
+from ._exact import ExactPropagator
 from .result import MODE_NAMES, Status
 
 __all__: list[str] = []
@@ -118,16 +122,18 @@ class HybridRun:
 
     def __init__(self, system: System, *, mu_s: float, max_events: int, h_out: float,
                  zeno_count: int = 20, zeno_window: float = 1e-7, max_steps: int = 10**7,
-                 max_wall_s: float = np.inf) -> None:
+                 max_wall_s: float = np.inf,
+                 propagator: IdasPropagator | ExactPropagator | None = None) -> None:
         self.sys = system
         self.n = system.n
+        self.propagator = IdasPropagator(system) if propagator is None else propagator
         self.mu_s = mu_s
         self.max_events = max_events
         self.h_out = h_out
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
         self.max_steps, self.max_wall_s = max_steps, max_wall_s
         self.events: list[tuple[float, str, str]] = []
-        self.stats = {"integrator_calls": 0, "steps": 0, "segments": 0}
+        self.stats = {"backend": self.propagator.name, "integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
         self._rest_map: tuple[NDArray, NDArray] | None = None
 
@@ -246,7 +252,8 @@ class HybridRun:
         """Stop when the step or wall-time budget is spent."""
         steps, wall = self.stats["steps"], time.perf_counter() - start
         if steps > self.max_steps or wall > self.max_wall_s:
-            what = (f"{steps} IDAS steps > max_steps = {self.max_steps}" if steps > self.max_steps
+            what = (f"{steps} {self.propagator.step_name} > max_steps = {self.max_steps}"
+                    if steps > self.max_steps
                     else f"wall time {wall:.3g} s > max_wall_s = {self.max_wall_s:g} s")
             raise Stop(Status.BUDGET, f"budget spent ({what}) at t = {t:.9g} s in mode {mode.name}, state "
                                       f"{_state_text(self.sys, x)}; raise the budget to continue")
@@ -258,16 +265,15 @@ class HybridRun:
         Returns the status code and the message.
         """
         start = time.perf_counter()
-        sys, h_out, stats = self.sys, self.h_out, self.stats
+        h_out, stats, advance = self.h_out, self.stats, self.propagator.advance
         t, x = 0.0, np.asarray(x0, dtype=float)
         recent: deque[float] = deque(maxlen=self.zeno_count)
         H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
         H_max = MAX_OUTPUTS * h_out
-        solve = sys.solve
         try:
             mode = self.initial_mode(x, t)
-            A, b, Mz, cz, G, g0 = self._maps(mode)
-            z = Mz @ x + cz
+            maps = self._maps(mode)
+            z = maps[2] @ x + maps[3]
             trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
             seg_start = t
             H = H_pred[mode.kind]
@@ -276,52 +282,19 @@ class HybridRun:
                 K = 8
                 while H > K * h_out:
                     K *= 2
-                f = A @ x + b
-                try:
-                    X, Z, steps = solve(mode.kind, K, x, z, H, mode.sigma, f)
-                except RuntimeError as exc:
-                    text = str(exc).strip().splitlines()[-1]
-                    raise Stop(Status.SOLVER_FAILED,
-                               f"IDAS failed in mode {mode.name} on [{t:.9g}, {t + H:.9g}] s starting from "
-                               f"state {_state_text(sys, x)}: {text}") from None
-                stats["integrator_calls"] += 1
-                stats["steps"] += steps
-                h = H / K
-                tg = t + h * np.arange(1, K + 1)
-                Gv = G @ X
-                Gv += g0[:, None]
-                bad = np.flatnonzero(Gv.min(axis=0) < 0)
-                if bad.size == 0:
+                tg, X, Z, hit = advance(mode, maps, t, x, z, H, K, stats)
+                if tg.size:
                     trace.add(tg, X.T, Z.T, mode.code)
+                if hit is None:
                     t, x, z = float(tg[-1]), X[:, -1], Z[:, -1]
                     H = 2 * H
                     self._budget(mode, t, x, start)
                     continue
-                k = int(bad[0])
-                # bracket [k-1, k] (k = 0: the segment start)
-                if k == 0:
-                    xa, ta, fa, ga = x, t, f, G @ x + g0
-                else:
-                    xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
-                    fa = A @ xa + b
-                xb, gb = X[:, k], Gv[:, k]
-                fb = A @ xb + b
-                # the guard that crosses first (linear estimate)
-                rows = [r for r in (0, 1) if gb[r] < 0]
-                row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
-                # the affine guard along the cubic Hermite interpolant of the state is the Hermite
-                # interpolant of its values and rates: locate its root there
-                Gr = G[row]
-                s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h,
-                                           1e-14 / h)
-                te = ta + s * h
-                xe = hermite.interpolate(s, h, xa, xb, fa, fb)
-                ze = Mz @ xe + cz
-                if k > 0:
-                    trace.add(tg[:k], X[:, :k].T, Z[:, :k].T, mode.code)
+                row, te, xe = hit
+                ze = maps[2] @ xe + maps[3]
                 trace.add(np.array([te]), xe[None, :], ze[None, :], mode.code)
                 new = self._after(mode, row, xe, te)
-                t, x = te, xe
+                t_prev, t, x = t, te, xe
                 if new != mode:
                     self.events.append((te, mode.name, new.name))
                     stats["segments"] += 1
@@ -332,35 +305,104 @@ class HybridRun:
                         raise Stop(Status.ZENO,
                                    f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
                                    f"switches within {te - recent[0]:.3g} s, last {mode.name} -> {new.name} "
-                                   f"at t = {te:.9g} s, state {_state_text(sys, x)}")
+                                   f"at t = {te:.9g} s, state {_state_text(self.sys, x)}")
                     if len(self.events) >= self.max_events:
                         raise Stop(Status.MAX_EVENTS,
                                    f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
                                    f"in mode {new.name}; raise max_events to continue")
                     mode = new
-                    A, b, Mz, cz, G, g0 = self._maps(mode)
-                    z = Mz @ x + cz
+                    maps = self._maps(mode)
+                    z = maps[2] @ x + maps[3]
                     trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
                     H = H_pred[mode.kind]
                 else:
                     z = ze
-                    H = max(H - (te - ta), 8 * h_out)
+                    H = max(H - (te - t_prev), 8 * h_out)
                 self._budget(mode, t, x, start)
         except Stop as stop:
             return stop.status, stop.message
         return Status.SUCCESS, f"reached t_end = {t_end:g} s after {len(self.events)} mode switches"
 
 
+class IdasPropagator:
+    """Segment propagator of :class:`HybridRun` on IDAS, with guards located on its dense output.
+
+    Parameters
+    ----------
+    system : System
+        The model's DAEs and IDAS integrators.
+    """
+
+    name = "idas"
+    step_name = "IDAS steps"
+
+    def __init__(self, system: System) -> None:
+        self.sys = system
+
+    def advance(self, mode: Mode, maps: tuple[NDArray, ...], t: float, x: NDArray, z: NDArray, H: float,
+                K: int, stats: dict) -> tuple[NDArray, NDArray, NDArray, tuple | None]:
+        """Integrate ``mode`` from ``(x, z)`` at ``t`` [s] over ``H`` [s] with ``K`` output intervals.
+
+        Returns ``(tg, X, Z, hit)``: sample times (k,), states (2n, k) and algebraic
+        unknowns (nz, k) after ``t`` and before the first guard crossing on the grid,
+        and ``hit = (row, te, xe)`` of that crossing (None when there is none): the
+        first sign change of a guard on the grid, located by safeguarded Newton
+        iteration on the cubic Hermite interpolant of the states.
+        """
+        A, b, Mz, cz, G, g0 = maps
+        f = A @ x + b
+        try:
+            X, Z, steps = self.sys.solve(mode.kind, K, x, z, H, mode.sigma, f)
+        except RuntimeError as exc:
+            text = str(exc).strip().splitlines()[-1]
+            raise Stop(Status.SOLVER_FAILED,
+                       f"IDAS failed in mode {mode.name} on [{t:.9g}, {t + H:.9g}] s starting from "
+                       f"state {_state_text(self.sys, x)}: {text}") from None
+        stats["integrator_calls"] += 1
+        stats["steps"] += steps
+        h = H / K
+        tg = t + h * np.arange(1, K + 1)
+        Gv = G @ X
+        Gv += g0[:, None]
+        bad = np.flatnonzero(Gv.min(axis=0) < 0)
+        if bad.size == 0:
+            return tg, X, Z, None
+        k = int(bad[0])
+        # bracket [k-1, k] (k = 0: the segment start)
+        if k == 0:
+            xa, ta, fa, ga = x, t, f, G @ x + g0
+        else:
+            xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
+            fa = A @ xa + b
+        xb, gb = X[:, k], Gv[:, k]
+        fb = A @ xb + b
+        # the guard that crosses first (linear estimate)
+        rows = [r for r in (0, 1) if gb[r] < 0]
+        row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
+        # the affine guard along the cubic Hermite interpolant of the state is the Hermite
+        # interpolant of its values and rates: locate its root there
+        Gr = G[row]
+        s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h, 1e-14 / h)
+        te = ta + s * h
+        xe = hermite.interpolate(s, h, xa, xb, fa, fb)
+        return tg[:k], X[:, :k], Z[:, :k], (row, te, xe)
+
+
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
-                     h_out: float, max_steps: int = 10**7, max_wall_s: float = np.inf) -> dict:
+                     h_out: float, max_steps: int = 10**7, max_wall_s: float = np.inf,
+                     backend: str = "idas") -> dict:
     """Run the hybrid simulation from deviation state ``x0`` (stacked order) to ``t_end`` [s].
+
+    ``backend`` picks the segment propagator: "idas" (:class:`IdasPropagator`) or
+    "exact" (:class:`._exact.ExactPropagator`, affine modes in closed form).
 
     Returns a dict: ``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f), ``mode``
     (M,) codes, ``events``, ``stats``, ``status``, ``message``, ``wall_s``.
     """
     start = time.perf_counter()
+    propagator = ExactPropagator(system) if backend == "exact" else IdasPropagator(system)
     run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out, max_steps=max_steps,
-                    max_wall_s=max_wall_s)
+                    max_wall_s=max_wall_s, propagator=propagator)
     trace = _Trace([], [], [], [])
     status, message = run.run(x0, t_end, trace)
     t, x, z, mode = trace.arrays(system.n)
