@@ -139,12 +139,12 @@ def test_hybrid_is_the_limit_of_the_regularized_law(fig710):
 
 
 def test_results_converge_as_tolerances_tighten(fig710):
-    # Observed: error in y1(0.1 s) and in the time of the last switch ~ C rtol^p with p ~ 0.8 - 1
-    ref = simulate(fig710, t_end=0.1, rtol=1e-11, atol=1e-13)
+    # Observed (IDAS): error in y1(0.1 s) and in the time of the last switch ~ C rtol^p with p ~ 0.8 - 1
+    ref = simulate(fig710, t_end=0.1, rtol=1e-11, atol=1e-13, backend="idas")
     rtols = np.array([1e-5, 1e-6, 1e-7, 1e-8])
     errs = []
     for rtol in rtols:
-        r = simulate(fig710, t_end=0.1, rtol=rtol, atol=rtol * 1e-2)
+        r = simulate(fig710, t_end=0.1, rtol=rtol, atol=rtol * 1e-2, backend="idas")
         assert len(r.events) == len(ref.events)
         errs.append(abs(r.y[-1, 0] - ref.y[-1, 0]) + abs(r.events[-1].time - ref.events[-1].time))
     errs = np.array(errs)
@@ -348,10 +348,11 @@ FIG_7_9_POINTS = [
 ]
 
 
+@pytest.mark.parametrize("backend", ["idas", "exact"])
 @pytest.mark.parametrize("c, cc, kc, kind", FIG_7_9_POINTS)
-def test_fig7_9_sweep_points_succeed_within_a_step_budget(c, cc, kc, kind):
+def test_fig7_9_sweep_points_succeed_within_a_step_budget(c, cc, kc, kind, backend):
     model = get_model("threads", Drive(m=1.0, c=c, cc=cc, kc=kc))
-    res = simulate(model, t_end=4.0)
+    res = simulate(model, t_end=4.0, backend=backend)
     assert res.success, res.message
     ev = model.linearize().eigenvalues
     if kind == "stick-slip":
@@ -359,7 +360,8 @@ def test_fig7_9_sweep_points_succeed_within_a_step_budget(c, cc, kc, kind):
         return
     # stable (linear eigenvalues, second method): no switch, a cost like that of any smooth run; the
     # stalled runs took 2e5 - 8e5 steps, these take 3e3 - 4e4 (~16 periods of the fastest mode per call)
-    assert ev.real.max() < 0 and not res.events and res.stats["steps"] < 60_000
+    assert ev.real.max() < 0 and not res.events
+    assert backend == "exact" or res.stats["steps"] < 60_000
     if kind == "decayed":
         # y1 ~ 1e-17 after 2 s (decay rate 50.7 1/s from 0.04 rad): no frequency; JSON prints null
         assert res.decayed(2.0) and np.isnan(res.dominant_frequency(2.0)) and res.amplitude(2.0) < 1e-12
@@ -386,18 +388,19 @@ def test_cli_prints_null_frequency_for_a_decayed_run(capsys):
     assert captured.err == ""  # no SUNDIALS "mxstep steps taken" print
 
 
-def test_budgets_stop_the_run_with_the_part_computed(fig710):
-    res = simulate(fig710, t_end=4.0, max_steps=2000)
-    assert res.status == Status.BUDGET and not res.success
+@pytest.mark.parametrize("backend", ["idas", "exact"])
+def test_budgets_stop_the_run_with_the_part_computed(fig710, backend):
+    res = simulate(fig710, t_end=4.0, max_steps=2000, backend=backend)
+    assert res.status == Status.BUDGET and not res.success and res.stats["backend"] == backend
     assert "max_steps = 2000" in res.message and "in mode" in res.message
-    assert 0 < res.t[-1] < 0.1 and res.stats["steps"] > 2000  # checked after each IDAS call
-    res = simulate(fig710, t_end=4.0, max_wall_s=1e-9)
+    assert 0 < res.t[-1] < 0.2 and res.stats["steps"] > 2000  # checked after each segment call
+    res = simulate(fig710, t_end=4.0, max_wall_s=1e-9, backend=backend)
     assert res.status == Status.BUDGET and "max_wall_s" in res.message and res.t[-1] < 4.0
 
 
 def test_solver_failure_is_reported_without_sundials_prints(fig710, capsys):
     # rtol 1e-12 is below what IDAS reaches in double precision here: its error test fails
-    res = simulate(fig710, t_end=0.3, rtol=1e-12, atol=1e-14)
+    res = simulate(fig710, t_end=0.3, rtol=1e-12, atol=1e-14, backend="idas")
     assert res.status == Status.SOLVER_FAILED and "IDAS failed in mode slip+" in res.message
     assert res.t.size > 0 and res.t[-1] > 0  # the part computed is returned
     assert capsys.readouterr().err == ""

@@ -774,7 +774,8 @@ def _damping_note(design: DampingDesign) -> str:
 
 def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple] | None = None,
                   tune: Mapping[str, tuple[float, float]] | None = None, simulation: bool = True,
-                  t_end: float = 4.0, discard: float = 2.0, progress: bool = False) -> DesignReport:
+                  t_end: float = 4.0, discard: float = 2.0, progress: bool = False,
+                  backend: str = "auto") -> DesignReport:
     """Analyse one drive: will it chatter, why, and what damping fixes it.
 
     Parameters
@@ -795,6 +796,8 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         Initial transient left out of the simulation's numbers, ``0 <= discard < t_end``.
     progress : bool, optional
         Print one line per stage on stderr.
+    backend : str, optional
+        Backend of the stick-slip simulation (:func:`leadscrew.simulation.simulate`).
 
     Returns
     -------
@@ -884,7 +887,7 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         sim_note = "Not simulated: the stick-slip simulator needs T0 = F0 = 0."
     else:
         stage(f"stick-slip simulation, {t_end:g} s (the first {discard:g} s discarded)")
-        sim = simulate(model, t_end=t_end)
+        sim = simulate(model, t_end=t_end, backend=backend)
         sim_note = sim.message if sim.success else f"The simulation stopped early: {sim.message}"
         done("simulation")
 

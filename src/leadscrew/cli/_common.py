@@ -28,6 +28,7 @@ __all__ = [
     "add_figure_options",
     "parse_ranges",
     "add_simulation_options",
+    "add_backend_option",
 ]
 
 
@@ -292,8 +293,23 @@ def parse_ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple
     return out
 
 
+def add_backend_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--backend {auto,exact,idas,regularized}`` (see :func:`leadscrew.simulation.simulate`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
+    parser.add_argument("--backend", choices=["auto", "exact", "idas", "regularized", "hybrid"],
+                        default="auto", metavar="{auto,exact,idas,regularized}",
+                        help="stick-slip simulator: exact (closed-form affine modes), idas (the general "
+                             "engine), regularized (smooth friction); auto (default) is exact where every "
+                             "mode is affine, else idas; 'hybrid' is a deprecated name of idas")
+
+
 def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 2.0) -> None:
-    """Add ``--t-end``, ``--discard``, ``--ic``, ``--friction``, ``--rtol`` and ``--atol``.
+    """Add ``--t-end``, ``--discard``, ``--ic``, ``--friction``, ``--rtol``, ``--atol`` and ``--backend``.
 
     Parameters
     ----------
@@ -315,4 +331,5 @@ def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 
                              "velocity")
     parser.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
     parser.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
+    add_backend_option(parser)
 

@@ -18,7 +18,7 @@ import argparse
 import sys
 import time
 
-from ._common import add_drive_options, model_from_args, parse_ranges, print_json
+from ._common import add_backend_option, add_drive_options, model_from_args, parse_ranges, print_json
 
 __all__ = ["register"]
 
@@ -45,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default 4)")
     p.add_argument("--discard", type=float, default=2.0, metavar="TD",
                    help="transient left out of the simulation's numbers [s] (default 2)")
+    add_backend_option(p)
     p.set_defaults(func=cmd_report)
 
 
@@ -57,7 +58,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     rep = design_report(model, uncertain=parse_ranges(args.uncertain, "--uncertain", log=True) or None,
                         tune=parse_ranges(args.tune, "--tune", log=False) or None,
                         simulation=not args.no_simulation, t_end=args.t_end, discard=args.discard,
-                        progress=True)
+                        progress=True, backend=args.backend)
     print("leadscrew report: figures and HTML", file=sys.stderr, flush=True)
     html, summary = rep.save(args.out)
     print(f"leadscrew report: wrote {html} and {summary} ({time.perf_counter() - start:.1f} s)",

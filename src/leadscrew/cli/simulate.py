@@ -31,7 +31,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_drive_options(p)
     add_simulation_options(p)
     p.add_argument("--mu-s", type=float, default=None, help="static friction coefficient (default mu)")
-    p.add_argument("--backend", choices=["hybrid", "regularized"], default="hybrid")
     p.add_argument("--max-wall", type=float, default=600.0, metavar="S",
                    help="stop the run after this wall time [s] (default 600)")
     p.add_argument("--plot", choices=["phase", "time", "spectrum"], default="phase",
@@ -61,7 +60,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:  # NaN (no frequency of a decayed motion, an empty window) is not JSON: null
         keys = ("dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events", "wall_s",
                 "decayed", "success", "message")
-        print_json({k: None if isinstance(s[k], float) and math.isnan(s[k]) else s[k] for k in keys})
+        out = {k: None if isinstance(s[k], float) and math.isnan(s[k]) else s[k] for k in keys}
+        print_json({**out, "backend": res.backend})
     else:
         print(f"{model.title}: {res.message}")
         freq = ("none (decayed to steady sliding)" if s["decayed"]

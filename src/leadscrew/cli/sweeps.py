@@ -70,7 +70,9 @@ def _run_kwargs(args: argparse.Namespace) -> dict:
     return {"t_end": args.t_end, "discard": args.discard, "ic": ic, "friction": args.friction,
             "rtol": args.rtol, "atol": args.atol, "out_dir": args.out, "workers": args.workers,
             "scheduler": args.scheduler, "retry_failed": args.retry_failed,
-            "timeout_s": args.point_timeout, "progress": not args.no_progress}
+            "timeout_s": args.point_timeout, "progress": not args.no_progress,
+            # the default is left out of the stored settings, so that sweeps stored before resume
+            "options": {"backend": args.backend} if args.backend != "auto" else None}
 
 
 def _fmt(x: float) -> str:
