@@ -66,16 +66,21 @@ def spectral_terms(M: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         Coefficient matrices.
     """
     N = M.shape[0]
-    lam, V = np.linalg.eig(M)
-    tol = CLUSTER * np.sqrt(np.finfo(float).eps * max(np.abs(M).sum(axis=0).max(), 1e-300))
+    # balanced first (a diagonal similarity): the models' matrices mix stiffnesses ~1e8 with ones
+    Mb, D = sla.matrix_balance(M, permute=False)
+    d = np.diag(D)
+    lam, V = np.linalg.eig(Mb)
+    tol = CLUSTER * np.sqrt(np.finfo(float).eps * max(np.abs(Mb).sum(axis=0).max(), 1e-300))
     close = np.abs(lam[:, None] - lam[None, :]) <= tol
     if close.sum() == N and np.linalg.cond(V) <= COND_MAX:
         W = np.linalg.inv(V)
-        return lam, np.zeros(N, dtype=np.int64), V.T[:, :, None] * W[:, None, :]
+        E = V.T[:, :, None] * W[:, None, :]
+        return lam, np.zeros(N, dtype=np.int64), E * d[None, :, None] / d[None, None, :]
     terms: list[tuple[complex, int, NDArray]] = []
-    _split(M.astype(complex), np.eye(N, dtype=complex), np.eye(N, dtype=complex), tol, terms)
+    _split(Mb.astype(complex), np.eye(N, dtype=complex), np.eye(N, dtype=complex), tol, terms)
     mu = np.array([t[0] for t in terms])
-    return mu, np.array([t[1] for t in terms], dtype=np.int64), np.array([t[2] for t in terms])
+    E = np.array([t[2] for t in terms]) * d[None, :, None] / d[None, None, :]
+    return mu, np.array([t[1] for t in terms], dtype=np.int64), E
 
 
 def _split(T: NDArray, V: NDArray, W: NDArray, tol: float, terms: list) -> None:

@@ -1,0 +1,297 @@
+"""Exact backend: closed-form segments, the guard locator, flow derivatives, exact against IDAS, backends."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.linalg import expm
+
+from leadscrew import Drive, ParameterError, get_model
+from leadscrew.simulation import Status, simulate
+from leadscrew.simulation import _guards as guards
+from leadscrew.simulation import run as run_module
+from leadscrew.simulation._dae import get_system
+from leadscrew.simulation._exact import ModeFlow, mode_flow, saltation, spectral_terms
+from strategies import drives
+
+FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
+OTHER = dict(c=5e-5, cc=10.0, c1=10.0)
+#: a support-model drive that stick-slips early (first switch at 0.0102 s)
+SUPPORTS = dict(c=5e-5, cc=10.0, c1=10.0, k1=1e6)
+
+
+def _terms(*pairs):
+    """(c, mu, pw) arrays of g = Re sum c exp(mu tau) tau^p from (c, mu, p) triples."""
+    c, mu, pw = zip(*pairs, strict=True)
+    return np.array(c, dtype=complex), np.array(mu, dtype=complex), np.array(pw, dtype=np.int64)
+
+
+# ------------------------------------------------------------------ guard locator
+def test_two_crossings_inside_one_step_are_both_found():
+    # g = cos(w tau) - 0.99 is 0.01 at both ends of a step of one period: it dips below zero between
+    # two crossings 0.2835 / w apart that no sign test at the step's ends sees
+    w = 100.0
+    c, mu, pw = _terms((1.0, 1j * w, 0), (-0.99, 0.0, 0))
+    period = 2 * np.pi / w
+    first = np.arccos(0.99) / w
+    tau, _, kind = guards.first_zero(c, mu, pw, 1.0, 0.0, period, period, 1e-15, True)
+    assert kind == 1 and abs(tau - first) < 1e-12 * first
+    out = np.empty(8)
+    k = guards.crossings(c, mu, pw, 0.0, period, period, 1e-15, out)
+    np.testing.assert_allclose(out[:k], [first, period - first], rtol=1e-12)
+
+
+def test_grazing_is_found_and_a_near_miss_is_excluded():
+    # damped 1 + cos: a double zero at tau = pi / w (a touch, no sign change), inside one step
+    w, a = 100.0, 5.0
+    graze = np.pi / w
+    c, mu, pw = _terms((1.0, -a, 0), (1.0, -a + 1j * w, 0))
+    tau, _, kind = guards.first_zero(c, mu, pw, 1.0, 0.0, 2 * graze, 2 * graze, 1e-15, True)
+    # a double zero is resolved to sqrt(rounding / g''): here ~1e-9 s
+    assert kind == 2 and abs(tau - graze) < 1e-8
+    # only crossings requested: the touch is not one
+    assert guards.first_zero(c, mu, pw, 1.0, 0.0, 2 * graze, 2 * graze, 1e-15, False)[2] == 0
+    # lifted by 1e-6 (relative to its terms): provably no zero, not even within one step
+    lifted = _terms((1.0, -a, 0), (1.0, -a + 1j * w, 0), (1e-6, 0.0, 0))
+    assert guards.first_zero(*lifted, 1.0, 0.0, 2 * graze, 2 * graze, 1e-15, True)[2] == 0
+    # lowered by 1e-6: two crossings 2.8e-3 / w apart; the first is found to 1e-12
+    c2, mu2, pw2 = _terms((1.0, 0.0, 0), (1.0, 1j * w, 0), (-1e-6, 0.0, 0))
+    first = (np.pi - np.arccos(1 - 1e-6)) / w
+    tau, _, kind = guards.first_zero(c2, mu2, pw2, 1.0, 0.0, 2 * graze, 2 * graze, 1e-15, True)
+    assert kind == 1 and abs(tau - first) < 1e-12 * first
+
+
+def test_polynomial_terms_of_a_defective_mode():
+    # (tau - 0.3)^2 exp(-tau) written as the terms a defective (Jordan) mode gives: a touch at 0.3
+    c, mu, pw = _terms((1.0, -1.0, 2), (-0.6, -1.0, 1), (0.09, -1.0, 0))
+    tau, _, kind = guards.first_zero(c, mu, pw, 1.0, 0.0, 1.0, 0.01, 1e-14, True)
+    assert kind == 2 and abs(tau - 0.3) < 1e-7
+    f, d, d2 = guards.value(c, mu, pw, 0.7)
+    assert f == pytest.approx(0.16 * np.exp(-0.7), rel=1e-13)
+    assert d == pytest.approx((0.8 - 0.16) * np.exp(-0.7), rel=1e-12)
+    assert d2 == pytest.approx((2 - 1.6 + 0.16) * np.exp(-0.7), rel=1e-12)
+
+
+def test_a_zero_at_the_start_is_not_found_again():
+    # the guard that just fired starts at zero, rising (first order) or with zero slope (second order:
+    # a slip leaving stick starts with zero acceleration)
+    for c, mu, pw in (_terms((1.0, 1j * 50.0, 0), (-1.0, 0.0, 0), (0.0, 0.0, 0)),
+                      _terms((-1j, 1j * 50.0, 0))):
+        if np.real(c[0]) != 0:  # cos(50 t) - 1 <= 0: flip it, 1 - cos(50 t) >= 0 touches at 2 pi / 50
+            c = -c
+        tau, _, kind = guards.first_zero(c, mu, pw, 1.0, 0.0, 0.2, 0.01, 1e-15, True)
+        assert tau > 0.05 and kind > 0
+
+
+# ------------------------------------------------------------------ closed form
+@pytest.mark.parametrize("name, friction", [("threads", "book"), ("threads", "exact"), ("supports", "book"),
+                                            ("supports", "exact"), ("3dof", "book")])
+def test_closed_form_equals_the_matrix_exponential(name, friction):
+    # second method: scipy's expm of the augmented matrix [[A, b], [0, 0]], in every mode (stick is
+    # defective: the stuck coordinate drifts at a constant rate)
+    model = get_model(name, Drive(**(FIG_7_10 if name == "threads" else OTHER)))
+    system = get_system(model, friction, 1e-8, 1e-10)
+    rng = np.random.default_rng(3)
+    for kind, sigma in (("slip", 1.0), ("slip", -1.0), ("stick", 0.0)):
+        A, b = system.rate_map(kind, sigma)
+        flow = ModeFlow(A, b)
+        M = np.zeros((A.shape[0] + 1,) * 2)
+        M[:-1, :-1], M[:-1, -1] = A, b
+        x0 = rng.normal(size=A.shape[0])
+        tau = np.array([1e-4, 3e-3, 2e-2])
+        got = flow.states(x0, tau)
+        for t, g in zip(tau, got, strict=True):
+            ref = (expm(M * t) @ np.append(x0, 1.0))[:-1]
+            scale = np.abs(ref).max() + np.abs(b).max() * t
+            np.testing.assert_allclose(g, ref, rtol=0, atol=1e-9 * scale)
+            np.testing.assert_allclose(flow.transition(t), expm(A * t), rtol=0,
+                                       atol=1e-9 * np.abs(expm(A * t)).max())
+
+
+def test_a_jordan_block_is_split_off_and_written_as_a_polynomial():
+    # eigenvalue -2 twice, defective, beside a complex pair: exp(M t) against expm
+    M = np.array([[-2.0, 1.0, 0.0, 0.0], [0.0, -2.0, 3.0, 0.0],
+                  [0.0, 0.0, -1.0, 40.0], [0.0, 0.0, -40.0, -1.0]])
+    mu, pw, E = spectral_terms(M)
+    assert pw.max() == 1
+    for t in (0.01, 0.3, 2.0):
+        got = np.real(np.tensordot(np.exp(mu * t) * t ** pw.astype(float), E, axes=1))
+        np.testing.assert_allclose(got, expm(M * t), rtol=0, atol=1e-12)
+
+
+# ------------------------------------------------------------------ flow derivatives
+def test_transition_and_saltation_matrices_match_finite_differences():
+    # the flow map over [0, T] across the first switch (slip+ -> stick at te) is
+    # Phi_stick(T - te) S Phi_slip(te); second method: central differences of exact runs
+    model = get_model("threads", Drive(**FIG_7_10))
+    system = get_system(model, "book", 1e-8, 1e-10)
+    base = simulate(model, t_end=0.1, backend="exact")
+    (te, frm, to), t2 = base.events[0], base.events[1].time
+    assert (frm, to) == ("slip+", "stick")
+    T = te + 0.4 * (t2 - te)
+    order = list(model._state_order)
+    n2 = 2 * system.n
+    x0 = np.zeros(n2)
+    x0[system.n] = -20.0
+
+    def final(x):
+        ic = {model.state_names[i]: x[order[i]] for i in range(n2)}
+        res = simulate(model, t_end=T, ic=ic, backend="exact")
+        y = res.y[-1]
+        out = np.empty(n2)
+        out[order] = y
+        return out
+
+    slip, stick = mode_flow(system, "slip", 1.0), mode_flow(system, "stick", 0.0)
+    xe = slip.states(x0, np.array([te]))[0]
+    Lw, _ = system.sliding_map()
+    S = saltation(slip.A @ xe + slip.b, stick.A @ xe + stick.b, Lw)
+    D = stick.transition(T - te) @ S @ slip.transition(te)
+    scale = np.array([1e-4, 1e-4, 1e-2, 1e-2])
+    fd = np.column_stack([(final(x0 + s * e) - final(x0 - s * e)) / (2 * s)
+                          for s, e in zip(scale, np.eye(n2), strict=True)])
+    np.testing.assert_allclose(D, fd, rtol=1e-5, atol=1e-6 * np.abs(D).max())
+    # the saltation matrix maps the state rate before the switch to the one after
+    np.testing.assert_allclose(S @ (slip.A @ xe + slip.b), stick.A @ xe + stick.b, rtol=1e-12, atol=1e-9)
+
+
+# ------------------------------------------------------------------ exact against IDAS
+def _compare(model, t_end, ic=None):
+    """The exact run and the IDAS reference (rtol 1e-11, output spacing a quarter of the default).
+
+    IDAS's Poincare points are cubic Hermite interpolants between its samples, in error by
+    ~(omega h)^4 / 384 of the amplitude: 1.5e-8 rad in the support model's run at the default
+    spacing h, 256 times less at h / 4. The exact backend's are values of the closed form.
+    """
+    exact = simulate(model, t_end=t_end, ic=ic, backend="exact")
+    system = get_system(model, "book", 1e-11, 1e-13)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(system, "h_out", system.h_out / 4)
+        idas = simulate(model, t_end=t_end, ic=ic, backend="idas", rtol=1e-11, atol=1e-13)
+    return exact, idas
+
+
+def _assert_agree(exact, idas):
+    assert exact.status == idas.status and exact.stats["backend"] == "exact" and exact.backend == "exact"
+    assert [(e.from_mode, e.to_mode) for e in exact.events] == [(e.from_mode, e.to_mode) for e in idas.events]
+    ev_e, ev_i = np.array([e.time for e in exact.events]), np.array([e.time for e in idas.events])
+    if ev_e.size:
+        assert np.abs(ev_e - ev_i).max() < 1e-9  # the issue's requirement
+    pe, pi = exact.poincare(0.0), idas.poincare(0.0)
+    assert pe.size == pi.size
+    if pe.size:
+        assert np.abs(pe - pi).max() < 1e-8  # [rad]
+
+
+@pytest.mark.parametrize("name, drive, t_end", [("threads", FIG_7_10, 0.15), ("supports", SUPPORTS, 0.05),
+                                                ("3dof", OTHER, 0.03)])
+def test_exact_agrees_with_tight_idas_on_every_model(name, drive, t_end):
+    model = get_model(name, Drive(**drive))
+    exact, idas = _compare(model, t_end)
+    assert exact.success and len(exact.events) > 5
+    _assert_agree(exact, idas)
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(name=st.sampled_from(["threads", "supports", "3dof"]),
+       drive=drives(kc=st.floats(3e4, 3e6), k1=st.floats(1e6, 1e8), mu=st.floats(0.05, 0.35),
+                    lam_deg=st.floats(3.0, 10.0), I=st.floats(1e-6, 1e-5), m=st.floats(0.5, 5.0)))
+def test_exact_agrees_with_idas_on_random_drives(name, drive):
+    model = get_model(name, drive)
+    try:
+        exact, idas = _compare(model, 0.02)
+    except ParameterError:  # e.g. the supports model's kinematic constraint at steady sliding
+        assume(False)
+    assume(idas.success)
+    _assert_agree(exact, idas)
+
+
+def test_long_decayed_run_follows_the_linear_model():
+    # kc = 1e4 (stable, spec section 5 of the docs: below 2.18e5): no switch in 4 s; the closed form
+    # is exp(A t) y0 of the chapter's linear model, down to the ~1e-17 rad the motion decays to
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e4))
+    res = simulate(model, t_end=4.0, backend="exact")
+    assert res.success and not res.events and res.decayed(2.0) and np.isnan(res.dominant_frequency(2.0))
+    lin = model.linearize()
+    y0 = np.array([0, 0, -20.0, 0])
+    for i in (res.t.size // 7, res.t.size // 2, res.t.size - 1):
+        ref = expm(lin.A * res.t[i]) @ y0
+        np.testing.assert_allclose(res.y[i], ref, rtol=0, atol=1e-9 * np.abs(ref).max() + 1e-30)
+
+
+def test_support_model_kinematic_constraint_is_diagnosed_by_both_backends():
+    # (7.38): D1 < 0 for m = 15, m1 = 1e3: no unique mode at the start, the same message as on IDAS
+    model = get_model("supports", Drive(m=15.0, m1=1e3))
+    exact, idas = (simulate(model, t_end=0.01, backend=b) for b in ("exact", "idas"))
+    assert exact.status == idas.status == Status.INCONSISTENT
+    assert exact.message == idas.message and "kinematic constraint" in exact.message
+
+
+def test_budget_and_accumulation_diagnostics_on_the_exact_backend():
+    model = get_model("threads", Drive(**FIG_7_10))
+    res = simulate(model, t_end=1.0, max_events=7, backend="exact")
+    assert res.status == Status.MAX_EVENTS and len(res.events) == 7
+    res = simulate(model, t_end=4.0, max_steps=5000, backend="exact")
+    assert res.status == Status.BUDGET and "closed-form output intervals" in res.message
+
+
+def test_memory_beyond_the_output_grid_is_small():
+    # a 4 s run holds its samples (~64k x (t, y, ydot, q, v, a, N, F_f, mode)) and a few work arrays
+    import tracemalloc
+
+    model = get_model("threads", Drive(**FIG_7_10))
+    simulate(model, t_end=0.05, backend="exact")
+    tracemalloc.start()
+    res = simulate(model, t_end=4.0, backend="exact")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    grid = sum(a.nbytes for a in (res.t, res.y, res.ydot, res.q, res.v, res.a, res.N, res.friction, res.mode))
+    # the trace holds x and z (2n + n + 2 columns) once more while the result is built
+    assert peak - grid < 2.5 * grid + 4e6
+
+
+# ------------------------------------------------------------------ backends
+def test_backend_names():
+    model = get_model("threads", Drive(**FIG_7_10))
+    assert simulate(model, t_end=0.01).backend == "exact"  # auto: every mode affine
+    with pytest.warns(DeprecationWarning, match="idas"):
+        res = simulate(model, t_end=0.01, backend="hybrid")
+    assert res.backend == "idas" and res.stats["backend"] == "idas"
+    with pytest.raises(ParameterError, match="auto, exact, idas, regularized"):
+        simulate(model, t_end=0.01, backend="rk4")
+
+
+def test_exact_is_refused_on_nonlinear_modes(monkeypatch, capsys):
+    # the friction law's velocity dependence is what makes modes nonlinear; stand in for it with m
+    from leadscrew.cli import main
+
+    monkeypatch.setattr(run_module, "NONLINEAR_FRICTION", ("m",))
+    model = get_model("threads", Drive(**FIG_7_10))
+    with pytest.raises(ParameterError) as err:
+        simulate(model, t_end=0.01, backend="exact")
+    assert err.value.name == "m" and "nonlinear" in str(err.value)
+    assert run_module.resolve_backend(model, "auto") == "idas"
+    assert main(["simulate", "--backend", "exact", "--t-end", "0.01", "--discard", "0"]) == 2
+    assert "m = 5" in capsys.readouterr().err
+
+
+def test_cli_backend_option_and_json(capsys):
+    from leadscrew.cli import main
+
+    for backend in ("exact", "idas"):
+        args = ["simulate", "--set", "m=1", "--set", "c=4e-4", "--set", "kc=5e5", "--t-end", "0.2",
+                "--discard", "0.1", "--json", "--backend", backend]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert main(args) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["backend"] == backend and out["n_events"] > 20
+    with pytest.raises(SystemExit) as exit_:
+        main(["simulate", "--backend", "rk4"])
+    assert exit_.value.code == 2
+    assert "auto" in capsys.readouterr().err
