@@ -176,8 +176,9 @@ class _ModeData:
     """A mode's closed form with its guard, section and state coefficient rows, taken once."""
 
     flow: ModeFlow
-    rows: NDArray  # (3 + 2n, K, 2n + 1): guard 0, guard 1, Poincare section, then the states, times E_k
-    Mz: NDArray
+    Eg: NDArray  # (3, K, 2n + 1): guard 0, guard 1 and the Poincare section variable, times E_k
+    Es: NDArray  # (K, 2n, 2n + 1): the states' rows of E_k
+    MzT: NDArray  # consistent algebraic unknowns z = x @ MzT + cz
     cz: NDArray
 
 
@@ -209,18 +210,18 @@ class ExactPropagator:
             A, b, Mz, cz, G, g0 = maps
             flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
             nx = flow.nx
-            rows = np.zeros((3 + nx, nx + 1))
+            rows = np.zeros((3, nx + 1))
             rows[:2, :nx], rows[:2, nx] = G, g0
             rows[2, self.section] = 1.0
-            rows[3:, :nx] = np.eye(nx)
-            data = self._data[mode] = _ModeData(flow, np.einsum("ij,kjl->ikl", rows, flow.E), Mz, cz)
+            data = self._data[mode] = _ModeData(flow, np.einsum("ij,kjl->ikl", rows, flow.E),
+                                                np.ascontiguousarray(flow.E[:, :nx]), Mz.T.copy(), cz)
         return data
 
     def advance(self, mode, maps, t: float, x: NDArray, z: NDArray, H: float, K: int, stats: dict):
         """Propagate ``x`` at ``t`` [s] in ``mode`` over at most ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, hit)``: sample times (k,), states (2n, k) and algebraic
-        unknowns (nz, k) after ``t`` and before the first guard zero, and
+        Returns ``(tg, X, Z, hit)``: sample times (k,), states (k, 2n) and algebraic
+        unknowns (k, nz) after ``t`` and before the first guard zero, and
         ``hit = (row, te, xe)`` of that zero (None when there is none in
         ``(t, t + H]``). The section crossings before the hit are samples (the
         section variable exactly zero there), so that the Poincare points are values
@@ -230,17 +231,16 @@ class ExactPropagator:
         flow = data.flow
         xa = np.empty(flow.nx + 1)
         xa[:-1], xa[-1] = x, 1.0
-        C = data.rows @ xa
         size = K + MAX_CROSSINGS + 1
         if self._tau.size < size:
             self._tau, self._X = np.empty(size), np.empty((size, flow.nx))
-        count, row = guards.segment(C[:3], np.ascontiguousarray(C[3:].T), flow.mu, flow.pw, H, K,
+        count, row = guards.segment(data.Eg @ xa, data.Es @ xa, flow.mu, flow.pw, H, K,
                                     TIME_RTOL * max(t + H, H / K), self.section, self._cross, self._tau,
                                     self._X)
-        tau, X = self._tau[:count], self._X[:count].T.copy()
+        tau, X = t + self._tau[:count], self._X[:count].copy()
         stats["steps"] += K
-        Z = data.Mz @ X
-        Z += data.cz[:, None]
+        Z = X @ data.MzT
+        Z += data.cz
         if row < 0:
-            return t + tau, X, Z, None
-        return t + tau[:-1], X[:, :-1], Z[:, :-1], (row, t + float(tau[-1]), X[:, -1].copy())
+            return tau, X, Z, None
+        return tau[:-1], X[:-1], Z[:-1], (row, float(tau[-1]), X[-1])

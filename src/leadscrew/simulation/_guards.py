@@ -361,8 +361,31 @@ def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
     if row >= 0:
         tau[n] = end
         n += 1
-    evaluate(U, mu, pw, tau[:n], X[:n])
+    # the states: on the grid with the exponentials advanced by their step factors (re-anchored
+    # every 32 steps: the rounding of the products stays below 1e-14 relative), elsewhere directly
+    T, N = U.shape
+    cur = np.empty(T, dtype=np.complex128)
+    step = np.empty(T, dtype=np.complex128)
+    for k in range(T):
+        cur[k] = 1.0
+        step[k] = np.exp(mu[k] * h)
+    g = 0
     for i in range(n):
+        t = tau[i]
+        direct = is_cross[i] or (row >= 0 and i == n - 1)
+        if not direct:
+            g += 1
+            for k in range(T):
+                cur[k] = np.exp(mu[k] * (g * h)) if g % 32 == 0 else cur[k] * step[k]
+        for j in range(N):
+            X[i, j] = 0.0
+        for k in range(T):
+            e = np.exp(mu[k] * t) if direct else cur[k]
+            if pw[k] > 0:
+                e *= t ** pw[k]
+            er, ei = e.real, e.imag
+            for j in range(N):
+                X[i, j] += U[k, j].real * er - U[k, j].imag * ei
         if is_cross[i]:
             X[i, section] = 0.0
     return n, row

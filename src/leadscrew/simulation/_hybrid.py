@@ -35,6 +35,7 @@ from __future__ import annotations
 import time
 from collections import deque
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,6 +79,12 @@ class Mode:
     def name(self) -> str:
         """"slip+", "slip-" or "stick"."""
         return MODE_NAMES[self.code]
+
+
+@cache
+def _mode(kind: str, sigma: float, sN: float) -> Mode:
+    """The (one) Mode object of (kind, sigma, sN): the driver compares and hashes modes per switch."""
+    return Mode(kind, sigma, sN)
 
 
 def _state_text(system: System, x: NDArray) -> str:
@@ -140,7 +147,7 @@ class HybridRun:
     # ----------------------------------------------------------- mode logic
     def _slip(self, sigma: float, N: float) -> Mode:
         """Slip mode sigma with the sign of its consistent normal force N."""
-        return Mode("slip", sigma, float(np.sign(N) or 1.0))
+        return _mode("slip", sigma, -1.0 if N < 0 else 1.0)
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
         ratio = self.sys.determinant_ratio(mode.sigma)
@@ -186,7 +193,7 @@ class HybridRun:
                            "kinematic constraint: both slip directions are consistent at zero sliding "
                            f"velocity (Painleve paradox, spec section 2) {where()}")
             if abs(Ff) <= self.mu_s * abs(N):
-                return Mode("stick", 0.0, float(np.sign(N) or 1.0))
+                return _mode("stick", 0.0, -1.0 if N < 0 else 1.0)
             if not consistent:
                 raise Stop(Status.INCONSISTENT,
                            f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
@@ -245,7 +252,7 @@ class HybridRun:
         if mode.kind == "slip":
             if row == 0:
                 return self.decide_at_rest(x, t)
-            return self._check_slip(Mode("slip", -mode.sigma, -mode.sN), x, t)
+            return self._check_slip(_mode("slip", -mode.sigma, -mode.sN), x, t)
         return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
 
     def _budget(self, mode: Mode, t: float, x: NDArray, start: float) -> None:
@@ -284,9 +291,9 @@ class HybridRun:
                     K *= 2
                 tg, X, Z, hit = advance(mode, maps, t, x, z, H, K, stats)
                 if tg.size:
-                    trace.add(tg, X.T, Z.T, mode.code)
+                    trace.add(tg, X, Z, mode.code)
                 if hit is None:
-                    t, x, z = float(tg[-1]), X[:, -1], Z[:, -1]
+                    t, x, z = float(tg[-1]), X[-1], Z[-1]
                     H = 2 * H
                     self._budget(mode, t, x, start)
                     continue
@@ -343,8 +350,8 @@ class IdasPropagator:
                 K: int, stats: dict) -> tuple[NDArray, NDArray, NDArray, tuple | None]:
         """Integrate ``mode`` from ``(x, z)`` at ``t`` [s] over ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, hit)``: sample times (k,), states (2n, k) and algebraic
-        unknowns (nz, k) after ``t`` and before the first guard crossing on the grid,
+        Returns ``(tg, X, Z, hit)``: sample times (k,), states (k, 2n) and algebraic
+        unknowns (k, nz) after ``t`` and before the first guard crossing on the grid,
         and ``hit = (row, te, xe)`` of that crossing (None when there is none): the
         first sign change of a guard on the grid, located by safeguarded Newton
         iteration on the cubic Hermite interpolant of the states.
@@ -366,7 +373,7 @@ class IdasPropagator:
         Gv += g0[:, None]
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
         if bad.size == 0:
-            return tg, X, Z, None
+            return tg, X.T, Z.T, None
         k = int(bad[0])
         # bracket [k-1, k] (k = 0: the segment start)
         if k == 0:
@@ -385,7 +392,7 @@ class IdasPropagator:
         s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h, 1e-14 / h)
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
-        return tg[:k], X[:, :k], Z[:, :k], (row, te, xe)
+        return tg[:k], X[:, :k].T, Z[:, :k].T, (row, te, xe)
 
 
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
