@@ -1,4 +1,4 @@
-"""Fig. 7.10 run (m = 1, c = 4e-4, cc = 1e2, kc = 5e5, 4 s): hybrid IDAS simulator against solve_ivp.
+"""Fig. 7.10 run (m = 1, c = 4e-4, cc = 1e2, kc = 5e5, 4 s): the exact and IDAS backends against solve_ivp.
 
 Baseline: ``scipy.integrate.solve_ivp`` with DOP853 at the same tolerances (rtol, atol),
 restarted at every mode switch (located by its terminal event functions), with the
@@ -7,10 +7,14 @@ fastest right-hand side we can give it: the exact affine ``x' = A x + b`` of eac
 uses for its guards; its Poincare points are located by a non-terminal event on the section y1' = 0.
 
 Accuracy: the two-sided Poincare points of the kept window (t >= 2 s) of each method
-against a reference run of the hybrid simulator at rtol = 1e-11, atol = 1e-13 (the two
+against a reference run of the IDAS backend at rtol = 1e-11, atol = 1e-13 (the two
 methods agree with each other to ~1e-8 rad there). Times are the best of ``repeats``
 alternating runs in this process (the machine may be shared); "equal accuracy" means
 both Poincare errors <= 1e-4 rad at the same tolerance pair.
+
+``exact`` (the issue-13 targets): the exact backend against the IDAS backend at rtol 1e-8,
+atol 1e-10 and against DOP853 at rtol 1e-8, best of ``repeats`` rounds in which the three
+alternate, with the Poincare errors of exact and IDAS against the reference.
 """
 
 from __future__ import annotations
@@ -106,19 +110,44 @@ def _timed(fn, *args):
     return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def _hybrid(model, rtol: float, atol: float):
-    """The hybrid run and its Poincare points (both timed: DOP853 locates its points while running)."""
-    res = simulate(model, t_end=T_END, rtol=rtol, atol=atol)
+def _hybrid(model, rtol: float, atol: float, backend: str = "idas"):
+    """A stick-slip run and its Poincare points (both timed: DOP853 locates its points while running)."""
+    res = simulate(model, t_end=T_END, rtol=rtol, atol=atol, backend=backend)
     return res, res.poincare(DISCARD)
+
+
+def _exact_targets(model, dop: Dop853Run, ref: np.ndarray, repeats: int) -> dict:
+    """Exact against IDAS (rtol 1e-8, atol 1e-10) and DOP853 (rtol 1e-8): best wall times and ratios."""
+    rtol, atol = 1e-8, 1e-10
+    simulate(model, t_end=0.1, rtol=rtol, atol=atol, backend="exact")  # load the compiled kernels
+    best = {"exact": np.inf, "idas": np.inf, "dop853": np.inf}
+    for _ in range(repeats):
+        (res_e, p_e), w, _ = _timed(_hybrid, model, rtol, atol, "exact")
+        best["exact"] = min(best["exact"], w)
+        (res_i, p_i), w, _ = _timed(_hybrid, model, rtol, atol, "idas")
+        best["idas"] = min(best["idas"], w)
+        (p_d, _), w, _ = _timed(dop.run, rtol, atol)
+        best["dop853"] = min(best["dop853"], w)
+    return {
+        "exact_s": round(best["exact"], 4), "idas_s": round(best["idas"], 4),
+        "dop853_s": round(best["dop853"], 4),
+        "speedup_vs_idas": round(best["idas"] / best["exact"], 1),
+        "speedup_vs_dop853": round(best["dop853"] / best["exact"], 1),
+        "target_speedup_vs_idas": 30, "target_speedup_vs_dop853": 50,
+        "exact_poincare_error_rad": _error(p_e, ref), "idas_poincare_error_rad": _error(p_i, ref),
+        "exact_events": len(res_e.events), "idas_events": len(res_i.events),
+        "exact_run_wall_s": round(res_e.wall_s, 4),  # the driver alone, without building the result
+    }
 
 
 def run(repeats: int = 3) -> dict:
     model = get_model("threads", Drive(**CASE))
-    ref = simulate(model, t_end=T_END, rtol=1e-11, atol=1e-13).poincare(DISCARD)
+    ref = simulate(model, t_end=T_END, rtol=1e-11, atol=1e-13, backend="idas").poincare(DISCARD)
     dop = Dop853Run(model)
     out = {"case": CASE, "t_end_s": T_END, "discard_s": DISCARD,
-           "reference": "hybrid, rtol 1e-11, atol 1e-13", "reference_poincare_points": int(ref.size),
+           "reference": "idas, rtol 1e-11, atol 1e-13", "reference_poincare_points": int(ref.size),
            "poincare_tolerance_rad": POINCARE_TOL}
+    out["exact"] = _exact_targets(model, dop, ref, repeats)
     rows = {}
     for rtol, atol in TOLERANCES:
         simulate(model, t_end=0.1, rtol=rtol, atol=atol)  # build and cache the integrators (not timed)

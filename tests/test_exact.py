@@ -212,8 +212,8 @@ def test_exact_agrees_with_idas_on_random_drives(name, drive):
 
 
 def test_long_decayed_run_follows_the_linear_model():
-    # kc = 1e4 (stable, spec section 5 of the docs: below 2.18e5): no switch in 4 s; the closed form
-    # is exp(A t) y0 of the chapter's linear model, down to the ~1e-17 rad the motion decays to
+    # kc = 1e4 (stable: below 2.18e5, docs/physics.rst "Checks against the chapter"): no switch in 4 s;
+    # the closed form is exp(A t) y0 of the chapter's linear model, down to the ~1e-17 rad it decays to
     model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e4))
     res = simulate(model, t_end=4.0, backend="exact")
     assert res.success and not res.events and res.decayed(2.0) and np.isnan(res.dominant_frequency(2.0))

@@ -201,8 +201,7 @@ class ExactPropagator:
         self.section = n + system.model.coordinates.index("theta")
         self._data: dict = {}
         self._cross = np.empty(MAX_CROSSINGS)
-        self._tau = np.empty(0)
-        self._X = np.empty((0, 2 * n))
+        self._tau, self._X, self._Z = np.empty(0), np.empty((0, 2 * n)), np.empty((0, n + 2))
 
     def _mode_data(self, mode, maps) -> _ModeData:
         data = self._data.get(mode)  # per run: the stick guards depend on mu_s
@@ -233,14 +232,14 @@ class ExactPropagator:
         xa[:-1], xa[-1] = x, 1.0
         size = K + MAX_CROSSINGS + 1
         if self._tau.size < size:
-            self._tau, self._X = np.empty(size), np.empty((size, flow.nx))
-        count, row = guards.segment(data.Eg @ xa, data.Es @ xa, flow.mu, flow.pw, H, K,
+            self._tau, self._X, self._Z = (np.empty(size), np.empty((size, flow.nx)),
+                                           np.empty((size, self._Z.shape[1])))
+        nz = data.cz.size  # n + 1 in slip, n + 2 in stick
+        count, row = guards.segment(xa, data.Eg, data.Es, data.MzT, data.cz, flow.mu, flow.pw, H, K,
                                     TIME_RTOL * max(t + H, H / K), self.section, self._cross, self._tau,
-                                    self._X)
-        tau, X = t + self._tau[:count], self._X[:count].copy()
+                                    self._X, self._Z[:, :nz])
+        tau, X, Z = t + self._tau[:count], self._X[:count].copy(), self._Z[:count, :nz].copy()
         stats["steps"] += K
-        Z = X @ data.MzT
-        Z += data.cz
         if row < 0:
             return tau, X, Z, None
         return tau[:-1], X[:-1], Z[:-1], (row, float(tau[-1]), X[-1])

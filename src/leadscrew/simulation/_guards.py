@@ -302,15 +302,20 @@ def evaluate(U, mu, pw, tau, out):
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
+def segment(xa, Eg, Es, MzT, cz, mu, pw, H, K, tol, section, cross, tau, X, Z):
     """One segment call of the exact backend: guard zeros, section crossings and the samples.
 
     Parameters
     ----------
-    C : complex ndarray (3, T)
-        Term coefficients of guard 0, guard 1 and the Poincare section variable.
-    U : complex ndarray (T, N)
-        Term coefficients of the states.
+    xa : float ndarray (N + 1,)
+        The start state with a trailing 1 (the augmented state).
+    Eg : complex ndarray (3, T, N + 1)
+        Guard 0, guard 1 and the Poincare section variable times the term matrices ``E_k``:
+        their term coefficients are ``Eg @ xa``.
+    Es : complex ndarray (T, N, N + 1)
+        The states' rows of ``E_k`` (term coefficients ``Es @ xa``).
+    MzT, cz : float ndarray (N, nz), (nz,)
+        Consistent algebraic unknowns ``z = x @ MzT + cz``.
     mu, pw : ndarray (T,)
         Exponents [1/s] and powers of the terms.
     H : float, [s]
@@ -321,8 +326,8 @@ def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
         Index of the section variable in the state (set to exactly 0 at its crossings).
     cross, tau : float ndarray
         Work space (at least ``K + cross.size + 1`` for ``tau``).
-    X : float ndarray (len(tau), N)
-        Filled with the states at ``tau[:count]``.
+    X, Z : float ndarray (len(tau), N), (len(tau), nz)
+        Filled with the states and the algebraic unknowns at ``tau[:count]``.
 
     Returns
     -------
@@ -331,6 +336,15 @@ def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
     row : int
         The guard whose zero ends the segment (first in time), -1 if none in ``(0, H]``.
     """
+    T, N = Es.shape[0], Es.shape[1]
+    C = np.zeros((3, T), dtype=np.complex128)
+    U = np.zeros((T, N), dtype=np.complex128)
+    for k in range(T):
+        for q in range(xa.size):
+            for r in range(3):
+                C[r, k] += Eg[r, k, q] * xa[q]
+            for j in range(N):
+                U[k, j] += Es[k, j, q] * xa[q]
     h = H / K
     row = -1
     end = H
@@ -363,7 +377,6 @@ def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
         n += 1
     # the states: on the grid with the exponentials advanced by their step factors (re-anchored
     # every 32 steps: the rounding of the products stays below 1e-14 relative), elsewhere directly
-    T, N = U.shape
     cur = np.empty(T, dtype=np.complex128)
     step = np.empty(T, dtype=np.complex128)
     for k in range(T):
@@ -388,4 +401,9 @@ def segment(C, U, mu, pw, H, K, tol, section, cross, tau, X):
                 X[i, j] += U[k, j].real * er - U[k, j].imag * ei
         if is_cross[i]:
             X[i, section] = 0.0
+        for j in range(cz.size):
+            acc = cz[j]
+            for q in range(N):
+                acc += X[i, q] * MzT[q, j]
+            Z[i, j] = acc
     return n, row
