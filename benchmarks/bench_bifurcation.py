@@ -7,6 +7,12 @@ worker runs in that process (no pool, the fairest baseline); two workers are spa
 processes, so their start-up (importing leadscrew and CasADi) counts against the
 speed-up. Other load on the two cores only slows a run, so the best of interleaved
 repeats is reported.
+
+``backends`` (issue 13): the same sweep on two workers with the exact backend against
+the IDAS backend, in the same run (target: at least 10 times faster), with the share of
+the exact sweep that is start-up: a fresh process's imports, and what two spawned
+workers cost before their first point (imports, the compiled kernels loaded, the first
+small simulation) measured by a sweep of two points.
 """
 
 from __future__ import annotations
@@ -26,23 +32,44 @@ from leadscrew.bifurcation import bifurcation
 N_VALUES = 100
 
 
-def _timed(workers: int) -> dict:
+def _timed(workers: int, backend: str = "idas", n_values: int = N_VALUES) -> dict:
     """Run the sweep here; wall time [s], failures and a digest of the stable JSON."""
     model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = bifurcation(model, "kc", np.geomspace(1e4, 1e6, N_VALUES), t_end=4.0, discard=2.0,
-                          out_dir=tmp, workers=workers, progress=False)
+        res = bifurcation(model, "kc", np.geomspace(1e4, 1e6, n_values), t_end=4.0, discard=2.0,
+                          out_dir=tmp, workers=workers, progress=False, options={"backend": backend})
         wall = time.perf_counter() - t0
     digest = hashlib.sha256(json.dumps(res.to_dict(), sort_keys=True).encode()).hexdigest()
     return {"wall_s": wall, "failed": len(res.failed), "digest": digest}
 
 
-def _timed_fresh(workers: int) -> dict:
-    code = ("import json, sys; from benchmarks.bench_bifurcation import _timed; "
-            f"print(json.dumps(_timed({workers})))")
+def _timed_fresh(workers: int, backend: str = "idas", n_values: int = N_VALUES) -> dict:
+    code = ("import json, sys, time; t0 = time.perf_counter(); "
+            "from benchmarks.bench_bifurcation import _timed; imports = time.perf_counter() - t0; "
+            f"print(json.dumps({{**_timed({workers}, {backend!r}, {n_values}), 'imports_s': imports}}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def backends(repeats: int = 2) -> dict:
+    """The sweep on two workers, exact against IDAS, and the start-up share of the exact one."""
+    exact, idas, startup = [], [], []
+    for _ in range(repeats):
+        exact.append(_timed_fresh(2, "exact"))
+        idas.append(_timed_fresh(2, "idas"))
+        startup.append(_timed_fresh(2, "exact", 2))
+    te, ti = min(r["wall_s"] for r in exact), min(r["wall_s"] for r in idas)
+    ts = min(r["wall_s"] for r in startup)
+    imports = min(r["imports_s"] for r in exact)
+    return {
+        "exact_two_workers_s": round(te, 3), "idas_two_workers_s": round(ti, 3), "speedup": round(ti / te, 2),
+        "target_speedup": 10.0,
+        "imports_s": round(imports, 3),
+        "two_point_sweep_s": round(ts, 3),
+        "startup_share_of_exact": round((imports + ts) / (imports + te), 3),
+        "failed_points": {"exact": exact[0]["failed"], "idas": idas[0]["failed"]},
+    }
 
 
 def run(repeats: int = 2) -> dict:
@@ -62,4 +89,5 @@ def run(repeats: int = 2) -> dict:
         "target_speedup": 1.8,
         "failed_points": two[0]["failed"],
         "identical_results": len({r["digest"] for r in one + two}) == 1,
+        "backends": backends(repeats),
     }
