@@ -1,7 +1,8 @@
-"""Nonlinear stick-slip simulation of the chapter's models (its Section 7.4) on CasADi's IDAS.
+"""Nonlinear stick-slip simulation of the chapter's models (its Section 7.4).
 
 ``simulate(model, ...)`` runs the hybrid simulator (slip+, slip-, stick, with located
-mode switches) or the smooth-friction cross-check and returns a
+mode switches), exactly in closed form where every mode is affine or on CasADi's IDAS,
+or the smooth-friction cross-check, and returns a
 :class:`SimulationResult` with the Poincare section, spectrum, amplitude and stick
 fraction of the motion.
 """

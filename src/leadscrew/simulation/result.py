@@ -95,8 +95,9 @@ class SimulationResult:
     events : tuple of Event
         The mode switches (time [s], from, to).
     stats : dict
-        Solver statistics (integrator calls, IDAS steps, segments, samples) and the
-        options of the run (friction, mu_s, rtol, atol).
+        Solver statistics (``backend``, integrator calls, steps: IDAS steps or
+        closed-form output intervals, segments, samples) and the options of the run
+        (friction, mu_s, rtol, atol).
     success : bool
         True when the run reached ``t_end``.
     status : int
@@ -108,7 +109,9 @@ class SimulationResult:
     wall_s : float, [s]
         Wall time of the run.
     backend : str
-        "hybrid" (located mode switches) or "regularized" (smooth friction law).
+        The backend that ran: "exact" (affine modes in closed form, located mode
+        switches), "idas" (the same mode logic on IDAS) or "regularized" (smooth
+        friction law).
     """
 
     model: str
@@ -130,7 +133,7 @@ class SimulationResult:
     status: int = 0
     message: str = ""
     wall_s: float = 0.0
-    backend: str = "hybrid"
+    backend: str = "exact"
 
     def __repr__(self) -> str:
         return (f"SimulationResult(model={self.model!r}, t_end={self.t[-1] if self.t.size else 0:.4g} s, "

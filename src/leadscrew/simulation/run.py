@@ -47,6 +47,18 @@ def nonlinear_parameter(model: LeadScrewModel) -> str | None:
 def resolve_backend(model: LeadScrewModel, backend: str) -> str:
     """The backend that runs: "auto" resolved, the deprecated "hybrid" mapped to "idas".
 
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model with a single drive.
+    backend : str
+        One of :data:`BACKENDS`, or "hybrid" (deprecated: a DeprecationWarning).
+
+    Returns
+    -------
+    str
+        "exact", "idas" or "regularized".
+
     Raises
     ------
     ParameterError
