@@ -295,3 +295,31 @@ def test_cli_backend_option_and_json(capsys):
         main(["simulate", "--backend", "rk4"])
     assert exit_.value.code == 2
     assert "auto" in capsys.readouterr().err
+
+
+def test_sweep_and_report_commands_pass_the_backend_on(tmp_path, monkeypatch):
+    # bifurcation and amplitude-map store it with the sweep's settings (the default "auto" is left out,
+    # so that sweeps stored before still resume); report hands it to its simulation
+    import leadscrew.report
+    from leadscrew.bifurcation import load_sweep
+    from leadscrew.cli import main
+
+    common = ["--t-end", "0.02", "--discard", "0.01", "--workers", "1", "--no-progress", "--json"]
+    out = tmp_path / "bif"
+    assert main(["bifurcation", "--set", "m=1", "--param", "kc:3e5:4e5:2", "--out", str(out), *common,
+                 "--backend", "idas"]) == 0
+    assert load_sweep(out).settings["options"] == {"backend": "idas"}
+    out = tmp_path / "map"
+    assert main(["amplitude-map", "--set", "m=1", "--x", "c:1e-4:4e-4:2", "--y", "cc:10:100:2",
+                 "--set", "kc=5e5", "--out", str(out), *common]) == 0
+    assert load_sweep(out).settings["options"] == {}
+    seen = []
+
+    def fake_simulate(model, **kwargs):
+        seen.append(kwargs["backend"])
+        return simulate(model, t_end=0.01, backend=kwargs["backend"])
+
+    monkeypatch.setattr(leadscrew.report, "simulate", fake_simulate)
+    assert main(["report", "--set", "m=1", "--set", "kc=5e5", "--out", str(tmp_path / "rep"),
+                 "--t-end", "0.02", "--discard", "0.01", "--backend", "exact", "--json"]) == 0
+    assert seen == ["exact"]
