@@ -197,14 +197,18 @@ def test_exact_agrees_with_tight_idas_on_every_model(name, drive, t_end):
     _assert_agree(exact, idas)
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(name=st.sampled_from(["threads", "supports", "3dof"]),
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(name=st.sampled_from(["threads", "supports", "3dof"]), reverse=st.floats(1.05, 1.5),
        drive=drives(kc=st.floats(3e4, 3e6), k1=st.floats(1e6, 1e8), mu=st.floats(0.05, 0.35),
-                    lam_deg=st.floats(3.0, 10.0), I=st.floats(1e-6, 1e-5), m=st.floats(0.5, 5.0)))
-def test_exact_agrees_with_idas_on_random_drives(name, drive):
+                    lam_deg=st.floats(3.0, 10.0), I=st.floats(1e-6, 1e-5), m=st.floats(0.5, 5.0),
+                    k=st.floats(0.5, 5.0)))
+def test_exact_agrees_with_idas_on_random_drives(name, reverse, drive):
+    # the screw starts turning backwards (theta' = -(reverse - 1) Omega): its sliding velocity must come
+    # back through zero, so every run has mode switches (1 to ~40 in 0.05 s)
     model = get_model(name, drive)
+    rate = "y2" if name == "3dof" else "y1dot"
     try:
-        exact, idas = _compare(model, 0.02)
+        exact, idas = _compare(model, 0.05, ic={rate: -reverse * drive.Omega})
     except ParameterError:  # e.g. the supports model's kinematic constraint at steady sliding
         assume(False)
     assume(idas.success)
