@@ -236,23 +236,18 @@ def first_zero(c, mu, pw, sgn, a0, b0, h, tol, touch):
     K = c.size
     e = np.empty(K, dtype=np.complex128)
     step = np.empty(K, dtype=np.complex128)
-    poly = False
     for k in range(K):
         e[k] = c[k] * np.exp(mu[k] * a)
         step[k] = np.exp(mu[k] * hh)
-        poly = poly or pw[k] > 0
     ulp = np.finfo(np.float64).eps
     for i in range(steps):
         x = a + i * hh
         y = b0 if i == steps - 1 else x + hh
-        if poly:
-            fy = sgn * value(c, mu, pw, y)[0]
-        else:
-            fy = 0.0
-            for k in range(K):
-                e[k] *= step[k]
-                fy += e[k].real
-            fy *= sgn
+        fy = 0.0
+        for k in range(K):
+            e[k] *= step[k]
+            fy += e[k].real * y ** pw[k] if pw[k] > 0 else e[k].real
+        fy *= sgn
         if min(fa, fy) - cut > (REL_EPS + 8.0 * (i + 1) * ulp) * s:
             fa = fy
             continue
