@@ -6,8 +6,8 @@ locates the first guard zero: :class:`IdasPropagator` (below) or
 :class:`._exact.ExactPropagator` (the affine modes in closed form). A run is a
 sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1`` (friction
 ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick (``w = 0`` held
-by the friction force ``F_f`` [N], an algebraic unknown). A segment is integrated by
-IDAS calls over predicted horizons (``HORIZON`` times the last segment of that mode,
+by the friction force ``F_f`` [N], an algebraic unknown). A segment is advanced by
+propagator calls over predicted horizons (``HORIZON`` times the last segment of that mode,
 doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
 with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
 coordinates every mode of the chapter's models is affine, so the consistent algebraic
