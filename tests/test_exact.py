@@ -16,7 +16,7 @@ from leadscrew.simulation import Status, simulate
 from leadscrew.simulation import _guards as guards
 from leadscrew.simulation import run as run_module
 from leadscrew.simulation._dae import get_system
-from leadscrew.simulation._exact import ModeFlow, mode_flow, saltation, spectral_terms
+from leadscrew.simulation._exact import ModeFlow, flow_jacobian, mode_flow, saltation, spectral_terms
 from strategies import drives
 
 FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
@@ -158,6 +158,22 @@ def test_transition_and_saltation_matrices_match_finite_differences():
     np.testing.assert_allclose(D, fd, rtol=1e-5, atol=1e-6 * np.abs(D).max())
     # the saltation matrix maps the state rate before the switch to the one after
     np.testing.assert_allclose(S @ (slip.A @ xe + slip.b), stick.A @ xe + stick.b, rtol=1e-12, atol=1e-9)
+
+
+def test_flow_jacobian_through_many_switches_matches_finite_differences():
+    # 0.08 s of the Fig. 7.10 run: 10 switches (slip+ -> stick -> slip+ ...); central differences of
+    # the end state over the start state, against the product of transition and saltation matrices
+    model = get_model("threads", Drive(**FIG_7_10))
+    system = get_system(model, "book", 1e-8, 1e-10)
+    x0 = np.array([0.0, 0.0, -20.0, 0.0])
+    D, x_end, switches = flow_jacobian(system, x0, 0.08, mu_s=system.mu)
+    kinds = {(old.kind, new.kind) for _, old, new, _, _ in switches}
+    assert len(switches) == 10 and kinds == {("slip", "stick"), ("stick", "slip")}
+    scale = np.array([1e-5, 1e-5, 1e-3, 1e-3])
+    fd = np.column_stack([(flow_jacobian(system, x0 + s * e, 0.08, mu_s=system.mu)[1]
+                           - flow_jacobian(system, x0 - s * e, 0.08, mu_s=system.mu)[1]) / (2 * s)
+                          for s, e in zip(scale, np.eye(4), strict=True)])
+    np.testing.assert_allclose(D, fd, rtol=1e-4, atol=1e-5 * np.abs(D).max())
 
 
 # ------------------------------------------------------------------ exact against IDAS

@@ -18,8 +18,8 @@ guard along a segment is an exponential polynomial whose zeros :mod:`._guards` f
 with a proof that none comes earlier. :class:`ExactPropagator` is the segment
 propagator of the hybrid driver (:class:`._hybrid.HybridRun`), which keeps the mode
 logic. The flow's derivatives for periodic orbits: :meth:`ModeFlow.transition` (the
-state transition matrix ``exp(A tau)`` of a segment) and :func:`saltation` (the jump
-of the variations at a switch).
+state transition matrix ``exp(A tau)`` of a segment), :func:`saltation` (the jump
+of the variations at a switch) and :func:`flow_jacobian` (their product along a run).
 """
 
 from __future__ import annotations
@@ -169,6 +169,61 @@ def saltation(f_minus: NDArray, f_plus: NDArray, grad: NDArray) -> NDArray:
     ndarray (2n, 2n)
     """
     return np.eye(f_minus.size) + np.outer(f_plus - f_minus, grad) / float(grad @ f_minus)
+
+
+def flow_jacobian(system: System, x0: NDArray, t_end: float, *, mu_s: float,
+                  max_events: int = 100_000) -> tuple[NDArray, NDArray, list]:
+    """Derivative of the flow map ``x0 -> x(t_end)`` of a stick-slip run, through its mode switches.
+
+    The product, in time order, of the segments' transition matrices
+    (:meth:`ModeFlow.transition`) and the switches' saltation matrices
+    (:func:`saltation`, with the gradient of the guard that fired), valid while a
+    small variation of ``x0`` keeps the sequence of modes.
+
+    Parameters
+    ----------
+    system : System
+        The model's affine maps.
+    x0 : ndarray (2n,)
+        Start state (deviation coordinates, stacked order: positions, then rates).
+    t_end : float, [s]
+        End time.
+    mu_s : float, [-]
+        Static friction coefficient.
+    max_events : int
+        Mode switches allowed.
+
+    Returns
+    -------
+    D : ndarray (2n, 2n)
+        ``d x(t_end) / d x0``.
+    x_end : ndarray (2n,)
+        The state at ``t_end``.
+    switches : list
+        Per switch (time [s], mode left, mode entered, guard row, state).
+
+    Raises
+    ------
+    RuntimeError
+        When the run does not reach ``t_end`` (its message says why).
+    """
+    from ._hybrid import HybridRun, _Trace
+
+    run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=system.h_out,
+                    propagator=ExactPropagator(system))
+    trace = _Trace([], [], [], [])
+    status, message = run.run(np.asarray(x0, dtype=float), float(t_end), trace)
+    if status != 0:
+        raise RuntimeError(message)
+    D, t, mode = np.eye(2 * system.n), 0.0, run.start_mode
+    for te, old, new, row, xe in run.switches:
+        before, after = mode_flow(system, old.kind, old.sigma), mode_flow(system, new.kind, new.sigma)
+        grad = run._maps(old)[4][row]
+        S = saltation(before.A @ xe + before.b, after.A @ xe + after.b, grad)
+        D = S @ before.transition(te - t) @ D
+        t, mode = te, new
+    D = mode_flow(system, mode.kind, mode.sigma).transition(t_end - t) @ D
+    return D, trace.x[-1][-1], run.switches
 
 
 @dataclass

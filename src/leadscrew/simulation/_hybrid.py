@@ -140,6 +140,10 @@ class HybridRun:
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
         self.max_steps, self.max_wall_s = max_steps, max_wall_s
         self.events: list[tuple[float, str, str]] = []
+        #: the run's first mode and, per mode switch, (time [s], mode left, mode entered, guard row, state):
+        #: what the flow's derivatives need (``_exact.flow_jacobian``)
+        self.start_mode: Mode | None = None
+        self.switches: list[tuple[float, Mode, Mode, int, NDArray]] = []
         self.stats = {"backend": self.propagator.name, "integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
         self._rest_map: tuple[NDArray, NDArray] | None = None
@@ -278,7 +282,7 @@ class HybridRun:
         H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
         H_max = MAX_OUTPUTS * h_out
         try:
-            mode = self.initial_mode(x, t)
+            mode = self.start_mode = self.initial_mode(x, t)
             maps = self._maps(mode)
             z = maps[2] @ x + maps[3]
             trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
@@ -304,6 +308,7 @@ class HybridRun:
                 t_prev, t, x = t, te, xe
                 if new != mode:
                     self.events.append((te, mode.name, new.name))
+                    self.switches.append((te, mode, new, row, xe))
                     stats["segments"] += 1
                     H_pred[mode.kind] = max(HORIZON * (te - seg_start), 8 * h_out)
                     seg_start = te
