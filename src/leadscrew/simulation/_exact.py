@@ -274,12 +274,12 @@ class ExactPropagator:
     def advance(self, mode, maps, t: float, x: NDArray, z: NDArray, H: float, K: int, stats: dict):
         """Propagate ``x`` at ``t`` [s] in ``mode`` over at most ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, hit)``: sample times (k,), states (k, 2n) and algebraic
-        unknowns (k, nz) after ``t`` and before the first guard zero, and
-        ``hit = (row, te, xe)`` of that zero (None when there is none in
-        ``(t, t + H]``). The section crossings before the hit are samples (the
-        section variable exactly zero there), so that the Poincare points are values
-        of the closed form.
+        Returns ``(tg, X, Z, row)``: sample times (k,), states (k, 2n) and algebraic
+        unknowns (k, nz) after ``t`` up to the first guard zero, which is the last
+        sample, and the guard's row (None when there is none in ``(t, t + H]``: then
+        the samples end at ``t + H``). The section crossings before it are samples
+        (the section variable exactly zero there), so that the Poincare points are
+        values of the closed form.
         """
         data = self._mode_data(mode, maps)
         flow = data.flow
@@ -293,8 +293,6 @@ class ExactPropagator:
         count, row = guards.segment(xa, data.Eg, data.Es, data.MzT, data.cz, flow.mu, flow.pw, H, K,
                                     TIME_RTOL * max(t + H, H / K), self.section, self._cross, self._tau,
                                     self._X, self._Z[:, :nz])
-        tau, X, Z = t + self._tau[:count], self._X[:count].copy(), self._Z[:count, :nz].copy()
         stats["steps"] += K
-        if row < 0:
-            return tau, X, Z, None
-        return tau[:-1], X[:-1], Z[:-1], (row, float(tau[-1]), X[-1])
+        return (t + self._tau[:count], self._X[:count].copy(), self._Z[:count, :nz].copy(),
+                None if row < 0 else row)

@@ -293,17 +293,14 @@ class HybridRun:
                 K = 8
                 while H > K * h_out:
                     K *= 2
-                tg, X, Z, hit = advance(mode, maps, t, x, z, H, K, stats)
-                if tg.size:
-                    trace.add(tg, X, Z, mode.code)
-                if hit is None:
+                tg, X, Z, row = advance(mode, maps, t, x, z, H, K, stats)
+                trace.add(tg, X, Z, mode.code)
+                if row is None:
                     t, x, z = float(tg[-1]), X[-1], Z[-1]
                     H = 2 * H
                     self._budget(mode, t, x, start)
                     continue
-                row, te, xe = hit
-                ze = maps[2] @ xe + maps[3]
-                trace.add(np.array([te]), xe[None, :], ze[None, :], mode.code)
+                te, xe, ze = float(tg[-1]), X[-1], Z[-1]
                 new = self._after(mode, row, xe, te)
                 t_prev, t, x = t, te, xe
                 if new != mode:
@@ -355,11 +352,12 @@ class IdasPropagator:
                 K: int, stats: dict) -> tuple[NDArray, NDArray, NDArray, tuple | None]:
         """Integrate ``mode`` from ``(x, z)`` at ``t`` [s] over ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, hit)``: sample times (k,), states (k, 2n) and algebraic
-        unknowns (k, nz) after ``t`` and before the first guard crossing on the grid,
-        and ``hit = (row, te, xe)`` of that crossing (None when there is none): the
-        first sign change of a guard on the grid, located by safeguarded Newton
-        iteration on the cubic Hermite interpolant of the states.
+        Returns ``(tg, X, Z, row)``: sample times (k,), states (k, 2n) and algebraic
+        unknowns (k, nz) after ``t`` up to the first guard crossing, which is the last
+        sample, and the guard's row (None when no guard crosses: then the samples end
+        at ``t + H``). The crossing is the first sign change of a guard on the grid,
+        located by safeguarded Newton iteration on the cubic Hermite interpolant of the
+        states.
         """
         A, b, Mz, cz, G, g0 = maps
         f = A @ x + b
@@ -397,7 +395,8 @@ class IdasPropagator:
         s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h, 1e-14 / h)
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
-        return tg[:k], X[:, :k].T, Z[:, :k].T, (row, te, xe)
+        ze = Mz @ xe + cz
+        return (np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), row)
 
 
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
