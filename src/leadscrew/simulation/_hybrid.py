@@ -183,10 +183,12 @@ class HybridRun:
         """
         Np, wdp, Nm, wdm, N, Ff = self._rest_values(x)
         # per slip mode sigma: (sliding direction sigma sgn N, its acceleration w', N)
-        cand = {1.0: ((1.0 if Np >= 0 else -1.0), wdp, Np), -1.0: ((-1.0 if Nm >= 0 else 1.0), wdm, Nm)}
-        scale = max(abs(wdp), abs(wdm)) + 1e-300
-        consistent = [s for s, (d, wd, _) in cand.items() if d * wd > -1e-9 * scale]
-        strict = [s for s, (d, wd, _) in cand.items() if d * wd > 1e-9 * scale]
+        dp, dm = (1.0 if Np >= 0 else -1.0), (-1.0 if Nm >= 0 else 1.0)
+        cand = {1.0: (dp, Np), -1.0: (dm, Nm)}
+        tol = 1e-9 * (max(abs(wdp), abs(wdm)) + 1e-300)
+        ap, am = dp * wdp, dm * wdm  # acceleration away from rest in each slip mode
+        consistent = [s for s, a in ((1.0, ap), (-1.0, am)) if a > -tol]
+        strict = [s for s, a in ((1.0, ap), (-1.0, am)) if a > tol]
 
         def where() -> str:
             return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
@@ -204,7 +206,7 @@ class HybridRun:
                            f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
                            f"accelerates away) {where()}")
             sigma = consistent[0] if len(consistent) == 1 else strict[0]
-            return self._check_slip(self._slip(sigma, cand[sigma][2]), x, t)
+            return self._check_slip(self._slip(sigma, cand[sigma][1]), x, t)
         chosen = [s for s in consistent if cand[s][0] == exit_dir]
         other = [s for s in strict if cand[s][0] != exit_dir]
         if not chosen or other:
@@ -212,7 +214,7 @@ class HybridRun:
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint at the end of stick: {what} consistent (spec section 2) "
                        f"{where()}")
-        return self._check_slip(self._slip(chosen[0], cand[chosen[0]][2]), x, t)
+        return self._check_slip(self._slip(chosen[0], cand[chosen[0]][1]), x, t)
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
         """The mode at the start: from the sign of the sliding velocity, or the stick law at w = 0."""
