@@ -31,6 +31,8 @@ follows from ``x`` by an exact affine map (:meth:`System.consistent_z`).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import sys
 
 import casadi as ca
@@ -50,7 +52,7 @@ def _velocity_map(model: LeadScrewModel, friction: str) -> NDArray:
     """Row L with sliding velocity w = L @ v (v the physical rates).
 
     ``book``: w = theta' [rad/s]. ``exact``: w = rm theta' cos(lam) + (x' - x1') sin(lam)
-    [m/s] (spec section 2), with x and x1 from the model's output map.
+    [m/s] (the physics page, 'Sliding direction'), with x and x1 from the model's output map.
     """
     n = model.dof
     if friction == "book":
@@ -203,7 +205,7 @@ class System:
         """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one (a constant).
 
         Not positive: the accelerations are not determined by the state in that mode
-        (the kinematic constraint of spec section 2, (7.38) for the support model).
+        (the kinematic constraint (7.38), (7.48) of the support model).
         """
         ratio = self._det.get(sigma)
         if ratio is None:
@@ -282,23 +284,22 @@ def _unit(size: int, i: int) -> NDArray:
     return e
 
 
-class _Quiet:
-    """Stand-in for ``sys.stderr`` during an IDAS call: holds what SUNDIALS prints.
+@contextlib.contextmanager
+def _held_solver_messages():
+    """Hold what SUNDIALS prints during one IDAS call; pass it on only if the call succeeds.
 
-    CasADi routes SUNDIALS' own messages ("mxstep steps taken before reaching tout")
-    to Python's ``sys.stderr``; the run's message already says what failed, so they are
-    dropped on failure and passed on otherwise (a write from elsewhere is not lost).
+    CasADi routes SUNDIALS' error handler ("mxstep steps taken before reaching tout")
+    through Python's ``sys.stderr``, not file descriptor 2, so a descriptor redirect
+    cannot catch it and the ``disable_internal_warnings`` option (set) covers warnings
+    only. On failure the run's own message says what failed, so the held text is
+    dropped; after a successful call it is written out (nothing from elsewhere is
+    lost). :func:`contextlib.redirect_stderr` restores the stream on any exception.
     """
-
-    def __init__(self) -> None:
-        self.parts: list[str] = []
-
-    def write(self, text: str) -> int:
-        self.parts.append(text)
-        return len(text)
-
-    def flush(self) -> None:
-        pass
+    held = io.StringIO()
+    with contextlib.redirect_stderr(held):
+        yield
+    if held.getvalue():
+        sys.stderr.write(held.getvalue())
 
 
 class _Segment:
@@ -328,14 +329,8 @@ class _Segment:
         p[2:] = f
         self.x0[:] = x
         self.z0[:] = z
-        quiet, stderr = _Quiet(), sys.stderr
-        sys.stderr = quiet
-        try:
+        with _held_solver_messages():
             self.eval()
-        finally:
-            sys.stderr = stderr
-        if quiet.parts:  # written during a successful call: not a failure report, pass it on
-            stderr.write("".join(quiet.parts))
         return (self.xf.reshape(self.shape_x, order="F"), self.zf.reshape(self.shape_z, order="F").copy(),
                 self.buffer.stats()["nsteps"])
 
