@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import os
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -22,6 +24,76 @@ from .models import LeadScrewModel
 from .params import DEFAULTS, PARAMETER_NAMES, unknown_name_error
 
 __all__: list[str] = []
+
+#: Fraction of physical memory one job's arrays may take (:func:`check_job_size`).
+MEMORY_FRACTION = 0.25
+
+
+def memory_budget() -> int:
+    """Bytes a single job may allocate: :data:`MEMORY_FRACTION` of physical memory.
+
+    ``$LEADSCREW_MEMORY_BYTES`` overrides the physical memory (for tests and for
+    shared machines); where neither is known, 8 GiB is assumed.
+    """
+    env = os.environ.get("LEADSCREW_MEMORY_BYTES")
+    if env:
+        try:
+            return int(MEMORY_FRACTION * float(env))
+        except ValueError:
+            pass
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        total = 8 << 30
+    return int(MEMORY_FRACTION * total)
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} B"  # pragma: no cover
+
+
+def check_job_size(n_points: float, bytes_per_point: float, what: str, *, label: str = "n",
+                   hint: str = "use fewer points or split the range into chunks and run them one by one"
+                   ) -> int:
+    """Refuse a job whose arrays would not fit in :data:`MEMORY_FRACTION` of memory.
+
+    The one memory guard of the toolkit: every entry point that allocates per point
+    (grids, maps, loci, sweeps, scans, simulation output) calls it before allocating.
+
+    Parameters
+    ----------
+    n_points : float
+        Number of points (grid values, map cells, sweep points, output samples).
+    bytes_per_point : float
+        Memory each point takes, [B].
+    what : str
+        What the points are, for the message.
+    label : str, optional
+        The option or parameter named in the error.
+    hint : str, optional
+        How to chunk the job.
+
+    Returns
+    -------
+    int
+        ``n_points`` as an int.
+    """
+    need = float(n_points) * float(bytes_per_point)
+    budget = memory_budget()
+    if not np.isfinite(need) or need > budget:
+        raise ParameterError(
+            label, f"{what}: {float(n_points):.4g} points would need {_bytes(need)}, more than "
+            f"{MEMORY_FRACTION:.0%} of memory ({_bytes(budget)}); {hint}")
+    return int(n_points)
+
+
+#: Memory per axis value of the analyses along one parameter (a batched drive, its
+#: characteristic polynomial, eigenvalues and verdicts), [B]: a generous bound.
+BYTES_PER_VALUE = 4096
 
 #: Relative width to which edges are bisected: far below the promised 1e-6, far above
 #: rounding, so the edge is exact to the verdict's own resolution.
@@ -71,7 +143,7 @@ def check_range(name: str, lo: float, hi: float, *, log: bool = False, label: st
     label = label or name
     try:
         lo, hi = float(lo), float(hi)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(label, f"range of {name} must be two numbers, got {lo!r} .. {hi!r}") from None
     if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
         raise ParameterError(label, f"range of {name} must satisfy LO < HI, got {lo:g} .. {hi:g}")
@@ -90,8 +162,12 @@ def check_points(n: int, label: str = "n") -> int:
     label : str, optional
         What the error names.
     """
-    if int(n) != n or n < 2:
-        raise ParameterError(label, f"needs at least 2 points, got {n}")
+    try:
+        ok = int(n) == n and n >= 2
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ParameterError(label, f"needs a whole number of at least 2 points, got {n!r}")
     return int(n)
 
 
@@ -114,6 +190,7 @@ def axis_values(name: str, lo: float, hi: float, n: int, *, log: bool = False,
     """
     lo, hi = check_range(name, lo, hi, log=log, label=label)
     n = check_points(n, label="n" if label is None else label)
+    check_job_size(n, BYTES_PER_VALUE, f"an axis of {name}", label="n" if label is None else label)
     return np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
 
 
@@ -135,7 +212,7 @@ def check_values(name: str, values: ArrayLike, *, label: str | None = None, min_
     label = label or name
     try:
         v = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(label, f"values of {name} must be numbers") from None
     if v.ndim != 1 or v.size < min_size:
         raise ParameterError(label, f"values of {name} must be a 1-D array of at least {min_size} numbers")

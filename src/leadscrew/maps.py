@@ -49,7 +49,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from . import criteria, polynomials
-from ._grid import check_parameter, check_values, is_log_spaced
+from ._grid import check_job_size, check_parameter, check_values, is_log_spaced
 from .errors import ParameterError
 from .mechanisms import KINEMATIC_CONSTRAINT, MECHANISMS, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
 from .models import LeadScrewModel, get_model
@@ -359,6 +359,11 @@ def stability_map(
         check_parameter(model, name)
     if xn == yn:
         raise ParameterError("y", f"must differ from the x parameter ({xn!r})")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ParameterError("workers", f"must be a whole number of at least 1, got {workers!r}")
+    # the whole grid's drive (16 parameters) and four result arrays, plus the chunk work
+    check_job_size(xv.size * yv.size, 16 * 8 + 32, f"a {yv.size} x {xv.size} map", label="x, y",
+                   hint="use fewer points per axis, or map sub-ranges one by one and join them")
     base = model.drive
     base.replace(**{xn: xv[None, :], yn: yv[:, None]})  # validates the whole grid before any work
     ny, nx = yv.size, xv.size

@@ -94,6 +94,13 @@ _POSITIVE = ("rm", "I", "k", "m", "kc", "m1", "k1")
 _NON_NEGATIVE = ("c", "cc", "c1", "T0", "F0", "mu")
 _NONZERO = ("R", "Omega")
 
+#: Largest and smallest nonzero magnitude a parameter may take (SI units). Beyond them
+#: the coefficients of the characteristic polynomials (products of up to eight
+#: parameters) overflow or underflow double precision and no verdict is meaningful.
+MAX_MAGNITUDE = 1e30
+MIN_MAGNITUDE = 1e-30
+_SCALES = ("rm", "lam_deg", "I", "k", "m", "kc", "m1", "k1", "R", "Omega")
+
 
 def unknown_name_error(name: str, valid: tuple[str, ...], what: str = "parameter") -> ParameterError:
     """Build the error for an unknown name, suggesting the closest valid one."""
@@ -102,8 +109,49 @@ def unknown_name_error(name: str, valid: tuple[str, ...], what: str = "parameter
     return ParameterError(name, f"unknown {what}{hint}")
 
 
+def _as_real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a non-empty float array, or ParameterError naming ``name`` and the rule."""
+    if isinstance(value, (bool, np.bool_, str, bytes, Mapping)) or value is None:
+        raise ParameterError(name, f"must be a real number or an array of them, got {type(value).__name__} "
+                             f"{value!r:.60}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError):
+        raise ParameterError(name, "must be a real number or a rectangular array of them "
+                             "(ragged or mixed input)") from None
+    if arr.dtype.kind == "c" or arr.dtype.kind not in "iuf":
+        if arr.dtype.kind == "O":
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (ValueError, TypeError, OverflowError):
+                raise ParameterError(name, f"must be a real number or a rectangular array of them, "
+                                     f"got {value!r:.60}") from None
+        else:
+            what = "complex" if arr.dtype.kind == "c" else str(arr.dtype)
+            raise ParameterError(name, f"must be real, got a {what} value")
+    try:
+        arr = arr.astype(float)
+    except (ValueError, TypeError, OverflowError):
+        raise ParameterError(name, "must be a real number within double precision") from None
+    if arr.size == 0:
+        raise ParameterError(name, "must hold at least one value, got an empty array")
+    return arr
+
+
 def _describe(value: np.ndarray) -> str:
     return repr(float(value)) if value.ndim == 0 else f"array with min {float(value.min())!r}"
+
+
+#: Largest design file read, [B].
+_MAX_DESIGN_BYTES = 1 << 20
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _prefixed(exc: ParameterError, prefix: str) -> ParameterError:
+    return ParameterError(prefix + exc.name, exc.rule)
 
 
 @dataclass(frozen=True, init=False, eq=False)
@@ -186,10 +234,7 @@ class Drive:
                 raise unknown_name_error(name, PARAMETER_NAMES)
         merged = {**DEFAULTS, **values}
         for name in PARAMETER_NAMES:
-            value = merged[name]
-            if isinstance(value, (bool, str)) or value is None:
-                raise ParameterError(name, f"must be a number, got {value!r}")
-            arr = np.asarray(value, dtype=float)
+            arr = _as_real_array(name, merged[name])
             object.__setattr__(self, name, float(arr) if arr.ndim == 0 else arr)
         self._validate()
 
@@ -204,6 +249,15 @@ class Drive:
             v = np.asarray(getattr(self, name))
             if not np.all(np.isfinite(v)):
                 raise ParameterError(name, "must be finite (NaN and infinity are not valid)")
+            mag = np.abs(v)
+            if np.any(mag > MAX_MAGNITUDE):
+                raise ParameterError(
+                    name, f"magnitude must be at most {MAX_MAGNITUDE:g}, got {float(mag.max()):g}: beyond, the "
+                    "models' coefficients overflow double precision")
+            if name in _SCALES and np.any((mag < MIN_MAGNITUDE) & (mag > 0)):
+                raise ParameterError(
+                    name, f"magnitude must be at least {MIN_MAGNITUDE:g}, got {float(mag[mag > 0].min()):g}: "
+                    "below, the models' coefficients underflow double precision")
         for name in _POSITIVE:
             v = np.asarray(getattr(self, name))
             if np.any(v <= 0):
@@ -291,10 +345,39 @@ class Drive:
         ----------
         values : Mapping
             Parameter values by name (units as in the constructor), at top level or
-            under the key ``"drive"``.
+            under the key ``"drive"``, not both.
+
+        Raises
+        ------
+        ParameterError
+            For a key that is not a parameter, a table other than ``drive``, keys both
+            at top level and in ``drive``, or a value that is not a number.
         """
-        if "drive" in values and isinstance(values["drive"], Mapping):
-            values = values["drive"]
+        if not isinstance(values, Mapping):
+            raise ParameterError("design", f"must be a table of parameters, got {type(values).__name__}")
+        where = ""
+        if "drive" in values:
+            others = [k for k in values if k != "drive"]
+            if not isinstance(values["drive"], Mapping):
+                raise ParameterError("drive", "must be a table ([drive]) of parameters, got a "
+                                     f"{type(values['drive']).__name__}")
+            if others:
+                raise ParameterError(
+                    others[0], "a design file holds the parameters either at top level or in the [drive] "
+                    "table, not both: move it into [drive]")
+            values, where = values["drive"], "drive."
+        for key, value in values.items():
+            if key not in DEFAULTS:
+                if isinstance(value, Mapping):
+                    raise ParameterError(f"{where}{key}", "unknown table; a design file has only the "
+                                         "parameters, at top level or in [drive]")
+                raise unknown_name_error(f"{where}{key}", PARAMETER_NAMES) if not where else \
+                    _prefixed(unknown_name_error(key, PARAMETER_NAMES), where)
+            if isinstance(value, (Mapping, list, tuple)) or not isinstance(value, (int, float)) \
+                    or isinstance(value, bool):
+                kind = ("a table" if isinstance(value, Mapping) else "an array"
+                        if isinstance(value, (list, tuple)) else f"a {type(value).__name__}")
+                raise ParameterError(f"{where}{key}", f"must be a number in a design file, got {kind}")
         return cls(**dict(values))
 
     @classmethod
@@ -314,15 +397,35 @@ class Drive:
         ParameterError
             If the file does not exist, is not valid TOML or holds an invalid value.
         """
+        if not str(path).strip():
+            raise ParameterError("design", "needs a file name, got an empty one")
         path = Path(path)
         try:
             with path.open("rb") as fh:
-                data = tomllib.load(fh)
+                raw = fh.read(_MAX_DESIGN_BYTES + 1)
         except FileNotFoundError:
             raise ParameterError("design", f"file {str(path)!r} does not exist") from None
+        except IsADirectoryError:
+            raise ParameterError("design", f"{str(path)!r} is a directory, not a design file") from None
+        except OSError as exc:
+            raise ParameterError("design", f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+        if len(raw) > _MAX_DESIGN_BYTES:
+            raise ParameterError("design", f"{str(path)!r} is larger than {_MAX_DESIGN_BYTES} bytes; "
+                                 "a design file holds 16 numbers")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ParameterError("design", f"{str(path)!r} is not a text (UTF-8 TOML) file") from None
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ParameterError("design", f"{path} is not valid TOML ({exc})") from None
-        return cls.from_mapping(data)
+            raise ParameterError("design", f"{str(path)!r} is not valid TOML ({_one_line(exc)})") from None
+        except RecursionError:
+            raise ParameterError("design", f"{str(path)!r} nests arrays or tables too deeply") from None
+        try:
+            return cls.from_mapping(data)
+        except ParameterError as exc:
+            raise ParameterError(exc.name, f"{exc.rule} (in {str(path)!r})") from None
 
     def save(self, path: str | Path) -> None:
         """Write the drive as a TOML design file; :meth:`load` reads it back exactly.

@@ -127,7 +127,7 @@ def drive_from_args(args: argparse.Namespace) -> Drive:
     args : argparse.Namespace
         Parsed options of a parser set up by :func:`add_drive_options`.
     """
-    drive = Drive.load(args.design) if args.design else Drive()
+    drive = Drive.load(args.design) if args.design is not None else Drive()
     changes = dict(parse_assignment(s) for s in args.set)
     return drive.replace(**changes) if changes else drive
 
