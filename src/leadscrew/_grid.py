@@ -11,9 +11,8 @@ grid verdict changes.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import os
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

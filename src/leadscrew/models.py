@@ -679,7 +679,7 @@ def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
     except KeyError:
         raise ParameterError("model", f"unknown model {name!r}; choose one of {', '.join(MODELS)}") from None
     except TypeError:
-        raise ParameterError("model", f"must be a model name ({', '.join(MODELS)}), got {name!r:.60}") from None
+        raise ParameterError("model", f"must be one of {', '.join(MODELS)}, got {name!r:.60}") from None
     if drive is not None and not isinstance(drive, Drive):
         raise ParameterError("drive", f"must be a Drive (e.g. Drive(**values)), got {type(drive).__name__}")
     return cls(drive)

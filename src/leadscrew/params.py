@@ -252,8 +252,8 @@ class Drive:
             mag = np.abs(v)
             if np.any(mag > MAX_MAGNITUDE):
                 raise ParameterError(
-                    name, f"magnitude must be at most {MAX_MAGNITUDE:g}, got {float(mag.max()):g}: beyond, the "
-                    "models' coefficients overflow double precision")
+                    name, f"magnitude must be at most {MAX_MAGNITUDE:g}, got {float(mag.max()):g}: beyond, "
+                    "the models' coefficients overflow double precision")
             if name in _SCALES and np.any((mag < MIN_MAGNITUDE) & (mag > 0)):
                 raise ParameterError(
                     name, f"magnitude must be at least {MIN_MAGNITUDE:g}, got {float(mag[mag > 0].min()):g}: "
