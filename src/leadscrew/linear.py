@@ -21,6 +21,39 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["LinearModel", "ModalAnalysis"]
 
 
+#: Real parts within this fraction of the largest eigenvalue magnitude are rounding:
+#: the eigenvalues then do not decide between stable, marginal and unstable.
+EIGEN_RTOL = 1e-6
+
+
+def reconcile_verdict(exact: str | None, eigenvalues: NDArray) -> str:
+    """The verdict shown: the exact test's, checked against the eigenvalues it summarizes.
+
+    The exact polynomial test decides, unless its quantities were within tolerance of
+    zero ("marginal") while the eigenvalues clearly decide (then they do), or it
+    contradicts clear eigenvalues, or either is not finite: then "undetermined", so
+    that a verdict never contradicts the table of eigenvalues printed with it.
+
+    Parameters
+    ----------
+    exact : str or None
+        Verdict of :func:`leadscrew.polynomials.classify`; None when it could not be
+        evaluated (coefficients not finite).
+    eigenvalues : ndarray of complex
+        Eigenvalues of the same model [1/s].
+    """
+    ev = np.asarray(eigenvalues)
+    if exact is None or ev.size == 0 or not np.all(np.isfinite(ev)):
+        return "undetermined"
+    scale = float(np.max(np.abs(ev)))
+    a = float(np.max(ev.real))
+    tol = EIGEN_RTOL * scale
+    clear = "unstable" if a > tol else "stable" if a < -tol else None
+    if clear is None or clear == exact:
+        return exact
+    return clear if exact == "marginal" else "undetermined"
+
+
 @dataclass(frozen=True)
 class ModalAnalysis:
     """Eigen-structure and stability verdict of a linear model.
@@ -41,7 +74,9 @@ class ModalAnalysis:
     verdict : str
         "stable", "marginal" or "unstable", from the exact polynomial test
         (:func:`leadscrew.polynomials.classify`), not from the sign of a rounded
-        real part.
+        real part; where that test's quantities are within tolerance of zero the
+        eigenvalues decide when they are clear, and where the two contradict each
+        other or are not finite, "undetermined" (:func:`reconcile_verdict`).
     characteristic_polynomial : ndarray, shape (2n + 1,)
         Coefficients of det(s^2 M + s C + K), highest power first.
     """
@@ -113,18 +148,23 @@ class LinearModel:
 
     def analyze(self) -> ModalAnalysis:
         """Eigenvalues, frequencies, damping ratios and the stability verdict."""
-        ev = self.eigenvalues
-        mag = np.abs(ev)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            zeta = np.where(mag > 0, -ev.real / mag, 0.0)
-        poly = self.characteristic_polynomial()
-        verdict = polynomials.VERDICTS[int(polynomials.classify(poly))]
+        with np.errstate(all="ignore"):
+            try:
+                ev = self.eigenvalues
+            except (np.linalg.LinAlgError, ValueError):
+                ev = np.full(self.A.shape[0], np.nan + 0j)
+            mag = np.abs(ev)
+            zeta = np.where(mag > 0, -ev.real / np.where(mag > 0, mag, 1.0), 0.0)
+            poly = self.characteristic_polynomial()
+            code = polynomials.classify(poly) if np.all(np.isfinite(poly)) else None
+        exact = None if code is None else polynomials.VERDICTS[int(code)]
+        verdict = reconcile_verdict(exact, ev)
         return ModalAnalysis(
             eigenvalues=ev,
             frequencies_hz=np.abs(ev.imag) / (2 * np.pi),
             natural_frequencies_hz=mag / (2 * np.pi),
             damping_ratios=zeta,
-            spectral_abscissa=float(ev.real.max()),
+            spectral_abscissa=float(np.max(ev.real)) if ev.size else float("nan"),
             verdict=verdict,
             characteristic_polynomial=poly,
         )

@@ -151,7 +151,7 @@ def print_json(data: Any) -> None:
     data : object
         Anything :func:`to_jsonable` converts.
     """
-    print(json.dumps(to_jsonable(data), indent=2))
+    print(json.dumps(to_jsonable(data), indent=2, allow_nan=False))
 
 
 @dataclass(frozen=True)
