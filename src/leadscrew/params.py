@@ -99,7 +99,7 @@ _NONZERO = ("R", "Omega")
 #: parameters) overflow or underflow double precision and no verdict is meaningful.
 MAX_MAGNITUDE = 1e30
 MIN_MAGNITUDE = 1e-30
-_SCALES = ("rm", "lam_deg", "I", "k", "m", "kc", "m1", "k1", "R", "Omega")
+_SCALES = ("rm", "lam_deg", "I", "k", "m", "kc", "m1", "k1")
 
 
 def unknown_name_error(name: str, valid: tuple[str, ...], what: str = "parameter") -> ParameterError:

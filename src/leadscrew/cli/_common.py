@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,7 +38,23 @@ __all__ = [
     "save_npz",
     "check_npz",
     "emit",
+    "FIGURE_SUFFIXES",
+    "DATA_SUFFIXES",
+    "register_file_option",
+    "check_output",
+    "check_output_dir",
+    "check_file_options",
 ]
+
+#: Suffixes of the figure formats Matplotlib writes.
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff",
+                   ".webp", ".pgf", ".raw", ".rgba")
+#: Suffixes of the data files (NumPy archive, netCDF).
+DATA_SUFFIXES = (".npz", ".nc")
+
+#: Numbers an option may take even when they start with a minus sign, e.g. ``-1e5``
+#: and ``-inf`` (argparse alone takes ``-1e5`` for an option and refuses it).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 def fail(message: str) -> int:
@@ -57,7 +75,15 @@ def fail(message: str) -> int:
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line on stderr, exit status 2."""
+    """An argument parser whose usage errors are one line on stderr, exit status 2.
+
+    Negative numbers in any notation (``-1e5``, ``-.5``, ``-inf``) are values, not
+    options: ``--range -1e5 1e6`` works.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         """Print ``message`` as one line with a pointer to ``--help`` and exit with status 2.
@@ -239,9 +265,11 @@ def add_figure_options(parser: argparse.ArgumentParser, *, data: bool = True) ->
         Whether to add ``--data`` for the arrays behind the figure.
     """
     parser.add_argument("-o", "--output", metavar="FIG.png", help="write the figure to this file")
+    register_file_option(parser, "output", "-o", FIGURE_SUFFIXES)
     if data:
         parser.add_argument("--data", metavar="FILE",
                             help="write the arrays behind the figure (.npz, or .nc for netCDF)")
+        register_file_option(parser, "data", "--data", DATA_SUFFIXES)
 
 
 def parse_ranges(specs: list[str], option: str, *, log: bool) -> dict[str, tuple]:
@@ -386,3 +414,151 @@ def emit(args: argparse.Namespace, summary: dict, print_text: Callable[[dict], N
             if f:
                 print(f"wrote {f}")
     return 0
+
+
+# ------------------------------------------------------------------ output paths
+def register_file_option(parser: argparse.ArgumentParser, dest: str, option: str,
+                         suffixes: tuple[str, ...] | None) -> None:
+    """Declare that option ``dest`` names a file (``suffixes``) or, with None, a directory to write.
+
+    :func:`check_file_options` (called by :func:`leadscrew.cli.main` before any work)
+    then checks every such path by :func:`check_output` or :func:`check_output_dir`.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    dest : str
+        The attribute of the parsed options.
+    option : str
+        The option as the user types it, for messages.
+    suffixes : tuple of str or None
+        Accepted suffixes (lower case, with the dot); None for a directory.
+    """
+    files = dict(parser.get_default("_file_options") or {})
+    files[dest] = (option, suffixes)
+    parser.set_defaults(_file_options=files)
+
+
+def check_file_options(args: argparse.Namespace) -> None:
+    """Check every output path of a parsed command line (see :func:`register_file_option`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    for dest, (option, suffixes) in (getattr(args, "_file_options", None) or {}).items():
+        value = getattr(args, dest, None)
+        if value is None:
+            continue
+        if suffixes is None:
+            check_output_dir(value, option)
+        else:
+            check_output(value, option, suffixes)
+
+
+def _special(path: Path) -> bool:
+    """Whether ``path`` lies in a kernel file system (/proc, /sys, /dev)."""
+    try:
+        resolved = path.resolve()
+    except (OSError, RuntimeError):
+        return False
+    return any(resolved == Path(r) or Path(r) in resolved.parents for r in ("/proc", "/sys", "/dev"))
+
+
+def _writable_dir(directory: Path, option: str) -> None:
+    if not directory.exists():
+        raise ParameterError(option, f"directory {str(directory)!r} does not exist; create it first")
+    if not directory.is_dir():
+        raise ParameterError(option, f"{str(directory)!r} is not a directory")
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise ParameterError(option, f"cannot write in {str(directory)!r} (read-only file system or no "
+                             "permission)")
+    try:
+        if os.statvfs(directory).f_flag & os.ST_RDONLY:
+            raise ParameterError(option, f"{str(directory)!r} is on a read-only file system")
+    except (OSError, AttributeError):
+        pass
+
+
+def check_output(path: str | os.PathLike | None, option: str, suffixes: tuple[str, ...]) -> Path | None:
+    """The one rule for a file a command writes: checked before any work, so none is lost.
+
+    The path must end in one of ``suffixes`` (a path without one, such as
+    ``/dev/full``, is refused rather than given a suffix behind the user's back),
+    must not be an existing directory, a dangling symbolic link or a special file,
+    must not lie under /proc, /sys or /dev, and its directory must exist and be
+    writable. Errors while writing (a full disk) end as one line too, by
+    :func:`leadscrew.cli.main`.
+
+    Parameters
+    ----------
+    path : str or path-like or None
+        The path given (None: the option is not used).
+    option : str
+        The option, for the message (``-o``, ``--data``).
+    suffixes : tuple of str
+        Accepted suffixes, lower case with the dot.
+
+    Returns
+    -------
+    Path or None
+    """
+    if path is None:
+        return None
+    if not str(path).strip():
+        raise ParameterError(option, "needs a file name, got an empty one")
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if not suffix:
+        raise ParameterError(option, f"{str(path)!r} has no suffix; name the file with one of "
+                             f"{', '.join(suffixes)}")
+    if suffix not in suffixes:
+        raise ParameterError(option, f"unknown suffix {suffix!r} of {str(path)!r}; use one of "
+                             f"{', '.join(suffixes)}")
+    if p.is_symlink() and not p.exists():
+        raise ParameterError(option, f"{str(path)!r} is a dangling symbolic link")
+    if p.is_dir():
+        raise ParameterError(option, f"{str(path)!r} is an existing directory, not a file")
+    if p.exists() and not p.is_file():
+        raise ParameterError(option, f"{str(path)!r} is not a regular file")
+    if _special(p):
+        raise ParameterError(option, f"{str(path)!r} lies in a kernel file system (/proc, /sys, /dev)")
+    _writable_dir(p.parent if str(p.parent) else Path("."), option)
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ParameterError(option, f"cannot overwrite {str(path)!r} (no permission)")
+    return p
+
+
+def check_output_dir(path: str | os.PathLike, option: str) -> Path:
+    """The rule for a directory a command writes into (sweep stores, reports, studies).
+
+    It must not be an existing file or lie under /proc, /sys or /dev; it is created
+    if missing, so its nearest existing ancestor must be a writable directory.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The directory given.
+    option : str
+        The option, for the message (``--out``).
+    """
+    if not str(path).strip():
+        raise ParameterError(option, "needs a directory name, got an empty one")
+    p = Path(path)
+    if p.is_symlink() and not p.exists():
+        raise ParameterError(option, f"{str(path)!r} is a dangling symbolic link")
+    if p.exists() and not p.is_dir():
+        raise ParameterError(option, f"{str(path)!r} exists and is not a directory")
+    if _special(p):
+        raise ParameterError(option, f"{str(path)!r} lies in a kernel file system (/proc, /sys, /dev)")
+    ancestor = p
+    while not ancestor.exists():
+        if ancestor.is_symlink():
+            raise ParameterError(option, f"{str(ancestor)!r} is a dangling symbolic link")
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ParameterError(option, f"{str(ancestor)!r} is not a directory")
+    _writable_dir(ancestor, option)
+    return p

@@ -10,7 +10,7 @@ import numpy as np
 from ..linear import LinearModel, ModalAnalysis
 from ..models import LeadScrewModel
 from ..params import DESCRIPTIONS, UNITS
-from ._common import add_drive_options, model_from_args, print_json
+from ._common import add_drive_options, model_from_args, print_json, register_file_option
 
 __all__ = ["register"]
 
@@ -34,7 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("export", help="write the linear model (A, B, C, D, names) to .mat or JSON")
     add_drive_options(p)
     p.add_argument("--format", choices=["mat", "json"], help="file format (default: from the suffix)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file (.mat or .json)")
+    register_file_option(p, "output", "-o", (".mat", ".json"))
     p.set_defaults(func=cmd_export)
 
 

@@ -18,7 +18,7 @@ import argparse
 import sys
 import time
 
-from ._common import add_drive_options, model_from_args, parse_ranges, print_json
+from ._common import add_drive_options, model_from_args, parse_ranges, print_json, register_file_option
 
 __all__ = ["register"]
 
@@ -35,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__.split("\n\n")[0])
     add_drive_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="folder for report.html and summary.json")
+    register_file_option(p, "out", "--out", None)
     p.add_argument("--uncertain", metavar="NAME:LO:HI[:log]", action="append", default=[],
                    help="uncertainty box of the damper sizing, SI units (repeatable); default: mu within "
                         "+-30 %% and kc (k1 for the support model) within a factor 3 of the design")

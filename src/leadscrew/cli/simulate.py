@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..errors import ParameterError
 from ._common import (
+    FIGURE_SUFFIXES,
     add_drive_options,
     add_figure_options,
     add_simulation_options,
+    check_output,
     model_from_args,
     parse_assignment,
     print_json,
+    register_file_option,
 )
 
 __all__ = ["register"]
@@ -37,11 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", choices=["phase", "time", "spectrum"], default="phase",
                    help="figure written by -o (default: the phase portrait)")
     p.add_argument("--save", metavar="FILE.npz", help="write the arrays of the run")
+    register_file_option(p, "save", "--save", (".npz",))
     add_figure_options(p, data=False)
     p.set_defaults(func=cmd_simulate)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from .._simopts import check_simulation_options
     from ..simulation import default_ic, simulate
 
     model = model_from_args(args)
@@ -49,8 +53,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     for text in args.ic:
         name, value = parse_assignment(text, "--ic")
         ic[name] = value
-    if not 0 <= args.discard < args.t_end:
-        raise ParameterError("--discard", f"must lie in [0, t_end = {args.t_end:g}) s, got {args.discard:g}")
+    check_simulation_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
+                             rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
+                             max_wall_s=args.max_wall)
+    check_output(args.output, "-o", FIGURE_SUFFIXES)
+    check_output(args.save, "--save", (".npz",))
     res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
                    atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)
     s = res.summary(args.discard)

@@ -6,7 +6,7 @@ import argparse
 
 from ..errors import ParameterError
 from ..studies import get_study, list_studies
-from ._common import print_json
+from ._common import print_json, register_file_option
 
 __all__ = ["register"]
 
@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("name", nargs="?", metavar="NAME", help="study name, e.g. fig7_01")
     p.add_argument("--list", action="store_true", help="list the studies with their titles")
     p.add_argument("--out", default="out", metavar="DIR", help="folder for the figures (default: out)")
+    register_file_option(p, "out", "--out", None)
     p.add_argument("--full", action="store_true", help="the chapter's resolution (slower)")
     p.add_argument("--json", action="store_true", help="print the study's numbers as JSON")
     p.set_defaults(func=cmd_study)

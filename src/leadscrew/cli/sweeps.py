@@ -8,6 +8,7 @@ import numpy as np
 
 from ..sweeps import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
 from ._common import (
+    FIGURE_SUFFIXES,
     add_drive_options,
     add_figure_options,
     add_simulation_options,
@@ -15,6 +16,7 @@ from ._common import (
     parse_assignment,
     parse_grid,
     print_json,
+    register_file_option,
 )
 
 __all__ = ["register"]
@@ -24,6 +26,7 @@ __all__ = ["register"]
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR",
                    help="output directory: every finished point is stored there; run again to resume")
+    register_file_option(p, "out", "--out", None)
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running Dask scheduler (tcp://host:8786) to run the points on")
@@ -60,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--column", type=float, metavar="X", help="mark the grid column nearest to this x value")
     p.add_argument("--lines", metavar="FIG.png",
                    help="write the Poincare diagrams along --row and --column (Fig. 7.16) to this file")
+    register_file_option(p, "lines", "--lines", FIGURE_SUFFIXES)
     add_simulation_options(p, discard=1.0)
     _add_run_options(p)
     p.set_defaults(func=cmd_amplitude_map)

@@ -97,6 +97,11 @@ def simulate(
         For invalid options, an unknown initial-condition name (the closest valid
         name is suggested) or a drive with T0 or F0 nonzero.
     """
+    from .._simopts import check_simulation_options
+
+    check_simulation_options(model, t_end=t_end, ic=ic, friction=friction, rtol=rtol, atol=atol, mu_s=mu_s,
+                             backend=backend, regularization=regularization, max_events=max_events,
+                             max_steps=max_steps, max_wall_s=max_wall_s)
     d = model.drive
     if d.shape != ():
         raise ParameterError("drive", "simulate() needs a single drive, not a batch")

@@ -58,25 +58,21 @@ def simulate_point(inputs: dict) -> dict:
 
 def point_settings(model: LeadScrewModel, *, t_end: float, discard: float, ic: Mapping[str, float] | None,
               friction: str, rtol: float, atol: float, options: Mapping[str, Any] | None) -> dict:
-    """Validated, JSON-able simulation settings shared by every point."""
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ParameterError("t_end", f"must be a positive time in s, got {t_end!r}")
-    if not (0 <= discard < t_end):
-        raise ParameterError("discard", f"must satisfy 0 <= discard < t_end = {t_end:g} s, got {discard!r}")
-    if ic is not None:
-        unknown = sorted(set(ic) - set(model.state_names))
-        if unknown:
-            raise ParameterError("ic", f"unknown state {unknown[0]!r}; the {model.name!r} model's states are "
-                                 f"{', '.join(model.state_names)}")
-        ic = {k: float(v) for k, v in ic.items()}
-    return {"t_end": float(t_end), "discard": float(discard), "ic": ic, "friction": friction,
-            "rtol": float(rtol), "atol": float(atol), "options": dict(options or {})}
+    """Validated, JSON-able simulation settings shared by every point (before any store exists)."""
+    from .._simopts import check_simulation_options
+
+    checked = check_simulation_options(model, t_end=t_end, discard=discard, ic=ic, friction=friction,
+                                       rtol=rtol, atol=atol, **dict(options or {}))
+    return checked
 
 
 def checked_axis(model: LeadScrewModel, param: str, values: ArrayLike) -> list[float]:
     """Checked, strictly increasing values of a swept parameter."""
     check_parameter(model, param)
     v = check_values(param, values, min_size=1)
+    if param in ("T0", "F0") and np.any(v != 0):
+        raise ParameterError(param, "must be 0 to simulate: the stick law (docs/physics.rst) is stated for "
+                             "T0 = F0 = 0")
     model.drive.replace(**{param: v})  # every value must satisfy the drive's rules
     return v.tolist()
 
