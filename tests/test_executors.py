@@ -63,7 +63,7 @@ def test_store_round_trip_and_no_temporary_files(tmp_path):
     back = store.get({"x": 2.0})
     assert back == rec and back.result == {"y": [1.0, math.pi]} and back.ok
     assert store.get({"x": 3.0}) is None
-    assert [p.name for p in tmp_path.rglob(".*")] == []   # temp files renamed into place
+    assert [p.name for p in tmp_path.rglob(".*.tmp")] == []   # temp files renamed into place
     err = store.put({"x": -1.0}, error="ValueError: negative")
     assert not err.ok and store.records()[err.key].error == "ValueError: negative"
 
@@ -114,7 +114,8 @@ def test_a_hanging_point_times_out_and_the_sweep_goes_on(tmp_path, workers):
     t0 = time.perf_counter()
     recs = run_sweep(_hangs_at_five, _points([4, 5, 6]), SweepStore(tmp_path, SPEC), workers=workers,
                      timeout_s=0.5, progress=False)
-    assert recs[1].error == "PointTimeout: the point ran longer than 0.5 s"
+    assert recs[1].timed_out
+    assert recs[1].error.startswith("timeout: the point ran longer than the point timeout of 0.5 s")
     assert [recs[0].result["y"], recs[2].result["y"]] == [17.5, 37.5]
     assert time.perf_counter() - t0 < 20   # far below the 60 s the point would take
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)  # no alarm left behind in this process
@@ -159,7 +160,7 @@ def test_executor_choice_and_option_errors():
     assert isinstance(get_executor(workers=1), SerialExecutor)
     with get_executor(workers=2) as ex:
         assert isinstance(ex, LocalExecutor) and ex.workers == 2
-    with pytest.raises(ParameterError, match="workers: must be at least 1"):
+    with pytest.raises(ParameterError, match="workers: must be a whole number of at least 1"):
         get_executor(workers=0)
     with pytest.raises(ParameterError, match="either workers"):
         get_executor(workers=2, scheduler="tcp://127.0.0.1:1")

@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..sweeps import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
 from ._common import (
     FIGURE_SUFFIXES,
@@ -77,6 +78,27 @@ def _run_kwargs(args: argparse.Namespace) -> dict:
             "timeout_s": args.point_timeout, "progress": not args.no_progress}
 
 
+def _finish(res: BifurcationResult | AmplitudeMap, n: int) -> int:
+    """Say on stderr how many points were reused and how many failed; exit 1 if any failed."""
+    import sys
+
+    if res.reused:
+        print(f"leadscrew: reused {res.reused} of {n} points stored in {res.out_dir}", file=sys.stderr)
+    failed = res.failed
+    if failed:
+        timeouts = sum(str(f.get("error", "")).startswith("timeout") for f in failed)
+        extra = f" ({timeouts} timed out)" if timeouts else ""
+        print(f"leadscrew: {len(failed)} of {n} points failed{extra}; their errors are listed in the output; "
+              "run again with --retry-failed after a fix", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _finite_option(value: float | None, option: str) -> None:
+    if value is not None and not np.isfinite(value):
+        raise ParameterError(option, f"must be a finite number, got {value!r}")
+
+
 def _fmt(x: float) -> str:
     return f"{x:10.4g}" if np.isfinite(x) else f"{'-':>10}"
 
@@ -93,7 +115,7 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
         _print_bifurcation(res)
         if args.output:
             print(f"wrote {args.output}")
-    return 0
+    return _finish(res, res.values.size)
 
 
 def _print_bifurcation(res: BifurcationResult) -> None:
@@ -110,6 +132,8 @@ def _print_bifurcation(res: BifurcationResult) -> None:
 
 def cmd_amplitude_map(args: argparse.Namespace) -> int:
     model = model_from_args(args)
+    _finite_option(args.row, "--row")
+    _finite_option(args.column, "--column")
     gx, gy = parse_grid(args.x, "--x"), parse_grid(args.y, "--y")
     amap = amplitude_map(model, (gx.name, gx.values()), (gy.name, gy.values()), **_run_kwargs(args))
     row = None if args.row is None else _nearest(amap.y_values, args.row)
@@ -126,7 +150,7 @@ def cmd_amplitude_map(args: argparse.Namespace) -> int:
         for path in (args.output, args.lines):
             if path:
                 print(f"wrote {path}")
-    return 0
+    return _finish(amap, amap.x_values.size * amap.y_values.size)
 
 
 def _nearest(values: np.ndarray, x: float) -> int:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomials
-from .._grid import check_parameter, check_values, is_log_spaced
+from .._grid import check_job_size, check_parameter, check_values, is_log_spaced
 from ..errors import ParameterError, SolverError
 from ..loci import EigenvalueLoci, eigenvalue_loci
 from ..models import LeadScrewModel, get_model
@@ -31,6 +31,9 @@ __all__: list[str] = []
 #: Values at which the linear model is evaluated for the eigenvalue panels, and per map axis.
 LINEAR_POINTS = 300
 LINEAR_MAP_POINTS = 120
+
+#: Memory per sweep point while it runs (its inputs, its record, its columns), [B].
+BYTES_PER_POINT = 16384
 
 #: What each point records, with units (also the variable names of ``to_xarray``).
 SCALARS = {
@@ -45,11 +48,17 @@ SCALARS = {
 def simulate_point(inputs: dict) -> dict:
     """Simulate one point (runs in a worker); raises SolverError when the run failed."""
     from ..simulation import simulate
+    from .executors import remaining_time
 
     model = get_model(inputs["model"], Drive(**inputs["drive"]))
     s = inputs["settings"]
+    options = dict(s["options"])
+    left = remaining_time()
+    if left is not None:  # the point timeout, enforced by the simulator's own wall-time budget too
+        wall = options.get("max_wall_s")
+        options["max_wall_s"] = max(1e-3, left if wall is None else min(wall, left))
     res = simulate(model, t_end=s["t_end"], ic=s["ic"], friction=s["friction"], rtol=s["rtol"],
-                   atol=s["atol"], **s["options"])
+                   atol=s["atol"], **options)
     if not res.success:
         raise SolverError(f"{res.message} (status {res.status})")
     summary = res.summary(s["discard"])
@@ -113,14 +122,45 @@ def points(spec: dict) -> list[dict]:
 
 def compute(spec: dict, out_dir: str | Path | None, *, workers: int | None, scheduler: Any,
              retry_failed: bool, timeout_s: float | None, progress: bool) -> tuple[list, Path | None]:
-    """Run (or resume) the sweep of ``spec``; records in point order and the kept directory."""
+    """Run (or resume) the sweep of ``spec``: records in point order, the kept directory and
+    how many records were reused from earlier runs."""
     desc = f"{spec['kind']} {' x '.join(name for name, _ in spec['axes'])}"
+    check_run_options(workers=workers, timeout_s=timeout_s)
+    n = 1
+    for _, values in spec["axes"]:
+        n *= len(values)
+    check_job_size(n, BYTES_PER_POINT, f"a sweep of {n} simulations", label="axes",
+                   hint="use fewer values, or sweep sub-ranges into separate output directories")
     run = {"workers": workers, "scheduler": scheduler, "retry_failed": retry_failed, "timeout_s": timeout_s,
            "progress": progress, "desc": desc}
+
+    def go(directory: str | Path) -> tuple[list, int]:
+        with SweepStore(directory, spec) as store:
+            records = run_sweep(simulate_point, points(spec), store, **run)
+            reused = sum(r is not None and r.run_id != store.run_id for r in records)
+        return records, reused
+
     if out_dir is None:
         with tempfile.TemporaryDirectory(prefix="leadscrew-sweep-") as tmp:
-            return run_sweep(simulate_point, points(spec), SweepStore(tmp, spec), **run), None
-    return run_sweep(simulate_point, points(spec), SweepStore(out_dir, spec), **run), Path(out_dir)
+            records, reused = go(tmp)
+            return records, None, reused
+    records, reused = go(out_dir)
+    return records, Path(out_dir), reused
+
+
+def check_run_options(*, workers: Any, timeout_s: Any) -> None:
+    """The rules of a sweep's run options (before its store exists)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                or workers < 1):
+        raise ParameterError("workers", f"must be a whole number of at least 1, got {workers!r}")
+    if timeout_s is not None:
+        try:
+            t = float(timeout_s)
+        except (TypeError, ValueError):
+            t = float("nan")
+        if not (t > 0):
+            raise ParameterError("timeout_s", "the point timeout must be a positive time in s, "
+                                 f"got {timeout_s!r}")
 
 
 def columns(records: Sequence) -> dict[str, Any]:

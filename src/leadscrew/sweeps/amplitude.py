@@ -6,6 +6,7 @@ row and a column of the grid.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -92,6 +93,7 @@ class AmplitudeMap:
     linear_abscissa: NDArray[np.float64] = field(repr=False)
     settings: dict = field(default_factory=dict)
     out_dir: Path | None = None
+    reused: int = 0
 
     @property
     def failed(self) -> list[dict[str, Any]]:
@@ -244,9 +246,9 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
                               atol=atol, options=options)
     axes = [(yp, checked_axis(model, yp, yv)), (xp, checked_axis(model, xp, xv))]
     spec = sweep_spec("amplitude_map", model, axes, settings)
-    records, kept = compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
-                             timeout_s=timeout_s, progress=progress)
-    return map_from_records(spec, records, kept)
+    records, kept, reused = compute(spec, out_dir, workers=workers, scheduler=scheduler,
+                                    retry_failed=retry_failed, timeout_s=timeout_s, progress=progress)
+    return dataclasses.replace(map_from_records(spec, records, kept), reused=reused)
 
 
 def map_from_records(spec: dict, records: Sequence, out_dir: Path | None) -> AmplitudeMap:

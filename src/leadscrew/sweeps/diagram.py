@@ -7,6 +7,7 @@ frequency and amplitude at each value, beside the eigenvalues of the linear mode
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -69,6 +70,8 @@ class BifurcationResult:
         Simulation settings (t_end [s], discard [s], ic, friction, rtol, atol, options).
     out_dir : Path or None
         The store the points came from (None for a temporary one).
+    reused : int
+        How many points were read from the store, computed by an earlier run.
     """
 
     model: str
@@ -85,6 +88,7 @@ class BifurcationResult:
     linear: EigenvalueLoci = field(repr=False)
     settings: dict = field(default_factory=dict)
     out_dir: Path | None = None
+    reused: int = 0
 
     @property
     def success(self) -> NDArray[np.bool_]:
@@ -253,9 +257,9 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
     settings = point_settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                               atol=atol, options=options)
     spec = sweep_spec("bifurcation", model, [(param, checked_axis(model, param, values))], settings)
-    records, kept = compute(spec, out_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
-                             timeout_s=timeout_s, progress=progress)
-    return bifurcation_from_records(spec, records, kept)
+    records, kept, reused = compute(spec, out_dir, workers=workers, scheduler=scheduler,
+                                    retry_failed=retry_failed, timeout_s=timeout_s, progress=progress)
+    return dataclasses.replace(bifurcation_from_records(spec, records, kept), reused=reused)
 
 
 def bifurcation_from_records(spec: dict, records: Sequence, out_dir: Path | None) -> BifurcationResult:

@@ -33,14 +33,33 @@ from typing import Any
 from ..errors import ParameterError
 from .store import PointRecord, SweepStore
 
-__all__ = ["PointTimeout", "evaluate", "Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor",
-           "get_executor", "run_sweep"]
+__all__ = ["PointTimeout", "remaining_time", "evaluate", "Executor", "SerialExecutor", "LocalExecutor",
+           "DaskExecutor", "get_executor", "run_sweep"]
 
 PointFunction = Callable[[dict], dict]
 
 
 class PointTimeout(Exception):
     """A point ran longer than the sweep's ``timeout_s``."""
+
+
+#: perf_counter() time by which the point running in this process must end (None: no limit).
+_DEADLINE: float | None = None
+
+
+def remaining_time() -> float | None:
+    """Seconds left of the running point's timeout, or None without one.
+
+    The point function passes it on as the simulator's wall-time budget, so the limit
+    holds even where SIGALRM cannot interrupt (native solver code, Dask threads).
+    """
+    return None if _DEADLINE is None else _DEADLINE - time.perf_counter()
+
+
+def timeout_message(timeout_s: float, wall_s: float) -> str:
+    """The error stored for a timed-out point (it starts with ``timeout``)."""
+    return (f"timeout: the point ran longer than the point timeout of {timeout_s:g} s "
+            f"(stopped after {wall_s:.3g} s)")
 
 
 @contextmanager
@@ -82,13 +101,25 @@ def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
     timeout_s : float, optional, [s]
         Wall-time limit.
     """
+    global _DEADLINE
     t0 = time.perf_counter()
+    _DEADLINE = None if not timeout_s else t0 + float(timeout_s)
     try:
         with _deadline(timeout_s):
             result = fn(inputs)
     except Exception as exc:  # noqa: BLE001 - a failing point is data, not a crash
-        return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
-    return result, None, time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        if timeout_s and (isinstance(exc, PointTimeout) or wall >= timeout_s):
+            # the alarm may surface as a solver failure (raised inside native code) or
+            # the simulator may stop at its wall budget: either way, it is a timeout
+            return None, timeout_message(timeout_s, wall), wall
+        return None, f"{type(exc).__name__}: {exc}", wall
+    finally:
+        _DEADLINE = None
+    wall = time.perf_counter() - t0
+    if timeout_s and wall > timeout_s:
+        return None, timeout_message(timeout_s, wall), wall
+    return result, None, wall
 
 
 class Executor(ABC):
@@ -232,8 +263,8 @@ def get_executor(*, workers: int | None = None, scheduler: Any = None) -> Execut
     scheduler : str or distributed.Client, optional
         A Dask cluster to use instead of local processes (``workers`` then must be None).
     """
-    if workers is not None and workers < 1:
-        raise ParameterError("workers", f"must be at least 1, got {workers}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ParameterError("workers", f"must be a whole number of at least 1, got {workers!r}")
     if scheduler is not None:
         if workers is not None:
             raise ParameterError("workers", "give either workers (local pool) or scheduler (Dask), not both")

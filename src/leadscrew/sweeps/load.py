@@ -36,5 +36,6 @@ def load_sweep(out_dir: str | Path) -> BifurcationResult | AmplitudeMap:
     if build is None:
         raise ParameterError("out_dir", f"{out_dir} holds a {spec.get('kind')!r} sweep, not a bifurcation "
                              "or an amplitude map")
-    store = SweepStore(out_dir, spec)
-    return build(spec, [store.get(p) for p in points(spec)], Path(out_dir))
+    with SweepStore(out_dir, spec) as store:
+        records = [store.get(p) for p in points(spec)]
+    return build(spec, records, Path(out_dir))
