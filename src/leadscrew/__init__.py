@@ -12,7 +12,10 @@ stays light.
 import importlib
 from typing import Any
 
-from . import _moved
+from . import (
+    _cache,  # noqa: F401 - first: a writable Numba cache before Numba is imported
+    _moved,
+)
 from .errors import LeadscrewError, ParameterError, SolverError
 from .linear import LinearModel, ModalAnalysis
 from .models import MODELS, CompliantSupports, CompliantThreads, LeadScrewModel, ThreeDOF, get_model

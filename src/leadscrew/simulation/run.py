@@ -144,7 +144,8 @@ def simulate(
                                max_steps=int(max_steps),
                                max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
     else:
-        raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out)
+        raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out,
+                                    max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
     return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
 
 
