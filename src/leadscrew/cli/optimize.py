@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._grid import check_job_size
 from ..design import OBJECTIVES, optimize_damping
 from ..errors import ParameterError
 from ._common import (
@@ -74,6 +75,11 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     weights = dict(parse_assignment(s, "--weight") for s in args.weight)
     if args.scan is not None and args.scan < 2:
         raise ParameterError("--scan", f"needs at least 2 points per axis, got {args.scan}")
+    if args.scan is not None:
+        check_job_size(float(args.scan) ** len(uncertain), 2048,
+                       f"a scan of {args.scan} points on each of {len(uncertain)} uncertain axes",
+                       label="--scan",
+                       hint="use fewer scan points per axis")
     if args.max_iter < 1:
         raise ParameterError("--max-iter", f"must be at least 1, got {args.max_iter}")
     res = optimize_damping(model, tune, uncertain, objective=args.objective, min_margin=args.min_margin,

@@ -307,6 +307,11 @@ def worst_case(model: LeadScrewModel, box: UncertaintyBox, design: Mapping[str, 
     WorstCase
     """
     n = default_scan_points(box.ndim) if n is None else n
+    from .._grid import check_job_size  # the one memory guard (a scan is n**ndim drives)
+
+    check_job_size(float(n) ** box.ndim, 2048, f"a scan of {n} points on each of {box.ndim} axes",
+                   label="scan",
+                   hint="use fewer scan points per axis")
     grid = box.grid(n)
     alpha, zeta = margins(model, {**dict(design), **grid})
     axes = box.axes(n)
