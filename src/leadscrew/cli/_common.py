@@ -194,6 +194,8 @@ class GridSpec:
         Number of points; None when the spec has no N.
     log : bool
         Whether the points are log-spaced.
+    option : str
+        The option the spec came from, named in errors.
     """
 
     name: str
@@ -201,12 +203,13 @@ class GridSpec:
     hi: float
     n: int | None
     log: bool
+    option: str = "n"
 
     def values(self) -> np.ndarray:
         """The grid values (``n`` points, log-spaced when ``log``)."""
         if self.n is None:
             raise ParameterError(self.name, "this option needs a number of points: NAME:LO:HI:N[:log]")
-        return axis_values(self.name, self.lo, self.hi, self.n, log=self.log)
+        return axis_values(self.name, self.lo, self.hi, self.n, log=self.log, label=self.option)
 
 
 def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
@@ -251,7 +254,7 @@ def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
     check_range(name, lo, hi, log=log, label=option)
     if n is not None:
         check_points(n, option)
-    return GridSpec(name, lo, hi, n, log)
+    return GridSpec(name, lo, hi, n, log, option)
 
 
 def add_figure_options(parser: argparse.ArgumentParser, *, data: bool = True) -> None:
