@@ -119,9 +119,11 @@ def argument_vectors(draw) -> list[str]:
         if draw(st.booleans()):
             argv += ["--workers", draw(st.sampled_from(["1", "0", "-1", "x"]))]
     if command == "export":
-        argv += ["-o", "{tmp}/" + draw(st.sampled_from(["x.json", "x.mat", "x", "x.txt", "nodir/x.json", ""]))]
+        name = draw(st.sampled_from(["x.json", "x.mat", "x", "x.txt", "nodir/x.json", ""]))
+        argv += ["-o", "{tmp}/" + name]
     if draw(st.integers(0, 9)) == 0:  # now and then an option that does not exist or a stray word
-        argv.insert(draw(st.integers(1, len(argv))), draw(st.sampled_from(["--bogus", "-1e5", "extra", "--"])))
+        stray = draw(st.sampled_from(["--bogus", "-1e5", "extra", "--"]))
+        argv.insert(draw(st.integers(1, len(argv))), stray)
     return argv
 
 
