@@ -6,11 +6,9 @@ import argparse
 import math
 
 from ._common import (
-    FIGURE_SUFFIXES,
     add_drive_options,
     add_figure_options,
     add_simulation_options,
-    check_output,
     model_from_args,
     parse_assignment,
     print_json,
@@ -56,8 +54,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_simulation_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
                              rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
                              max_wall_s=args.max_wall)
-    check_output(args.output, "-o", FIGURE_SUFFIXES)
-    check_output(args.save, "--save", (".npz",))
     res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
                    atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)
     s = res.summary(args.discard)

@@ -43,8 +43,8 @@ class PointTimeout(Exception):
     """A point ran longer than the sweep's ``timeout_s``."""
 
 
-#: perf_counter() time by which the point running in this process must end (None: no limit).
-_DEADLINE: float | None = None
+#: ``deadline``: perf_counter() time by which the point running in this thread must end.
+_LOCAL = threading.local()
 
 
 def remaining_time() -> float | None:
@@ -53,7 +53,8 @@ def remaining_time() -> float | None:
     The point function passes it on as the simulator's wall-time budget, so the limit
     holds even where SIGALRM cannot interrupt (native solver code, Dask threads).
     """
-    return None if _DEADLINE is None else _DEADLINE - time.perf_counter()
+    deadline = getattr(_LOCAL, "deadline", None)
+    return None if deadline is None else deadline - time.perf_counter()
 
 
 def timeout_message(timeout_s: float, wall_s: float) -> str:
@@ -101,9 +102,8 @@ def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
     timeout_s : float, optional, [s]
         Wall-time limit.
     """
-    global _DEADLINE
     t0 = time.perf_counter()
-    _DEADLINE = None if not timeout_s else t0 + float(timeout_s)
+    _LOCAL.deadline = None if not timeout_s else t0 + float(timeout_s)
     try:
         with _deadline(timeout_s):
             result = fn(inputs)
@@ -115,7 +115,7 @@ def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
             return None, timeout_message(timeout_s, wall), wall
         return None, f"{type(exc).__name__}: {exc}", wall
     finally:
-        _DEADLINE = None
+        _LOCAL.deadline = None
     wall = time.perf_counter() - t0
     if timeout_s and wall > timeout_s:
         return None, timeout_message(timeout_s, wall), wall
