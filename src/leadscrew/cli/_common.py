@@ -79,6 +79,11 @@ class ArgumentParser(argparse.ArgumentParser):
 
     Negative numbers in any notation (``-1e5``, ``-.5``, ``-inf``) are values, not
     options: ``--range -1e5 1e6`` works.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Those of :class:`argparse.ArgumentParser`.
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:

@@ -71,6 +71,8 @@ class AmplitudeMap:
         The spectral abscissa on that grid.
     settings : dict
     out_dir : Path or None
+    reused : int
+        How many points were read from the store, computed by an earlier run.
     """
 
     model: str

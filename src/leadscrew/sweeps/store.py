@@ -139,6 +139,9 @@ class PointRecord:
         the records of earlier runs untouched).
     wall_s : float, [s]
         Wall time of the computation.
+    checksum : str
+        SHA-256 of ``result`` and ``error`` (:func:`result_checksum`): a record whose
+        result was edited is not trusted.
     """
 
     key: str
