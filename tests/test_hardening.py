@@ -83,7 +83,7 @@ CASES = [
     # 8. output paths without a suffix
     (8, "loci --param kc --range 1e5 1e7 -n 5 -o /dev/full", 2, r"^leadscrew: error: -o: '/dev/full' has no suffix"),
     (8, "loci --param kc --range 1e5 1e7 -n 5 -o {tmp}/fig", 2, r"^leadscrew: error: -o: .* has no suffix"),
-    (8, "loci --param kc --range 1e5 1e7 -n 5 -o {tmp}/fig.png", 0, r"^.*wrote .*fig\.png|^"),
+    (8, "loci --param kc --range 1e5 1e7 -n 5 -o {tmp}/fig.png --json", 0, r"^\{"),
     # 9. size limits
     (9, "loci --param kc --range 1e5 1e7 -n 1000000000", 2, r"^leadscrew: error: --range: an axis of kc: .* more than 25% of memory"),
     (9, "intervals --param kc --range 1e5 1e7 -n 1000000000", 2, r"^leadscrew: error: .*more than 25% of memory"),
@@ -166,7 +166,8 @@ def _argv(command: str, tmp: Path) -> list[str]:
                          ids=[f"{c[0]}-{c[1][:60]}" for c in CASES])
 def test_replay(cli, tmp_path, item, command, status, pattern):
     _files(tmp_path)
-    code, out, err = cli(*_argv(command, tmp_path))
+    argv = _argv(command, tmp_path)
+    code, out, err = cli(*argv)
     assert code == status, (out, err)
     assert "Traceback" not in err
     if status == 2:
@@ -180,6 +181,8 @@ def test_replay(cli, tmp_path, item, command, status, pattern):
         assert re.search(pattern, first), first
         if "--json" in command:
             json.loads(out)
+        if "-o" in argv:  # the path printed or given is the path written, as given
+            assert Path(argv[argv.index("-o") + 1]).is_file()
 
 
 # ------------------------------------------------------------------ output errors while writing (12)
