@@ -151,7 +151,7 @@ CASES = [
      r"^leadscrew: error: ic y1: must be finite"),
     (17, "simulate --mu-s inf", 2, r"^leadscrew: error: mu_s: must be finite"),
     (17, "simulate --mu-s 0.1", 2, r"^leadscrew: error: mu_s: must be finite and >= mu"),
-    (17, "simulate --ic y9=1", 2, r"^leadscrew: error: y9: unknown state"),
+    (17, "simulate --ic y9=1", 2, r"^leadscrew: error: ic: unknown state 'y9' of the 'threads' model; (did you mean|valid names)"),
     (17, "simulate --discard 5", 2, r"^leadscrew: error: discard: must satisfy"),
 ]
 

@@ -109,7 +109,8 @@ def check_simulation_options(model: LeadScrewModel, *, t_end: float, discard: fl
         clean = {}
         for name, value in ic.items():
             if name not in model.state_names:
-                raise unknown_name_error(str(name), model.state_names, f"state of the {model.name!r} model")
+                hint = unknown_name_error(str(name), model.state_names).rule.partition(";")[2].strip()
+                raise ParameterError("ic", f"unknown state {name!r} of the {model.name!r} model; {hint}")
             v = _number(f"ic {name}", value)
             if not math.isfinite(v):
                 raise ParameterError(f"ic {name}", f"must be finite, got {v!r}")
