@@ -334,17 +334,16 @@ def test_verdict_never_contradicts_the_table():
 
 
 # ------------------------------------------------------------------ no writable home (15)
-def test_no_writable_home_falls_back_to_a_temporary_cache(tmp_path):
+def test_no_writable_home_falls_back_to_a_temporary_cache(tmp_path, monkeypatch):
+    from numba.core import config
+
     from leadscrew import _cache
 
-    saved = os.environ.pop("NUMBA_CACHE_DIR", None)
-    try:
-        tmp = _cache.setup_numba_cache([Path("/dev/null/cache")])
-        assert tmp and os.environ["NUMBA_CACHE_DIR"] == tmp and Path(tmp).is_dir()
-    finally:
-        os.environ.pop("NUMBA_CACHE_DIR", None)
-        if saved is not None:
-            os.environ["NUMBA_CACHE_DIR"] = saved
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(config, "CACHE_DIR", config.CACHE_DIR)  # restored after the test
+    tmp = _cache.setup_numba_cache([Path("/dev/null/cache")])
+    assert tmp and os.environ["NUMBA_CACHE_DIR"] == tmp == config.CACHE_DIR and Path(tmp).is_dir()
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
     env = {k: v for k, v in os.environ.items() if k not in ("XDG_CACHE_HOME", "NUMBA_CACHE_DIR")}
     env["HOME"] = "/dev/null"  # not a directory: nothing can be written under it
     env["LEADSCREW_CACHE_DIR"] = "/dev/null/leadscrew"

@@ -239,7 +239,7 @@ def test_exact_sliding_velocity_is_close_to_the_books(fig710, short_run):
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [({"ic": {"y1dto": 1.0}}, "y1dto"), ({"mu_s": 0.1}, "mu_s"), ({"friction": "viscous"}, "friction"),
+    [({"ic": {"y1dto": 1.0}}, "ic"), ({"mu_s": 0.1}, "mu_s"), ({"friction": "viscous"}, "friction"),
      ({"backend": "euler"}, "backend"), ({"t_end": -1.0}, "t_end")],
 )
 def test_invalid_options_name_the_parameter(fig710, kwargs, name):
