@@ -253,7 +253,10 @@ class SweepStore:
         self.close()
 
     def __del__(self) -> None:
-        self.close()
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - at interpreter exit the modules may be gone
+            pass
 
     def _clean_tmp(self) -> None:
         """Remove temporary files left by killed runs (we hold the lock: none is being written)."""
