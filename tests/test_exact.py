@@ -320,10 +320,9 @@ def test_cli_backend_option_and_json(capsys):
 def test_sweep_and_report_commands_pass_the_backend_on(tmp_path, monkeypatch):
     # bifurcation and amplitude-map store it with the sweep's settings (the default "auto" is left out,
     # so that sweeps stored before still resume); report hands it to its simulation
-    from leadscrew.sweeps import load_sweep
-
     import leadscrew.report
     from leadscrew.cli import main
+    from leadscrew.sweeps import load_sweep
 
     common = ["--t-end", "0.02", "--discard", "0.01", "--workers", "1", "--no-progress", "--json"]
     out = tmp_path / "bif"

@@ -6,8 +6,10 @@ import argparse
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..sweeps import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
 from ._common import (
+    FIGURE_SUFFIXES,
     add_drive_options,
     add_figure_options,
     add_simulation_options,
@@ -15,6 +17,7 @@ from ._common import (
     parse_assignment,
     parse_grid,
     print_json,
+    register_file_option,
 )
 
 __all__ = ["register"]
@@ -24,6 +27,7 @@ __all__ = ["register"]
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR",
                    help="output directory: every finished point is stored there; run again to resume")
+    register_file_option(p, "out", "--out", None)
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running Dask scheduler (tcp://host:8786) to run the points on")
@@ -60,6 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--column", type=float, metavar="X", help="mark the grid column nearest to this x value")
     p.add_argument("--lines", metavar="FIG.png",
                    help="write the Poincare diagrams along --row and --column (Fig. 7.16) to this file")
+    register_file_option(p, "lines", "--lines", FIGURE_SUFFIXES)
     add_simulation_options(p, discard=1.0)
     _add_run_options(p)
     p.set_defaults(func=cmd_amplitude_map)
@@ -73,6 +78,27 @@ def _run_kwargs(args: argparse.Namespace) -> dict:
             "timeout_s": args.point_timeout, "progress": not args.no_progress,
             # the default is left out of the stored settings, so that sweeps stored before resume
             "options": {"backend": args.backend} if args.backend != "auto" else None}
+
+
+def _finish(res: BifurcationResult | AmplitudeMap, n: int) -> int:
+    """Say on stderr how many points were reused and how many failed; exit 1 if any failed."""
+    import sys
+
+    if res.reused:
+        print(f"leadscrew: reused {res.reused} of {n} points stored in {res.out_dir}", file=sys.stderr)
+    failed = res.failed
+    if failed:
+        timeouts = sum(str(f.get("error", "")).startswith("timeout") for f in failed)
+        extra = f" ({timeouts} timed out)" if timeouts else ""
+        print(f"leadscrew: {len(failed)} of {n} points failed{extra}; their errors are listed in the output; "
+              "run again with --retry-failed after a fix", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _finite_option(value: float | None, option: str) -> None:
+    if value is not None and not np.isfinite(value):
+        raise ParameterError(option, f"must be a finite number, got {value!r}")
 
 
 def _fmt(x: float) -> str:
@@ -91,7 +117,7 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
         _print_bifurcation(res)
         if args.output:
             print(f"wrote {args.output}")
-    return 0
+    return _finish(res, res.values.size)
 
 
 def _print_bifurcation(res: BifurcationResult) -> None:
@@ -108,6 +134,8 @@ def _print_bifurcation(res: BifurcationResult) -> None:
 
 def cmd_amplitude_map(args: argparse.Namespace) -> int:
     model = model_from_args(args)
+    _finite_option(args.row, "--row")
+    _finite_option(args.column, "--column")
     gx, gy = parse_grid(args.x, "--x"), parse_grid(args.y, "--y")
     amap = amplitude_map(model, (gx.name, gx.values()), (gy.name, gy.values()), **_run_kwargs(args))
     row = None if args.row is None else _nearest(amap.y_values, args.row)
@@ -124,7 +152,7 @@ def cmd_amplitude_map(args: argparse.Namespace) -> int:
         for path in (args.output, args.lines):
             if path:
                 print(f"wrote {path}")
-    return 0
+    return _finish(amap, amap.x_values.size * amap.y_values.size)
 
 
 def _nearest(values: np.ndarray, x: float) -> int:

@@ -7,7 +7,11 @@ or the smooth-friction cross-check, and returns a
 fraction of the motion.
 """
 
+from ._options import check_options
 from .result import MODE_NAMES, Event, SimulationResult, Status
 from .run import BACKENDS, default_ic, simulate
 
-__all__ = ["simulate", "SimulationResult", "Event", "Status", "MODE_NAMES", "BACKENDS", "default_ic"]
+__all__ = [
+    "simulate", "check_options", "SimulationResult", "Event", "Status", "MODE_NAMES", "BACKENDS",
+    "default_ic",
+]

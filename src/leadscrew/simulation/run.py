@@ -9,16 +9,13 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..models import LeadScrewModel
-from ..params import unknown_name_error
-from ._dae import FRICTION_LAWS, get_system
+from ._dae import get_system
 from ._hybrid import integrate_hybrid
+from ._options import BACKENDS, check_options
 from ._regularized import integrate_regularized
 from .result import Event, SimulationResult
 
 __all__ = ["simulate", "BACKENDS", "default_ic", "resolve_backend"]
-
-#: Backends of :func:`simulate`: "auto" picks "exact" where every mode is affine, else "idas".
-BACKENDS = ("auto", "exact", "idas", "regularized")
 
 #: Parameters of a friction law that make the modes nonlinear in the state (none of the chapter's
 #: constant-friction drives has them): the exact backend refuses a drive where one is nonzero.
@@ -170,38 +167,17 @@ def simulate(
         name is suggested), a drive with T0 or F0 nonzero, or ``backend="exact"`` on
         a drive whose modes are not affine.
     """
+    check_options(model, t_end=t_end, ic=ic, friction=friction, rtol=rtol, atol=atol, mu_s=mu_s,
+                  backend=backend, regularization=regularization, max_events=max_events,
+                  max_steps=max_steps, max_wall_s=max_wall_s)
     d = model.drive
-    if d.shape != ():
-        raise ParameterError("drive", "simulate() needs a single drive, not a batch")
-    for name in ("T0", "F0"):
-        if getattr(d, name) != 0:
-            raise ParameterError(
-                name, f"must be 0 for simulate(), got {getattr(d, name):g}: the stick law "
-                "is stated for T0 = F0 = 0 (a bearing or guide that can stick on its own needs its own mode)")
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ParameterError("t_end", f"must be a positive number of seconds, got {t_end!r}")
-    if friction not in FRICTION_LAWS:
-        raise ParameterError("friction", f"must be one of {', '.join(FRICTION_LAWS)}, got {friction!r}")
     backend = resolve_backend(model, backend)
     mu_s = float(d.mu) if mu_s is None else float(mu_s)
-    if not mu_s >= d.mu:
-        raise ParameterError("mu_s", f"must be >= mu = {d.mu:g}, got {mu_s:g}")
-    for name, value in (("rtol", rtol), ("atol", atol), ("regularization", regularization)):
-        if not (np.isfinite(value) and value > 0):
-            raise ParameterError(name, f"must be positive, got {value!r}")
-    if int(max_events) < 1:
-        raise ParameterError("max_events", f"must be at least 1, got {max_events!r}")
-    if int(max_steps) < 1:
-        raise ParameterError("max_steps", f"must be at least 1, got {max_steps!r}")
-    if max_wall_s is not None and not max_wall_s > 0:
-        raise ParameterError("max_wall_s", f"must be a positive time in s or None, got {max_wall_s!r}")
     ic = default_ic(model) if ic is None else ic
     n = model.dof
     order = model.state_order
     x0 = np.zeros(2 * n)
-    for name, value in ic.items():
-        if name not in model.state_names:
-            raise unknown_name_error(name, model.state_names, f"state of the {model.name!r} model")
+    for name, value in ic.items():  # names and values checked by check_options
         x0[order[model.state_names.index(name)]] = float(value)
 
     system = get_system(model, friction, rtol, atol)
@@ -212,7 +188,8 @@ def simulate(
                                max_wall_s=np.inf if max_wall_s is None else float(max_wall_s),
                                backend=backend)
     else:
-        raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out)
+        raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out,
+                                    max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
     return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
 
 
