@@ -3,6 +3,12 @@
 Every function takes a :class:`~leadscrew.params.Drive`, possibly batched, and
 returns NumPy arrays of the drive's shape, so the conditions evaluate over whole
 parameter grids at once. Equation numbers refer to Chapter 7.
+
+The chapter holds the friction coefficient constant. With velocity-dependent friction
+these forms use the steady-sliding coefficient ``mu_ss`` (:attr:`Drive.mu_ss`) and are
+exact only where its slope ``mu'_ss`` is zero; the models then do not offer them
+(:meth:`LeadScrewModel.routh_hurwitz` returns None) and the characteristic polynomial
+decides.
 """
 
 from __future__ import annotations
@@ -69,7 +75,7 @@ class UndampedThreads:
 
 def _D(d: Drive):
     """D = I (1 + mu s tan lam) + mbar (1 - mu s cot lam), eq. (7.35) [kg m^2]."""
-    ms, t = d.mu * d.s, d.tan_lam
+    ms, t = d.mu_ss * d.s, d.tan_lam
     return d.I * (1 + ms * t) + d.mbar * (1 - ms / t)
 
 
@@ -89,7 +95,7 @@ def undamped_threads(drive: Drive) -> UndampedThreads:
     UndampedThreads
     """
     d = drive
-    ms, t = d.mu * d.s, d.tan_lam
+    ms, t = d.mu_ss * d.s, d.tan_lam
     kb = d.kbar_c
     a4 = d.mbar * d.I
     a2 = kb * d.mbar / t * (ms - t) - kb * d.I * (1 + ms * t) - d.k * d.mbar
@@ -115,7 +121,7 @@ def flutter_kc(drive: Drive) -> tuple[NDArray, NDArray]:
         boundary has no positive real root (no mode coupling at any kc).
     """
     d = drive
-    ms, t = d.mu * d.s, d.tan_lam
+    ms, t = d.mu_ss * d.s, d.tan_lam
     b1 = _D(d) ** 2
     b2 = 2 * d.mbar * (d.mbar * (1 - ms / t) - d.I * (1 + ms * t))
     b3 = d.mbar**2
@@ -170,7 +176,7 @@ def routh_hurwitz_threads(drive: Drive) -> RouthHurwitz:
     RouthHurwitz
     """
     d = drive
-    ms, t = d.mu * d.s, d.tan_lam
+    ms, t = d.mu_ss * d.s, d.tan_lam
     kb, cb, mb = d.kbar_c, d.cbar_c, d.mbar
     D = _D(d)
     a4 = d.I * mb
@@ -229,4 +235,4 @@ def mtilde1(drive: Drive) -> NDArray:
     ndarray, [kg]
     """
     d = drive
-    return (1.0 / (np.cos(d.lam) ** 2 * (1 + d.mu * d.s * d.tan_lam)) - 1.0) * d.m
+    return (1.0 / (np.cos(d.lam) ** 2 * (1 + d.mu_ss * d.s * d.tan_lam)) - 1.0) * d.m

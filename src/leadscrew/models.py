@@ -10,6 +10,17 @@ Each model holds a :class:`~leadscrew.params.Drive` and gives
 * the same linearization by automatic differentiation of the nonlinear equations,
   the independent check of the closed forms.
 
+The thread friction coefficient may depend on the sliding speed (:meth:`Drive.mu_at`,
+the physics page, :ref:`physics-friction`). Its slope at steady sliding adds the
+damping term ``|N_ss| mu'_ss g L^T`` to the linear model, where ``g`` is the friction
+force's generalized direction and ``L`` maps the rates to the sliding speed, which
+depends on the *friction law* (:data:`FRICTION_LAWS`): ``"book"``, the chapter's
+``v = rm theta' / cos(lam)``, or ``"exact"``, ``v = rm theta' cos(lam) + (x' - x1')
+sin(lam)``. A model carries its law (``get_model(name, drive, friction="exact")``), so
+every linear entry point built on it (state matrix, characteristic polynomial, maps,
+loci, root loci) uses the same law; :meth:`LeadScrewModel.linearize` can override it.
+With ``mu'_ss = 0`` both laws give the chapter's matrices exactly.
+
 Inputs of the linear models are small deviations about steady sliding of the motor
 angle ``theta_i`` [rad], the axial load ``R`` [N] and a disturbance torque on the
 screw ``T_d`` [N m]. Outputs are the screw angle ``theta`` [rad], the nut
@@ -37,11 +48,16 @@ __all__ = [
     "CompliantSupports",
     "ThreeDOF",
     "MODELS",
+    "FRICTION_LAWS",
     "get_model",
 ]
 
 INPUT_NAMES = ("theta_i", "R", "T_d")
 INPUT_UNITS = ("rad", "N", "N m")
+
+#: Sliding laws of the thread friction: the chapter's (screw rotation, rigid-thread
+#: speed) and the exact sliding velocity along the thread.
+FRICTION_LAWS = ("book", "exact")
 
 
 def _matrix(rows: list[list[Any]]) -> NDArray:
@@ -64,6 +80,10 @@ class LeadScrewModel(ABC):
     ----------
     drive : Drive, optional
         The drive; the built-in default (Table 7.1) if omitted.
+    friction : {"book", "exact"}, optional
+        Sliding law of the thread friction (:data:`FRICTION_LAWS`), used by every
+        linear result of the model and by its nonlinear residual; it matters only
+        where the friction coefficient has a slope at steady sliding.
     """
 
     #: Short name used by the CLI and in files.
@@ -92,11 +112,29 @@ class LeadScrewModel(ABC):
     #: ``"boundary"`` (the stability boundary) and ``"flutter"`` (undamped flutter range).
     criteria_equations: ClassVar[dict[str, str]] = {}
 
-    def __init__(self, drive: Drive | None = None) -> None:
+    def __init__(self, drive: Drive | None = None, *, friction: str = "book") -> None:
         self.drive = Drive() if drive is None else drive
+        self.friction = check_friction(friction)
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.drive!r})"
+        return f"{type(self).__name__}({self.drive!r}, friction={self.friction!r})"
+
+    def with_drive(self, drive: Drive) -> LeadScrewModel:
+        """The same model and friction law for another (possibly batched) drive.
+
+        Parameters
+        ----------
+        drive : Drive
+            The new drive.
+        """
+        return type(self)(drive, friction=self.friction)
+
+    def without_slope(self) -> LeadScrewModel:
+        """The model at ``mu'_ss = 0`` with the same ``mu_ss`` (:meth:`Drive.without_slope`).
+
+        The reference for the negative-slope mechanism (:mod:`leadscrew.mechanisms`).
+        """
+        return self.with_drive(self.drive.without_slope())
 
     @property
     def dof(self) -> int:
@@ -118,6 +156,36 @@ class LeadScrewModel(ABC):
         The batch dimensions ``...`` are the drive's :attr:`~Drive.shape`.
         """
         return self._batched(tuple(_matrix(X) for X in self._second_order()))
+
+    @abstractmethod
+    def _scale(self) -> list:
+        """Entries of T in q = q_ss(t) + T y (physical coordinates from the chapter's)."""
+
+    @abstractmethod
+    def _friction_row(self) -> list:
+        """Generalized direction g of the friction force: each equation gets ``+ g_i F_f``
+        on its left side, in physical coordinates (after eliminating N in the support model)."""
+
+    @abstractmethod
+    def _velocity_row(self) -> list:
+        """L with the sliding velocity ``v = L . q'`` [m/s] (physical rates), for :attr:`friction`."""
+
+    def _slope(self) -> Any:
+        """|N_ss| mu'_ss [N s/m], the gain of the friction slope term."""
+        return np.abs(self.drive.N0) * self.drive.dmu_ss
+
+    def _with_slope(self, C: list) -> list:
+        """Damping entries plus the friction slope term |N_ss| mu'_ss (T g)(T L)^T.
+
+        Unchanged (the same objects) when mu'_ss = 0 everywhere, so the chapter's
+        matrices stay exact and constant entries stay scalars.
+        """
+        if not self.drive.has_slope:
+            return C
+        slope, T = self._slope(), self._scale()
+        g, L = self._friction_row(), self._velocity_row()
+        n = len(C)
+        return [[C[i][j] + slope * (T[i] * g[i]) * (T[j] * L[j]) for j in range(n)] for i in range(n)]
 
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
@@ -170,8 +238,14 @@ class LeadScrewModel(ABC):
         -------
         RouthHurwitz or None
             D1 .. D5 and the coefficients ((7.31)-(7.34) for the thread model,
-            (7.38)-(7.42) for the support model); None for a model without a closed form.
+            (7.38)-(7.42) for the support model); None for a model without a closed
+            form, and None when the friction coefficient has a slope at steady sliding
+            anywhere (``mu'_ss != 0``: the chapter's forms assume it is zero).
         """
+        return None if self.drive.has_slope else self._routh_hurwitz()
+
+    def _routh_hurwitz(self) -> criteria.RouthHurwitz | None:
+        """The closed form of the model (constant friction), or None without one."""
         return None
 
     def closed_form_criteria(self) -> dict[str, Any]:
@@ -182,7 +256,8 @@ class LeadScrewModel(ABC):
         dict
             ``D1`` .. ``D5`` where :meth:`routh_hurwitz` exists; the undamped
             criteria (``undamped_a2``, ``undamped_discriminant``, ``undamped_flutter_kc``
-            [N/m], (7.21)-(7.25)) where the model has them; empty for none.
+            [N/m], (7.21)-(7.25)) where the model has them; empty for none, and
+            empty when ``mu'_ss != 0`` (see :meth:`routh_hurwitz`).
         """
         rh = self.routh_hurwitz()
         return {} if rh is None else {f"D{i}": float(getattr(rh, f"D{i}")) for i in range(1, 6)}
@@ -193,11 +268,17 @@ class LeadScrewModel(ABC):
         return M, C, K
 
     def state_matrix(self) -> NDArray:
-        """First-order system matrix A (closed form), shape (..., 2n, 2n), batched."""
+        """First-order system matrix A (closed form), shape (..., 2n, 2n), batched.
+
+        With the model's friction law (:attr:`friction`) for the slope term.
+        """
         return self._state_space()[0]
 
     def characteristic_polynomial(self) -> NDArray:
-        """Coefficients of det(s^2 M + s C + K), highest first, shape (..., 2n + 1)."""
+        """Coefficients of det(s^2 M + s C + K), highest first, shape (..., 2n + 1).
+
+        With the model's friction law (:attr:`friction`) for the slope term.
+        """
         from .polynomials import characteristic_polynomial
 
         M, C, K, _ = self._second_order()
@@ -222,14 +303,18 @@ class LeadScrewModel(ABC):
         p = list(self._state_order)
         return A[..., p, :][..., :, p], B[..., p, :], C[..., :, p], D
 
-    def linearize(self, *, method: str = "closed-form") -> LinearModel:
+    def linearize(self, *, method: str = "closed-form", friction: str | None = None) -> LinearModel:
         """Linear model about steady sliding.
 
         Parameters
         ----------
         method : {"closed-form", "ad"}, optional
-            ``"closed-form"`` uses the chapter's matrices; ``"ad"`` differentiates
-            the nonlinear CasADi equations automatically (the independent check).
+            ``"closed-form"`` uses the chapter's matrices (with the friction slope
+            term); ``"ad"`` differentiates the nonlinear CasADi equations
+            automatically (the independent check).
+        friction : {"book", "exact"}, optional
+            Sliding law of the friction slope term; default the model's
+            (:attr:`friction`). Both give the same model when ``mu'_ss = 0``.
 
         Returns
         -------
@@ -239,6 +324,8 @@ class LeadScrewModel(ABC):
         """
         if self.drive.shape != ():
             raise ParameterError("drive", "linearize() needs a single drive, not a batch")
+        if friction is not None and check_friction(friction) != self.friction:
+            return type(self)(self.drive, friction=friction).linearize(method=method)
         if method == "closed-form":
             A, B, C, D = self._state_space()
             M, Cd, K, _ = self.second_order()
@@ -288,9 +375,9 @@ class LeadScrewModel(ABC):
             The coordinates :attr:`coordinates` (rad or m) and their rates.
         """
 
-    @abstractmethod
     def deviation_scale(self) -> NDArray:
         """Diagonal of T in q = q_ss(t) + T y (maps the chapter's coordinates to physical)."""
+        return np.array(self._scale())
 
     def residual(self) -> ca.Function:
         """Nonlinear equations of motion as a CasADi residual.
@@ -303,7 +390,8 @@ class LeadScrewModel(ABC):
             accelerations, ``N`` the normal contact force [N], ``u`` the input
             deviations (theta_i [rad], R [N], T_d [N m]) and ``sigma`` the slip mode
             (friction force ``mu * sigma * N`` along the thread, sigma =
-            sgn(N * sliding velocity) = +1 or -1). Its ``n + 1`` residuals are zero
+            sgn(N * sliding velocity) = +1 or -1; ``mu`` is ``mu(v)`` of the drive with
+            the sliding speed of the model's friction law). Its ``n + 1`` residuals are zero
             on a motion; they are linear in ``(a, N)``. The bearing torque T0 and
             the guide force F0 act against sgn(theta').
         """
@@ -368,21 +456,48 @@ class LeadScrewModel(ABC):
         return A[p, :][:, p], B[p, :], C[:, p], D
 
     # ---------------------------------------------------------------- helpers
+    def _sliding_velocity(self, v) -> Any:
+        """Sliding velocity L . v [m/s] of the friction law, from the physical rates v."""
+        return sum(Lj * v[j] for j, Lj in enumerate(self._velocity_row()))
+
     def _common(self):
         """Frequently used drive quantities (arrays broadcast over a batch)."""
         d = self.drive
         return d, d.lam, np.sin(d.lam), np.cos(d.lam), d.tan_lam
 
 
-def _friction(d: Drive, N, sigma):
-    """Friction force along the thread, mu * sigma * N [N]."""
-    return d.mu * sigma * N
+def check_friction(friction: str) -> str:
+    """The friction law, checked against :data:`FRICTION_LAWS`.
+
+    Parameters
+    ----------
+    friction : str
+        ``"book"`` or ``"exact"``.
+
+    Raises
+    ------
+    ParameterError
+        For another value.
+    """
+    if friction not in FRICTION_LAWS:
+        raise ParameterError("friction", f"must be one of {', '.join(FRICTION_LAWS)}, got {friction!r}")
+    return friction
 
 
-def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma):
-    """Residual of the screw's rotational equation (all three models)."""
+def _friction(d: Drive, N, sigma, v):
+    """Friction force along the thread, mu(|v|) * sigma * N [N], v the sliding velocity [m/s].
+
+    The constant ``mu * sigma * N`` (exactly the chapter's) when mu does not depend on v.
+    """
+    if not d.velocity_dependent:
+        return d.mu * sigma * N
+    return d.mu_at(ca.fabs(v), exp=ca.exp) * sigma * N
+
+
+def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma, vs):
+    """Residual of the screw's rotational equation (all three models); vs the sliding velocity."""
     lam = np.radians(d.lam_deg)
-    Ff = _friction(d, N, sigma)
+    Ff = _friction(d, N, sigma, vs)
     torque = (
         d.k * (d.Omega * t + u[0] - theta)
         - d.c * omega
@@ -393,17 +508,17 @@ def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma):
     return d.I * alpha - torque
 
 
-def _nut_equation(d: Drive, omega, ax, N, u, sigma):
-    """Residual of the nut's axial equation (all three models)."""
+def _nut_equation(d: Drive, omega, ax, N, u, sigma, vs):
+    """Residual of the nut's axial equation (all three models); vs the sliding velocity."""
     lam = np.radians(d.lam_deg)
-    Ff = _friction(d, N, sigma)
+    Ff = _friction(d, N, sigma, vs)
     return d.m * ax - (d.R + u[1] - d.F0 * ca.sign(omega) - N * np.cos(lam) - Ff * np.sin(lam))
 
 
-def _support_equation(d: Drive, x1, v1, a1, N, sigma):
-    """Residual of the screw's axial equation (support and 3-DOF models)."""
+def _support_equation(d: Drive, x1, v1, a1, N, sigma, vs):
+    """Residual of the screw's axial equation (support and 3-DOF models); vs the sliding velocity."""
     lam = np.radians(d.lam_deg)
-    Ff = _friction(d, N, sigma)
+    Ff = _friction(d, N, sigma, vs)
     return d.m1 * a1 - (-d.k1 * x1 - d.c1 * v1 + N * np.cos(lam) + Ff * np.sin(lam))
 
 
@@ -427,17 +542,20 @@ class CompliantThreads(LeadScrewModel):
     state_units = ("rad", "rad", "rad/s", "rad/s")
     output_names = ("theta", "x", "N")
     output_units = ("rad", "m", "N")
-    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "kc", "cc")
+    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "kc", "cc",
+                  "mu_s", "v_s", "mu_v")
     criteria_equations = {"coefficients": "(7.31)-(7.32)", "hurwitz": "(7.33)-(7.34)", "D4": "(7.33)",
                           "D5": "(7.34)", "flutter": "(7.25)"}
     _state_order = (0, 1, 2, 3)
 
-    def routh_hurwitz(self) -> criteria.RouthHurwitz:
+    def _routh_hurwitz(self) -> criteria.RouthHurwitz:
         """D1 .. D5 of the thread model, (7.31)-(7.34) (see :meth:`LeadScrewModel.routh_hurwitz`)."""
         return criteria.routh_hurwitz_threads(self.drive)
 
     def closed_form_criteria(self) -> dict[str, Any]:
         """D1 .. D5 and the undamped criteria (7.21)-(7.25) (:meth:`LeadScrewModel.closed_form_criteria`)."""
+        if self.drive.has_slope:
+            return {}
         lo, hi = criteria.flutter_kc(self.drive)
         und = criteria.undamped_threads(self.drive)
         return {**super().closed_form_criteria(), "undamped_a2": float(und.a2),
@@ -446,7 +564,7 @@ class CompliantThreads(LeadScrewModel):
 
     def _second_order(self):
         d, lam, sl, cl, t = self._common()
-        ms = d.mu * d.s
+        ms = d.mu_ss * d.s
         kb, cb = d.kbar_c, d.cbar_c
         M = [[d.I, 0.0], [0.0, d.mbar]]
 
@@ -457,9 +575,20 @@ class CompliantThreads(LeadScrewModel):
             ]
 
         K = coupled(d.k, kb)
-        C = coupled(d.c, cb)
+        C = self._with_slope(coupled(d.c, cb))
         F = [[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
+
+    def _scale(self):
+        return [1.0, self.drive.rm * self.drive.tan_lam]
+
+    def _friction_row(self):
+        d, lam, sl, cl, t = self._common()
+        return [d.rm * cl, sl]
+
+    def _velocity_row(self):
+        d, lam, sl, cl, t = self._common()
+        return [d.rm / cl, 0.0] if self.friction == "book" else [d.rm * cl, sl]
 
     def _output_map(self):
         d, lam, sl, cl, t = self._common()
@@ -475,9 +604,10 @@ class CompliantThreads(LeadScrewModel):
         lam = np.radians(d.lam_deg)
         delta = q[1] * np.cos(lam) - d.rm * q[0] * np.sin(lam)
         ddelta = v[1] * np.cos(lam) - d.rm * v[0] * np.sin(lam)
+        vs = self._sliding_velocity(v)
         return [
-            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
-            _nut_equation(d, v[0], a[1], N, u, sigma),
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
+            _nut_equation(d, v[0], a[1], N, u, sigma, vs),
             N - (d.kc * delta + d.cc * ddelta),
         ]
 
@@ -490,9 +620,6 @@ class CompliantThreads(LeadScrewModel):
         q = np.array([d.Omega * t + d.u10, d.rm * tl * d.Omega * t + x0])
         v = np.array([d.Omega, d.rm * tl * d.Omega])
         return q, v
-
-    def deviation_scale(self):
-        return np.array([1.0, self.drive.rm * self.drive.tan_lam])
 
 
 class CompliantSupports(LeadScrewModel):
@@ -516,12 +643,13 @@ class CompliantSupports(LeadScrewModel):
     state_units = ("rad", "rad", "rad/s", "rad/s")
     output_names = ("theta", "x", "N", "x1")
     output_units = ("rad", "m", "N", "m")
-    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "m1", "k1", "c1")
+    parameters = ("rm", "lam_deg", "I", "k", "c", "T0", "R", "mu", "Omega", "F0", "m", "m1", "k1", "c1",
+                  "mu_s", "v_s", "mu_v")
     kinematic_constraint = True
     criteria_equations = {"coefficients": "(7.38)-(7.40)", "hurwitz": "(7.41)-(7.42)", "boundary": "(7.49)"}
     _state_order = (0, 1, 2, 3)
 
-    def routh_hurwitz(self) -> criteria.RouthHurwitz:
+    def _routh_hurwitz(self) -> criteria.RouthHurwitz:
         """D1 .. D5 of the support model, (7.38)-(7.42) (see :meth:`LeadScrewModel.routh_hurwitz`)."""
         return criteria.routh_hurwitz_supports(self.drive)
 
@@ -532,10 +660,24 @@ class CompliantSupports(LeadScrewModel):
             [d.I - d.xi0 * t * mr2, -d.xi0 * t * mr2],
             [t**2 * mr2, t**2 * (d.m + d.m1) * d.rm**2],
         ]
-        C = [[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]]
+        C = self._with_slope([[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]])
         K = [[d.k, 0.0], [0.0, d.k1 * d.rm**2 * t**2]]
         F = [[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
+
+    def _scale(self):
+        return [1.0, self.drive.rm * self.drive.tan_lam]
+
+    def _friction_row(self):
+        # N eliminated with the nut equation: the friction change acts on the screw
+        # through rm (cos(lam) - xi0 sin(lam)) and cancels from the axial equation
+        d, lam, sl, cl, t = self._common()
+        return [d.rm * (cl - d.xi0 * sl), 0.0]
+
+    def _velocity_row(self):
+        # the nut follows the thread, x' - x1' = rm tan(lam) theta': both laws give rm theta' / cos(lam)
+        d, lam, sl, cl, t = self._common()
+        return [d.rm / cl, 0.0] if self.friction == "book" else [d.rm * cl + d.rm * t * sl, 0.0]
 
     def _output_map(self):
         d, lam, sl, cl, t = self._common()
@@ -546,16 +688,21 @@ class CompliantSupports(LeadScrewModel):
         Cv = _matrix([[z, z], [z, z], [z, z], [z, z]])
         Ca = _matrix([[z, z], [z, z], [-d.m * rt / d.r20, -d.m * rt / d.r20], [z, z]])
         Du = _matrix([[z, z, z], [z, z, z], [z, 1.0 / d.r20, z], [z, z, z]])
+        if d.has_slope:  # the friction change enters the nut equation: - sin(lam) |N_ss| mu'_ss v / r20
+            T, L = self._scale(), self._velocity_row()
+            row = [-sl * self._slope() * T[j] * L[j] / d.r20 for j in range(2)]
+            Cv = _matrix([[z, z], [z, z], row, [z, z]])
         return Cq, Cv, Ca, Du
 
     def _residual(self, t, q, v, a, N, u, sigma):
         d = self.drive
         rt = d.rm * np.tan(np.radians(d.lam_deg))
         ax = a[1] + rt * a[0]
+        vs = self._sliding_velocity(v)
         return [
-            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
-            _nut_equation(d, v[0], ax, N, u, sigma),
-            _support_equation(d, q[1], v[1], a[1], N, sigma),
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
+            _nut_equation(d, v[0], ax, N, u, sigma, vs),
+            _support_equation(d, q[1], v[1], a[1], N, sigma, vs),
         ]
 
     def _outputs(self, q, v, a, N):
@@ -565,9 +712,6 @@ class CompliantSupports(LeadScrewModel):
     def steady_sliding(self, t):
         d = self.drive
         return np.array([d.Omega * t + d.u10, d.u20]), np.array([d.Omega, 0.0])
-
-    def deviation_scale(self):
-        return np.array([1.0, self.drive.rm * self.drive.tan_lam])
 
 
 class ThreeDOF(LeadScrewModel):
@@ -609,9 +753,20 @@ class ThreeDOF(LeadScrewModel):
             return [[base[i][j] - rows[i] * kcx * g[j] for j in range(3)] for i in range(3)]
 
         K = coupled(d.k, d.kc, d.k1)
-        C = coupled(d.c, d.cc, d.c1)
+        C = self._with_slope(coupled(d.c, d.cc, d.c1))
         F = [[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]
         return M, C, K, F
+
+    def _scale(self):
+        return [1.0, 1.0, 1.0]
+
+    def _friction_row(self):
+        d, lam, sl, cl, t = self._common()
+        return [d.rm * cl, sl, -sl]
+
+    def _velocity_row(self):
+        d, lam, sl, cl, t = self._common()
+        return [d.rm / cl, 0.0, 0.0] if self.friction == "book" else [d.rm * cl, sl, -sl]
 
     def _output_map(self):
         d, lam, sl, cl, t = self._common()
@@ -628,10 +783,11 @@ class ThreeDOF(LeadScrewModel):
         lam = np.radians(d.lam_deg)
         delta = (q[1] - q[2]) * np.cos(lam) - d.rm * q[0] * np.sin(lam)
         ddelta = (v[1] - v[2]) * np.cos(lam) - d.rm * v[0] * np.sin(lam)
+        vs = self._sliding_velocity(v)
         return [
-            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma),
-            _nut_equation(d, v[0], a[1], N, u, sigma),
-            _support_equation(d, q[2], v[2], a[2], N, sigma),
+            _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
+            _nut_equation(d, v[0], a[1], N, u, sigma, vs),
+            _support_equation(d, q[2], v[2], a[2], N, sigma, vs),
             N - (d.kc * delta + d.cc * ddelta),
         ]
 
@@ -645,9 +801,6 @@ class ThreeDOF(LeadScrewModel):
         v = np.array([d.Omega, d.rm * tl * d.Omega, 0.0])
         return q, v
 
-    def deviation_scale(self):
-        return np.ones(3)
-
 
 #: The three models by their CLI name.
 MODELS: dict[str, type[LeadScrewModel]] = {
@@ -655,7 +808,7 @@ MODELS: dict[str, type[LeadScrewModel]] = {
 }
 
 
-def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
+def get_model(name: str, drive: Drive | None = None, *, friction: str = "book") -> LeadScrewModel:
     """The model called ``name`` ("threads", "supports" or "3dof") for a drive.
 
     Parameters
@@ -664,6 +817,9 @@ def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
         Key of :data:`MODELS`.
     drive : Drive, optional
         The drive; the built-in default (Table 7.1) if omitted.
+    friction : {"book", "exact"}, optional
+        Sliding law of the thread friction (:data:`FRICTION_LAWS`), carried by the
+        model into every linear result.
 
     Returns
     -------
@@ -678,4 +834,4 @@ def get_model(name: str, drive: Drive | None = None) -> LeadScrewModel:
         cls = MODELS[name]
     except KeyError:
         raise ParameterError("model", f"unknown model {name!r}; choose one of {', '.join(MODELS)}") from None
-    return cls(drive)
+    return cls(drive, friction=friction)

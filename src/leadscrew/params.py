@@ -46,6 +46,9 @@ DEFAULTS: dict[str, float] = {
     "m1": 0.232,
     "k1": 1e8,
     "c1": 100.0,
+    "mu_s": 0.218,
+    "v_s": 0.0,
+    "mu_v": 0.0,
 }
 
 #: Unit of every parameter (SI; the lead angle in degrees).
@@ -66,6 +69,9 @@ UNITS: dict[str, str] = {
     "m1": "kg",
     "k1": "N/m",
     "c1": "N s/m",
+    "mu_s": "-",
+    "v_s": "m/s",
+    "mu_v": "s/m",
 }
 
 #: One-line meaning of every parameter.
@@ -86,12 +92,15 @@ DESCRIPTIONS: dict[str, str] = {
     "m1": "axial mass of the screw",
     "k1": "axial stiffness of the screw supports",
     "c1": "axial damping of the screw supports",
+    "mu_s": "breakaway (static) thread friction coefficient; follows mu unless given",
+    "v_s": "Stribeck velocity of the thread friction (0: no Stribeck decay)",
+    "mu_v": "viscous slope of the thread friction coefficient",
 }
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(DEFAULTS)
 
 _POSITIVE = ("rm", "I", "k", "m", "kc", "m1", "k1")
-_NON_NEGATIVE = ("c", "cc", "c1", "T0", "F0", "mu")
+_NON_NEGATIVE = ("c", "cc", "c1", "T0", "F0", "mu", "v_s", "mu_v")
 _NONZERO = ("R", "Omega")
 
 
@@ -148,6 +157,21 @@ class Drive:
         Axial stiffness of the screw supports.
     c1 : float, [N s/m]
         Axial damping of the screw supports.
+    mu_s : float, [-], optional
+        Breakaway (static) friction coefficient of the threads, ``mu_s >= mu``. When
+        it is not given it *follows* ``mu``: it equals ``mu``, also after
+        :meth:`replace` changes ``mu`` (so ``Drive(mu=0.3)`` is valid on its own).
+    v_s : float, [m/s]
+        Stribeck velocity, ``>= 0``: the coefficient falls from ``mu_s`` towards ``mu``
+        as ``exp(-(|v| / v_s)^2)``; 0 means no Stribeck decay.
+    mu_v : float, [s/m]
+        Viscous slope of the coefficient, ``>= 0``: ``mu(v)`` rises by ``mu_v |v|``.
+
+    Notes
+    -----
+    The thread friction coefficient depends on the sliding speed along the thread
+    ``|v|`` [m/s] (:meth:`mu_at`); with the defaults it is the chapter's constant
+    ``mu``. Every steady-sliding formula uses ``mu_ss = mu(v_ss)`` (:attr:`mu_ss`).
 
     Raises
     ------
@@ -179,12 +203,19 @@ class Drive:
     m1: Any
     k1: Any
     c1: Any
+    mu_s: Any
+    v_s: Any
+    mu_v: Any
 
     def __init__(self, **values: Any) -> None:
         for name in values:
             if name not in DEFAULTS:
                 raise unknown_name_error(name, PARAMETER_NAMES)
         merged = {**DEFAULTS, **values}
+        # mu_s not given: it follows mu (also through replace(), see _given)
+        object.__setattr__(self, "_mu_s_given", "mu_s" in values)
+        if "mu_s" not in values:
+            merged["mu_s"] = merged["mu"]
         for name in PARAMETER_NAMES:
             value = merged[name]
             if isinstance(value, (bool, str)) or value is None:
@@ -234,6 +265,18 @@ class Drive:
                 f"mu={mu_b:g} violates mu < cot(lam) = {cot_b:.4g}; the chapter's models "
                 "assume it (det K changes sign beyond)",
             )
+        if np.any(np.asarray(self.mu_s) < mu):
+            raise ParameterError(
+                "mu_s", f"must be >= mu (the breakaway coefficient is not below the sliding one), "
+                f"got {_describe(np.asarray(self.mu_s))} with mu {_describe(mu)}"
+            )
+        bad = np.asarray(self.mu_ss) >= cot
+        if np.any(bad):
+            name = "mu_v" if np.any(np.asarray(self.mu_v) > 0) else "mu_s"
+            raise ParameterError(
+                name, f"the steady-sliding coefficient mu_ss = mu(v_ss) reaches cot(lam) "
+                f"(min {float(np.min(cot)):.4g}); the models assume mu_ss < cot(lam)"
+            )
         F0, R = np.asarray(self.F0), np.asarray(self.R)
         if np.any(F0 >= np.abs(R)):
             raise ParameterError(
@@ -262,7 +305,14 @@ class Drive:
             For an unknown name (the closest valid one is suggested) or a value that
             breaks a rule.
         """
-        return Drive(**{**self.as_dict(), **changes})
+        return Drive(**{**self._given(), **changes})
+
+    def _given(self) -> dict[str, Any]:
+        """The parameters as given: without ``mu_s`` when it follows ``mu``."""
+        values = self.as_dict()
+        if not self._mu_s_given:
+            del values["mu_s"]
+        return values
 
     def as_dict(self) -> dict[str, Any]:
         """All parameters by name, SI units (``lam_deg`` in degrees)."""
@@ -280,7 +330,7 @@ class Drive:
     def __getitem__(self, index: Any) -> Drive:
         """One design (or a sub-grid) of a batched drive, indexed over :attr:`shape`."""
         shape = self.shape
-        return Drive(**{n: np.broadcast_to(getattr(self, n), shape)[index] for n in PARAMETER_NAMES})
+        return Drive(**{n: np.broadcast_to(v, shape)[index] for n, v in self._given().items()})
 
     # --------------------------------------------------------------- TOML files
     @classmethod
@@ -336,7 +386,8 @@ class Drive:
             raise ParameterError("drive", "only a single drive (not a batch) can be saved")
         lines = ["# leadscrew design file: SI units, lead angle in degrees", "[drive]"]
         for n in PARAMETER_NAMES:
-            lines.append(f"{n} = {float(getattr(self, n))!r}  # [{UNITS[n]}] {DESCRIPTIONS[n]}")
+            line = f"{n} = {float(getattr(self, n))!r}  # [{UNITS[n]}] {DESCRIPTIONS[n]}"
+            lines.append(line if n != "mu_s" or self._mu_s_given else "# " + line)
         Path(path).write_text("\n".join(lines) + "\n")
 
     # ---------------------------------------------------------- derived values
@@ -360,21 +411,101 @@ class Drive:
         """True when mu > tan(lam): the load cannot back-drive the screw."""
         return np.asarray(self.mu) > self.tan_lam if self.shape else bool(self.mu > self.tan_lam)
 
+    # ----------------------------------------------- velocity-dependent friction
+    def _stribeck_decay(self, speed: Any, exp: Any) -> Any:
+        """exp(-(speed / v_s)^2) where v_s > 0, and 0 where v_s = 0 (no Stribeck term)."""
+        on = np.asarray(self.v_s) > 0
+        if on.ndim == 0:
+            return exp(-((speed / float(self.v_s)) ** 2)) if on else 0.0
+        return np.where(on, exp(-((speed / np.where(on, self.v_s, 1.0)) ** 2)), 0.0)
+
+    def mu_at(self, speed: Any, *, exp: Any = np.exp) -> Any:
+        """Thread friction coefficient at a sliding speed (the Stribeck law).
+
+        ``mu(v) = mu + (mu_s - mu) exp(-(|v| / v_s)^2) + mu_v |v|``, without the middle
+        term when ``v_s = 0``.
+
+        Parameters
+        ----------
+        speed : float, array or CasADi expression, [m/s]
+            Sliding speed along the thread, ``|v| >= 0``.
+        exp : callable, optional
+            The exponential to use (``casadi.exp`` for a symbolic speed).
+
+        Returns
+        -------
+        same type as ``speed``, [-]
+        """
+        return self.mu + np.subtract(self.mu_s, self.mu) * self._stribeck_decay(speed, exp) + self.mu_v * speed
+
+    def dmu_at(self, speed: Any) -> Any:
+        """Slope of the friction law d mu / d|v| at a sliding speed [s/m].
+
+        ``-2 (mu_s - mu) (|v| / v_s^2) exp(-(|v| / v_s)^2) + mu_v``.
+
+        Parameters
+        ----------
+        speed : float or array, [m/s]
+            Sliding speed along the thread, ``|v| >= 0``.
+        """
+        on = np.asarray(self.v_s) > 0
+        vs2 = np.where(on, np.square(self.v_s), 1.0)
+        excess = np.subtract(self.mu_s, self.mu)
+        return -2.0 * excess * (speed / vs2) * self._stribeck_decay(speed, np.exp) + self.mu_v
+
+    @property
+    def v_ss(self) -> Any:
+        """Sliding velocity along the thread at steady sliding, rm Omega / cos(lam) [m/s]."""
+        return self.rm * self.Omega / np.cos(self.lam)
+
+    @property
+    def mu_ss(self) -> Any:
+        """Friction coefficient at steady sliding, mu(|v_ss|) [-]; equals mu with the defaults."""
+        return self.mu_at(np.abs(self.v_ss))
+
+    @property
+    def dmu_ss(self) -> Any:
+        """Slope of the friction law at steady sliding, mu'_ss = d mu / d|v| at |v_ss| [s/m].
+
+        Negative on the falling (Stribeck) branch: negative damping.
+        """
+        return self.dmu_at(np.abs(self.v_ss))
+
+    @property
+    def has_slope(self) -> bool:
+        """Whether mu'_ss is nonzero anywhere (then the linear model depends on the sliding law)."""
+        return bool(np.any(self.dmu_ss != 0))
+
+    @property
+    def velocity_dependent(self) -> bool:
+        """Whether mu(v) varies with the speed anywhere (else the slip friction is the constant mu)."""
+        stribeck = (np.asarray(self.v_s) > 0) & (np.asarray(self.mu_s) > np.asarray(self.mu))
+        return bool(np.any(stribeck) or np.any(np.asarray(self.mu_v) > 0))
+
+    def without_slope(self) -> Drive:
+        """The same drive with a constant friction coefficient equal to mu_ss (so mu'_ss = 0).
+
+        The reference of the negative-slope mechanism: analysed with this drive, the
+        linear model is the one with the slope term removed at the same mu_ss.
+        """
+        return self.replace(mu=self.mu_ss, mu_s=self.mu_ss, v_s=0.0, mu_v=0.0)
+
+    # ------------------------------------------------- steady-sliding quantities
     @property
     def r10(self) -> Any:
-        """r10 = -sin(lam) + mu s cos(lam) [-]."""
-        return -np.sin(self.lam) + self.mu * self.s * np.cos(self.lam)
+        """r10 = -sin(lam) + mu_ss s cos(lam) [-]."""
+        return -np.sin(self.lam) + self.mu_ss * self.s * np.cos(self.lam)
 
     @property
     def r20(self) -> Any:
-        """r20 = cos(lam) + mu s sin(lam) [-]."""
-        return np.cos(self.lam) + self.mu * self.s * np.sin(self.lam)
+        """r20 = cos(lam) + mu_ss s sin(lam) [-]."""
+        return np.cos(self.lam) + self.mu_ss * self.s * np.sin(self.lam)
 
     @property
     def xi0(self) -> Any:
-        """xi0 = (mu s - tan lam) / (1 + mu s tan lam), eq. (7.3) [-]."""
+        """xi0 = (mu_ss s - tan lam) / (1 + mu_ss s tan lam), eq. (7.3) with mu_ss [-]."""
         t = self.tan_lam
-        return (self.mu * self.s - t) / (1.0 + self.mu * self.s * t)
+        return (self.mu_ss * self.s - t) / (1.0 + self.mu_ss * self.s * t)
 
     @property
     def kbar_c(self) -> Any:
@@ -420,5 +551,5 @@ class Drive:
     def derived(self) -> dict[str, Any]:
         """The derived quantities by name (units in the property docstrings)."""
         names = ("self_locking", "s", "xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0",
-                 "u10", "u20", "N0", "delta0")
+                 "u10", "u20", "N0", "delta0", "v_ss", "mu_ss", "dmu_ss")
         return {n: getattr(self, n) for n in names}
