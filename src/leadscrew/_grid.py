@@ -176,7 +176,7 @@ def batched_model(model: LeadScrewModel, param: str, values: ArrayLike) -> LeadS
     values : array_like, [unit of param]
         Its values.
     """
-    return type(model)(model.drive.replace(**{param: np.asarray(values, dtype=float)}))
+    return model.with_drive(model.drive.replace(**{param: np.asarray(values, dtype=float)}))
 
 
 def verdicts(model: LeadScrewModel, param: str, values: ArrayLike) -> NDArray[np.int_]:

@@ -32,6 +32,14 @@ same meaning on the unstable eigenvalues s (Re s > 0, or the rightmost one): mod
 coupling when one of them is complex (a merged pair, flutter); the (7.21)-type
 condition when one has |Re s| >= |Im s|, that is, its squared frequency -s^2 has a
 negative real part. For an undamped model this reproduces (7.21) and (7.22) exactly.
+
+With velocity-dependent friction (the physics page, :ref:`physics-friction`) the
+chapter's closed forms hold only where the slope mu'_ss of the friction law is zero, so
+wherever a grid has a slope the verdict and abscissa come from the characteristic
+polynomial of the full model (with its friction law), and the mechanism from the rule
+of negative slope: an unstable point that is stable (or marginal) when analysed with
+mu'_ss = 0 at the same mu_ss is flagged :data:`NEGATIVE_SLOPE`; one that is unstable
+there too keeps the mechanism the rules above give it there.
 """
 
 from __future__ import annotations
@@ -51,7 +59,13 @@ from numpy.typing import ArrayLike, NDArray
 from . import criteria, polynomials
 from ._grid import check_parameter, check_values, is_log_spaced
 from .errors import ParameterError
-from .mechanisms import KINEMATIC_CONSTRAINT, MECHANISMS, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
+from .mechanisms import (
+    KINEMATIC_CONSTRAINT,
+    MECHANISMS,
+    MODE_COUPLING,
+    NEGATIVE_SLOPE,
+    NEGATIVE_SQUARED_FREQUENCY,
+)
 from .models import LeadScrewModel, get_model
 from .params import UNITS, Drive
 
@@ -62,6 +76,8 @@ __all__ = [
     "MODE_COUPLING",
     "NEGATIVE_SQUARED_FREQUENCY",
     "KINEMATIC_CONSTRAINT",
+    "NEGATIVE_SLOPE",
+    "mechanism",
 ]
 
 
@@ -286,19 +302,57 @@ def _eigenvalue_mechanism(z: NDArray, unstable: NDArray) -> NDArray:
     return flags
 
 
+def _chapter_mechanism(model: LeadScrewModel, a: NDArray, unstable: NDArray,
+                       z: NDArray | None = None) -> NDArray:
+    """The chapter's mechanism flags (module notes) at the unstable points of a model without slope.
+
+    ``z`` are the roots of ``a`` when already known (only models without a closed form use them).
+    """
+    rh = model.routh_hurwitz()
+    if rh is not None:
+        return np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.kinematic_constraint), 0)
+    if z is None:  # only the unstable points' roots
+        z = np.zeros(unstable.shape + (a.shape[-1] - 1,), dtype=complex)
+        if np.any(unstable):
+            z[unstable] = polynomials.roots(np.broadcast_to(a, z.shape[:-1] + a.shape[-1:])[unstable])
+    return _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(unstable.shape)
+
+
 def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Verdict, abscissa, margin and mechanism of a batched model (one chunk)."""
     a = model.characteristic_polynomial()
     verdict, margin = polynomials.verdict_and_margin(a)
     unstable = verdict == polynomials.UNSTABLE
-    rh = model.routh_hurwitz()
-    if rh is None:  # no closed form: the mechanism from the eigenvalues
-        z, abscissa = polynomials.roots_and_abscissa(a)
-        mechanism = _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(verdict.shape)
-    else:
-        abscissa = polynomials.spectral_abscissa(a)
-        mechanism = np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.kinematic_constraint), 0)
-    return verdict.astype(np.int8), abscissa, margin, mechanism.astype(np.int8)
+    z, abscissa = polynomials.roots_and_abscissa(a)
+    if not model.drive.has_slope:
+        mechanism = _chapter_mechanism(model, a, unstable, z)
+    else:  # the negative-slope rule against the same drive at mu'_ss = 0 (module notes)
+        reference = model.without_slope()
+        a0 = reference.characteristic_polynomial()
+        unstable0 = (polynomials.classify(a0) == polynomials.UNSTABLE) & unstable
+        mechanism = np.where(unstable0, _chapter_mechanism(reference, a0, unstable0),
+                             np.where(unstable, NEGATIVE_SLOPE, 0))
+    return verdict.astype(np.int8), abscissa, margin, np.asarray(mechanism).astype(np.int8)
+
+
+def mechanism(model: LeadScrewModel) -> int:
+    """Mechanism flags of the model's (single or batched) drive, 0 where stable.
+
+    The rules of :func:`stability_map` (module notes), at the model's own drive.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model, with its friction law.
+
+    Returns
+    -------
+    int or ndarray of int8
+        Sum of :data:`MECHANISMS` flags (:func:`leadscrew.mechanisms.mechanism_names`
+        gives their names); an array of the drive's shape for a batched drive.
+    """
+    flags = _evaluate(model)[3]
+    return int(flags) if flags.ndim == 0 else flags
 
 
 def stability_map(
@@ -314,8 +368,9 @@ def stability_map(
     Parameters
     ----------
     model : LeadScrewModel or str
-        The model and the drive that fixes the other parameters, or a model name
-        ("threads", "supports", "3dof") for the default drive (Table 7.1).
+        The model, its friction law (:attr:`LeadScrewModel.friction`) and the drive
+        that fixes the other parameters, or a model name ("threads", "supports",
+        "3dof") for the default drive (Table 7.1) and the book's law.
     x : (str, array_like)
         Parameter along the columns and its increasing values (SI units of
         :data:`leadscrew.params.UNITS`, e.g. ``("kc", np.geomspace(1e5, 1e8, 400))``
@@ -368,11 +423,10 @@ def stability_map(
     abscissa = np.empty((ny, nx))
     margin = np.empty((ny, nx))
     mechanism = np.empty((ny, nx), dtype=np.int8)
-    cls = type(model)
 
     def work(rows_: slice) -> None:
         drive = base.replace(**{xn: xv[None, :], yn: yv[rows_, None]})
-        out = _evaluate(cls(drive))
+        out = _evaluate(model.with_drive(drive))
         for arr, val in zip((verdict, abscissa, margin, mechanism), out, strict=True):
             arr[rows_] = np.broadcast_to(val, (rows_.stop - rows_.start, nx))
 

@@ -436,7 +436,8 @@ class Drive:
         -------
         same type as ``speed``, [-]
         """
-        return self.mu + np.subtract(self.mu_s, self.mu) * self._stribeck_decay(speed, exp) + self.mu_v * speed
+        stribeck = np.subtract(self.mu_s, self.mu) * self._stribeck_decay(speed, exp)
+        return self.mu + stribeck + self.mu_v * speed
 
     def dmu_at(self, speed: Any) -> Any:
         """Slope of the friction law d mu / d|v| at a sliding speed [s/m].
