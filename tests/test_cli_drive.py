@@ -17,8 +17,8 @@ def test_eig_json_interface(cli):
     code, out, err = cli("eig", "--model", "3dof", "--set", "kc=1e6", "--json")
     assert code == 0, err
     data = json.loads(out)
-    assert set(data) == {"model", "parameters", "eigenvalues", "spectral_abscissa", "verdict",
-                         "frequencies_hz", "damping_ratios"}
+    assert set(data) == {"model", "friction", "parameters", "eigenvalues", "spectral_abscissa", "verdict",
+                         "mechanism", "frequencies_hz", "damping_ratios"}
     assert data["model"] == "3dof" and data["parameters"]["kc"] == 1e6
     assert data["parameters"]["lam_deg"] == 5.57
     ev = ThreeDOF(Drive(kc=1e6)).linearize().eigenvalues

@@ -15,13 +15,14 @@ import numpy as np
 from .._grid import axis_values, check_points, check_range
 from .._json import to_jsonable
 from ..errors import ParameterError
-from ..models import MODELS, LeadScrewModel, get_model
+from ..models import FRICTION_LAWS, MODELS, LeadScrewModel, get_model
 from ..params import Drive
 
 __all__ = [
     "ArgumentParser",
     "fail",
     "add_drive_options",
+    "add_friction_option",
     "drive_from_args",
     "model_from_args",
     "parse_assignment",
@@ -67,7 +68,19 @@ class ArgumentParser(argparse.ArgumentParser):
         message : str
             argparse's description of the usage error.
         """
-        sys.exit(fail(f"{message} (see '{self.prog} --help')"))
+        sys.exit(fail(f"{_not_applicable(message) or message} (see '{self.prog} --help')"))
+
+
+#: Commands that take ``--friction`` (filled in by :func:`add_friction_option`).
+_FRICTION_COMMANDS: list[str] = []
+
+
+def _not_applicable(message: str) -> str | None:
+    """A clearer message when ``--friction`` is given to a command that has no friction law."""
+    if message.startswith("unrecognized arguments") and "--friction" in message.split():
+        commands = ", ".join(sorted(p.split()[-1] for p in _FRICTION_COMMANDS))
+        return f"--friction does not apply to this command; the friction law is an option of {commands}"
+    return None
 
 
 def parse_assignment(text: str, option: str = "--set") -> tuple[str, float]:
@@ -119,6 +132,21 @@ def add_drive_options(parser: argparse.ArgumentParser, *, model: bool = True) ->
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
 
 
+def add_friction_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--friction {book,exact}``, the sliding law of the thread friction (default book).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser; :func:`model_from_args` gives the model this law.
+    """
+    _FRICTION_COMMANDS.append(parser.prog)
+    parser.add_argument("--friction", choices=list(FRICTION_LAWS), default="book",
+                        help="sliding law of the thread friction: the book's rm theta' / cos(lam) "
+                             "along sgn(theta') or the exact sliding velocity; it matters for the linear "
+                             "model where the coefficient has a slope mu'_ss (default: book)")
+
+
 def drive_from_args(args: argparse.Namespace) -> Drive:
     """The drive described by ``--design`` and ``--set``.
 
@@ -135,12 +163,15 @@ def drive_from_args(args: argparse.Namespace) -> Drive:
 def model_from_args(args: argparse.Namespace) -> LeadScrewModel:
     """The model chosen by ``--model`` for the drive of :func:`drive_from_args`.
 
+    With the friction law of ``--friction`` (:func:`add_friction_option`) where the
+    command has it, else the book's.
+
     Parameters
     ----------
     args : argparse.Namespace
         Parsed options of a parser set up by :func:`add_drive_options`.
     """
-    return get_model(args.model, drive_from_args(args))
+    return get_model(args.model, drive_from_args(args), friction=getattr(args, "friction", "book"))
 
 
 def print_json(data: Any) -> None:
@@ -290,9 +321,7 @@ def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 
                         help="initial deviation from steady sliding of a state (y1, y2, y1dot, y2dot; "
                              "y1..y6 for 3dof) [rad, rad/s; m, m/s], repeatable; default the chapter's "
                              "y1dot = -Omega/2")
-    parser.add_argument("--friction", choices=["book", "exact"], default="book",
-                        help="sliding direction of friction: the book's sgn(theta') or the exact sliding "
-                             "velocity")
+    add_friction_option(parser)
     parser.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
     parser.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
 

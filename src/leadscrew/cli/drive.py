@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from ..linear import LinearModel, ModalAnalysis
+from ..maps import mechanism
+from ..mechanisms import mechanism_names
 from ..models import LeadScrewModel
 from ..params import DESCRIPTIONS, UNITS
-from ._common import add_drive_options, model_from_args, print_json
+from ._common import add_drive_options, add_friction_option, model_from_args, print_json
 
 __all__ = ["register"]
 
@@ -25,27 +27,36 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("info", help="parameters, derived quantities and the stability verdict")
     add_drive_options(p)
+    add_friction_option(p)
     p.set_defaults(func=cmd_info)
 
     p = sub.add_parser("eig", help="eigenvalues, frequencies, damping ratios and verdict")
     add_drive_options(p)
+    add_friction_option(p)
     p.set_defaults(func=cmd_eig)
 
     p = sub.add_parser("export", help="write the linear model (A, B, C, D, names) to .mat or JSON")
     add_drive_options(p)
+    add_friction_option(p)
     p.add_argument("--format", choices=["mat", "json"], help="file format (default: from the suffix)")
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file")
     p.set_defaults(func=cmd_export)
 
 
 def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> dict:
-    """The stable JSON of ``leadscrew eig``."""
+    """The stable JSON of ``leadscrew eig``.
+
+    ``mechanism`` names what makes steady sliding unstable (empty when it is not), by
+    the rules of :func:`leadscrew.maps.stability_map` at the design point.
+    """
     return {
         "model": model.name,
+        "friction": model.friction,
         "parameters": {k: float(v) for k, v in model.drive.as_dict().items()},
         "eigenvalues": [[float(z.real), float(z.imag)] for z in an.eigenvalues],
         "spectral_abscissa": an.spectral_abscissa,
         "verdict": an.verdict,
+        "mechanism": mechanism_names(mechanism(model)),
         "frequencies_hz": an.frequencies_hz.tolist(),
         "damping_ratios": an.damping_ratios.tolist(),
     }
@@ -60,7 +71,9 @@ def _eig_table(an: ModalAnalysis) -> str:
 
 
 def _verdict_line(model: LeadScrewModel, an: ModalAnalysis) -> str:
-    return (f"{model.title}: steady sliding is {an.verdict.upper()} "
+    names = mechanism_names(mechanism(model))
+    why = f", by {' and '.join(names)}" if names else ""
+    return (f"{model.title}: steady sliding is {an.verdict.upper()}{why} "
             f"(spectral abscissa {an.spectral_abscissa:.4g} 1/s)")
 
 
@@ -112,6 +125,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"  s = sgn(R Omega) = {der['s']:+.0f}: {direction}")
     for k in ("xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0", "u10", "u20", "N0", "delta0"):
         print(f"  {k:8s} = {der[k]:.6g}")
+    print(f"  v_ss     = {der['v_ss']:.6g} [m/s]  sliding velocity along the thread at steady sliding")
+    print(f"  mu_ss    = {der['mu_ss']:.6g} [-]  friction coefficient mu(v_ss)")
+    print(f"  dmu_ss   = {der['dmu_ss']:.6g} [s/m]  its slope mu'_ss (friction law: {model.friction})")
     an = model.linearize().analyze()
     print(_verdict_line(model, an))
     print(_eig_table(an))
@@ -119,6 +135,8 @@ def cmd_info(args: argparse.Namespace) -> int:
         print("Routh-Hurwitz and undamped criteria:")
         for k, v in info["criteria"].items():
             print(f"  {k:22s} = {np.asarray(v)}")
+    elif d.has_slope:
+        print("The chapter's closed-form criteria assume mu'_ss = 0; the characteristic polynomial decides.")
     return 0
 
 

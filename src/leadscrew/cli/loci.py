@@ -16,6 +16,7 @@ from ..params import UNITS
 from ._common import (
     add_drive_options,
     add_figure_options,
+    add_friction_option,
     add_param_options,
     check_npz,
     emit,
@@ -37,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("intervals", help="unstable ranges of one parameter, edges refined to 1e-6")
     add_drive_options(p)
+    add_friction_option(p)
     add_param_options(p, n=401)
     add_figure_options(p)
     p.set_defaults(func=cmd_intervals)
@@ -45,12 +47,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                             ("sweep", "deprecated name of `loci`")):
         p = sub.add_parser(name, help=help_text)
         add_drive_options(p)
+        add_friction_option(p)
         add_param_options(p)
         add_figure_options(p)
         p.set_defaults(func=cmd_loci)
 
     p = sub.add_parser("poles", help="pole-zero map of the exported system, or a pole cloud over --param")
     add_drive_options(p)
+    add_friction_option(p)
     add_param_options(p, required=False, range_required=False)
     p.add_argument("--channel", default="theta_i:x", metavar="INPUT:OUTPUT",
                    help="channel of the pole-zero map (default theta_i:x)")

@@ -10,6 +10,7 @@ from ..models import LeadScrewModel
 from ._common import (
     add_drive_options,
     add_figure_options,
+    add_friction_option,
     add_param_options,
     emit,
     model_from_args,
@@ -30,12 +31,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("locus", help="exact root locus in a rank-one affine parameter (kc, cc, mu, ...)")
     add_drive_options(p)
+    add_friction_option(p)
     add_param_options(p, range_required=False)
     add_figure_options(p)
     p.set_defaults(func=cmd_locus)
 
     p = sub.add_parser("nyquist", help="Nyquist plot of the parameter loop; crossings = boundaries")
     add_drive_options(p)
+    add_friction_option(p)
     p.add_argument("--param", required=True, metavar="NAME", help="the gain parameter")
     add_figure_options(p)
     p.set_defaults(func=cmd_nyquist)

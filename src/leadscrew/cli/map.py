@@ -7,7 +7,14 @@ from pathlib import Path
 
 from ..maps import stability_map
 from ..mechanisms import MECHANISMS
-from ._common import add_drive_options, add_figure_options, model_from_args, parse_grid, print_json
+from ._common import (
+    add_drive_options,
+    add_figure_options,
+    add_friction_option,
+    model_from_args,
+    parse_grid,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -22,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("map", help="stability map over two parameters (Figs. 7.1, 7.3, 7.5, 7.7, 7.18)")
     add_drive_options(p)
+    add_friction_option(p)
     for axis in ("x", "y"):
         p.add_argument(f"--{axis}", required=True, metavar="NAME:LO:HI:N[:log]",
                        help=f"parameter and grid of the {axis} axis")
