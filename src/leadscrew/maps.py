@@ -38,8 +38,11 @@ chapter's closed forms hold only where the slope mu'_ss of the friction law is z
 wherever a grid has a slope the verdict and abscissa come from the characteristic
 polynomial of the full model (with its friction law), and the mechanism from the rule
 of negative slope: an unstable point that is stable (or marginal) when analysed with
-mu'_ss = 0 at the same mu_ss is flagged :data:`NEGATIVE_SLOPE`; one that is unstable
-there too keeps the mechanism the rules above give it there.
+mu'_ss = 0 at the same mu_ss is flagged :data:`NEGATIVE_SLOPE` where mu'_ss < 0; one
+that is unstable there too keeps the mechanism the rules above give it there. A rising
+coefficient (mu'_ss > 0) is positive damping, which can still destabilize mode coupling
+when it acts in one place only (as the chapter's Lemmas 7.5-7.6 for c, c_c): such a point
+gets the eigenvalue rule of the 3-DOF model on its own eigenvalues.
 """
 
 from __future__ import annotations
@@ -330,8 +333,14 @@ def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray
         reference = model.without_slope()
         a0 = reference.characteristic_polynomial()
         unstable0 = (polynomials.classify(a0) == polynomials.UNSTABLE) & unstable
+        by_slope = unstable & ~unstable0
+        falling = by_slope & (model.drive.dmu_ss < 0)
+        rising = by_slope & ~falling  # a positive slope can destabilize too (damping in one place)
         mechanism = np.where(unstable0, _chapter_mechanism(reference, a0, unstable0),
-                             np.where(unstable, NEGATIVE_SLOPE, 0))
+                             np.where(falling, NEGATIVE_SLOPE, 0))
+        if np.any(rising):
+            mechanism = mechanism | _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]),
+                                                          rising.ravel()).reshape(rising.shape)
     return verdict.astype(np.int8), abscissa, margin, np.asarray(mechanism).astype(np.int8)
 
 

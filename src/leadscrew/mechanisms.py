@@ -19,7 +19,7 @@ NEGATIVE_SQUARED_FREQUENCY = 2
 KINEMATIC_CONSTRAINT = 4
 
 #: The friction coefficient falls with the sliding speed (mu'_ss < 0, negative damping):
-#: unstable with the slope, stable when the same drive is analysed with mu'_ss = 0 at
+#: unstable with the slope, stable (or marginal) when the same drive is analysed with mu'_ss = 0 at
 #: mu_ss (:meth:`leadscrew.params.Drive.without_slope`). A drive that is unstable with
 #: mu'_ss = 0 keeps the mechanism the chapter's rules give it there instead.
 NEGATIVE_SLOPE = 8

@@ -33,8 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     for axis in ("x", "y"):
         p.add_argument(f"--{axis}", required=True, metavar="NAME:LO:HI:N[:log]",
                        help=f"parameter and grid of the {axis} axis")
-    p.add_argument("--style", choices=["hatch", "bw"], default="hatch",
-                   help="hatched unstable regions by mechanism, or black stable / white unstable")
+    p.add_argument("--style", choices=["hatch", "bw", "mechanism"], default="hatch",
+                   help="hatched unstable regions by mechanism, black stable / white unstable, or unstable "
+                        "regions coloured by mechanism")
     p.add_argument("--workers", type=int, default=2, metavar="N", help="threads (default: 2)")
     add_figure_options(p)
     p.set_defaults(func=cmd_map)

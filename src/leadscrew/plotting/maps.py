@@ -2,10 +2,13 @@
 
 * ``style="hatch"`` (Figs. 7.1, 7.3): white background, the unstable region hatched,
   one hatch per mechanism (mode coupling ``////``, the (7.21)-type condition ``\\\\``,
-  kinematic constraint ``xx``), the boundary drawn as the zero contour of the exact
+  kinematic constraint ``xx``, negative friction slope ``||``), the boundary drawn as the zero contour of the exact
   Hurwitz quantity (:attr:`StabilityMap.margin`) and the line mu = tan(lam) when mu
   is an axis.
 * ``style="bw"`` (Figs. 7.5, 7.7, 7.17b, 7.18): black stable, white unstable.
+* ``style="mechanism"``: the unstable region filled with one colour per mechanism
+  (:data:`MECHANISM_COLORS`; where two act, both are drawn translucent), with a legend
+  entry for every colour drawn.
 """
 
 from __future__ import annotations
@@ -27,9 +30,15 @@ SYMBOLS = {
     "kc": r"$k_c$", "cc": r"$c_c$", "mu": r"$\mu$", "k1": r"$k_1$", "c1": r"$c_1$", "m": "$m$",
     "m1": "$m_1$", "k": "$k$", "c": "$c$", "I": "$I$", "lam_deg": r"$\lambda$", "rm": "$r_m$",
     "R": "$R$", "Omega": r"$\Omega$", "T0": "$T_0$", "F0": "$F_0$",
+    "mu_s": r"$\mu_s$", "v_s": "$v_s$", "mu_v": r"$\mu_v$",
 }
 
-_HATCHES = {1: "////", 2: "\\\\\\\\", 4: "xx"}
+_HATCHES = {1: "////", 2: "\\\\\\\\", 4: "xx", 8: "||"}
+
+#: Fill colour of each mechanism flag in ``style="mechanism"``.
+MECHANISM_COLORS = {1: "tab:blue", 2: "tab:orange", 4: "tab:purple", 8: "tab:red"}
+
+_STYLES = ("hatch", "bw", "mechanism")
 
 
 def axis_label(name: str) -> str:
@@ -72,14 +81,15 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
         The map (:func:`leadscrew.maps.stability_map`).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into; a new figure if omitted.
-    style : {"hatch", "bw"}, optional
-        Hatched unstable regions by mechanism, or black stable / white unstable.
+    style : {"hatch", "bw", "mechanism"}, optional
+        Hatched unstable regions by mechanism, black stable / white unstable, or
+        unstable regions coloured by mechanism.
     boundary : bool, optional
         Draw the stability boundary (zero contour of the Hurwitz margin).
     tan_lam : bool, optional
         Draw mu = tan(lam) when mu is an axis.
     legend : bool, optional
-        Add a legend of the mechanisms and lines (``hatch`` style).
+        Add a legend of the mechanisms and lines (``hatch`` and ``mechanism`` styles).
     legend_loc : str, optional
         Matplotlib legend location.
     title : str, optional
@@ -94,10 +104,10 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     from ..mechanisms import MECHANISMS
     from ..polynomials import UNSTABLE
 
-    if style not in ("hatch", "bw"):
+    if style not in _STYLES:
         from ..errors import ParameterError
 
-        raise ParameterError("style", f"must be 'hatch' or 'bw', got {style!r}")
+        raise ParameterError("style", f"must be one of {', '.join(_STYLES)}, got {style!r}")
     fig, axes = new_axes(ax)
     ax = axes.flat[0]
     x, y = result.x, result.y
@@ -107,6 +117,17 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     if style == "bw":
         artists.append(ax.pcolormesh(x, y, unstable, cmap="gray", vmin=0, vmax=1, shading="nearest",
                                      rasterized=True))
+    elif style == "mechanism":
+        for flag, color in MECHANISM_COLORS.items():
+            mask = ((result.mechanism & flag) != 0).astype(float)
+            if not mask.any():
+                continue
+            artists.append(ax.contourf(x, y, mask, levels=[0.5, 1.5], colors=[color], alpha=0.55))
+            handles.append(Patch(facecolor=color, alpha=0.55, edgecolor="none", label=MECHANISMS[flag]))
+        rest = unstable * (result.mechanism == 0)
+        if rest.any():
+            artists.append(ax.contourf(x, y, rest, levels=[0.5, 1.5], colors=["0.6"], alpha=0.55))
+            handles.append(Patch(facecolor="0.6", alpha=0.55, edgecolor="none", label="unstable"))
     else:
         for flag, hatch in _HATCHES.items():
             mask = ((result.mechanism & flag) != 0).astype(float)
@@ -134,7 +155,7 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     ax.set_ylabel(axis_label(result.y_name))
     if title:
         ax.set_title(title)
-    if legend and style == "hatch" and handles:
+    if legend and style != "bw" and handles:
         ax.legend(handles=handles, loc=legend_loc, fontsize="small", framealpha=0.9)
     return PlotHandle(fig, axes, artists)
 
