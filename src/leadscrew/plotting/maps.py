@@ -2,9 +2,9 @@
 
 * ``style="hatch"`` (Figs. 7.1, 7.3): white background, the unstable region hatched,
   one hatch per mechanism (mode coupling ``////``, the (7.21)-type condition ``\\\\``,
-  kinematic constraint ``xx``, negative friction slope ``||``), the boundary drawn as the zero contour of the exact
-  Hurwitz quantity (:attr:`StabilityMap.margin`) and the line mu = tan(lam) when mu
-  is an axis.
+  kinematic constraint ``xx``, negative friction slope ``||``), the boundary drawn as
+  the zero contour of the exact Hurwitz quantity (:attr:`StabilityMap.margin`) and the
+  line mu = tan(lam) when mu is an axis.
 * ``style="bw"`` (Figs. 7.5, 7.7, 7.17b, 7.18): black stable, white unstable.
 * ``style="mechanism"``: the unstable region filled with one colour per mechanism
   (:data:`MECHANISM_COLORS`; where two act, both are drawn translucent), with a legend
