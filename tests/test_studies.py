@@ -120,3 +120,17 @@ def test_fig7_16_bifurcation_lines(tmp_path):
     r = run("fig7_16", tmp_path)
     # the chapter: multi-period and chaotic motion along both lines
     assert all(v["values_with_more_than_4"] > 0 for v in r.values())
+
+
+def test_fig_stribeck_map_negative_slope_beside_mode_coupling(tmp_path):
+    r = run("fig_stribeck_map", tmp_path)
+    # the low-speed region is unstable by negative slope, a little below the speed where mu'_ss = 0
+    assert r["omega_negative_slope_boundary"] == pytest.approx(4.556, rel=1e-3)
+    assert r["omega_zero_slope"] == pytest.approx(4.900, rel=1e-3)
+    assert r["omega_negative_slope_boundary"] < r["omega_zero_slope"]
+    assert r["verdict_with_and_without_slope"] == ["unstable", "stable"]
+    # mode coupling onset at the default speed moves with mu_ss = mu + mu_v v_ss only
+    assert r["mode_coupling_onset_kc"] == pytest.approx(5.101e5, rel=1e-3)
+    assert r["mode_coupling_onset_kc_constant_mu"] == pytest.approx(5.506e5, rel=1e-3)
+    assert r["mechanisms_drawn"] == [1, 8]  # mode coupling, negative slope: each drawn, each in the legend
+    assert r["negative_slope_fraction"] > 0.2 and r["mode_coupling_fraction"] > 0.5

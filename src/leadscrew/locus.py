@@ -9,6 +9,17 @@ plot of L crosses the negative real axis at ``-1 / p*`` for every value ``p*`` a
 which an eigenvalue pair sits on the imaginary axis (a stability boundary).
 :func:`parameter_loop` detects the affinity numerically, so it works for any
 parameter that has it (the inertia ``I`` too) and refuses the others clearly.
+
+With velocity-dependent friction (the physics page, :ref:`physics-friction`) the slope
+term ``|N_ss| mu'_ss g L^T`` is rank one in ``mu'_ss`` at fixed ``mu_ss``, but no drive
+parameter moves ``mu'_ss`` alone: ``mu_v``, ``mu_s``, ``v_s`` and ``Omega`` all change
+``mu_ss`` too, which enters ``N_ss = (R - F0 s) / r20``, ``xi0`` and the matrices
+nonlinearly, so none of them is a loop gain (the tracked locus of
+:func:`leadscrew.loci.eigenvalue_loci` covers them). With a slope ``mu`` loses the
+structure (it now multiplies ``|N_ss|``, a rational function of it), while ``R`` and
+``F0``, which enter the constant-friction model only through the sign s, gain it: the
+slope term is proportional to ``|R - F0 s|``. The stiffnesses, dampings, masses and
+``I`` keep it.
 """
 
 from __future__ import annotations
@@ -360,8 +371,10 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
     ------
     ParameterError
         If ``param`` does not enter the model, does not change the characteristic
-        polynomial (T0, F0, and R, Omega which enter only through their sign), or
-        does not enter it affinely (mu in the support model, rm, lam_deg): then
+        polynomial (T0, and without a friction slope F0, R and Omega, which then enter
+        only through their sign), or does not enter it affinely (mu in the support
+        model or with a friction slope, rm, lam_deg, mu_s, v_s, mu_v; see the module
+        notes): then
         :func:`leadscrew.loci.sweep` gives the tracked numeric locus instead.
     """
     import control
@@ -370,7 +383,13 @@ def parameter_loop(model: LeadScrewModel, param: str) -> ParameterLoop:
     p0 = float(getattr(model.drive, param))
     ref = abs(p0) if p0 != 0 else (abs(DEFAULTS[param]) or 1.0)
     samples = ref * np.asarray(_SAMPLES)
-    poly = batched_model(model, param, samples).characteristic_polynomial()
+    try:
+        poly = batched_model(model, param, samples).characteristic_polynomial()
+    except ParameterError as exc:
+        raise ParameterError(
+            param, f"its values {samples[0]:.4g} .. {samples[-1]:.4g} about the nominal one, where the "
+            f"rank-one affine structure is checked, break a rule of the drive ({exc})"
+        ) from None
     i, j = 1, 3
     a1 = (poly[j] - poly[i]) / (samples[j] - samples[i])
     a0 = poly[i] - samples[i] * a1

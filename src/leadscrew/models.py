@@ -533,6 +533,8 @@ class CompliantThreads(LeadScrewModel):
     ----------
     drive : Drive, optional
         The drive; the built-in default (Table 7.1) if omitted.
+    friction : {"book", "exact"}, optional
+        Sliding law of the thread friction (:data:`FRICTION_LAWS`).
     """
 
     name = "threads"
@@ -634,6 +636,8 @@ class CompliantSupports(LeadScrewModel):
     ----------
     drive : Drive, optional
         The drive; the built-in default (Table 7.1) if omitted.
+    friction : {"book", "exact"}, optional
+        Sliding law of the thread friction (:data:`FRICTION_LAWS`).
     """
 
     name = "supports"
@@ -727,6 +731,8 @@ class ThreeDOF(LeadScrewModel):
     ----------
     drive : Drive, optional
         The drive; the built-in default (Table 7.1) if omitted.
+    friction : {"book", "exact"}, optional
+        Sliding law of the thread friction (:data:`FRICTION_LAWS`).
     """
 
     name = "3dof"
