@@ -314,24 +314,21 @@ def _chapter_mechanism(model: LeadScrewModel, a: NDArray, unstable: NDArray,
     rh = model.routh_hurwitz()
     if rh is not None:
         return np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.kinematic_constraint), 0)
-    if z is None:  # only the unstable points' roots
-        z = np.zeros(unstable.shape + (a.shape[-1] - 1,), dtype=complex)
-        if np.any(unstable):
-            z[unstable] = polynomials.roots(np.broadcast_to(a, z.shape[:-1] + a.shape[-1:])[unstable])
+    if z is None:  # the unstable points' roots, warm-started along the grid rows (NaN points are skipped)
+        z = polynomials.roots(np.where(unstable[..., None], a, np.nan))
     return _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(unstable.shape)
 
 
 def _evaluate(model: LeadScrewModel) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Verdict, abscissa, margin and mechanism of a batched model (one chunk)."""
-    a = model.characteristic_polynomial()
+    a, a0 = model._polynomials()
     verdict, margin = polynomials.verdict_and_margin(a)
     unstable = verdict == polynomials.UNSTABLE
     z, abscissa = polynomials.roots_and_abscissa(a)
     if not model.drive.has_slope:
         mechanism = _chapter_mechanism(model, a, unstable, z)
     else:  # the negative-slope rule against the same drive at mu'_ss = 0 (module notes)
-        reference = model.without_slope()
-        a0 = reference.characteristic_polynomial()
+        reference = model.without_slope()  # its polynomial is a0: the same matrices without the slope term
         unstable0 = (polynomials.classify(a0) == polynomials.UNSTABLE) & unstable
         by_slope = unstable & ~unstable0
         falling = by_slope & (model.drive.dmu_ss < 0)

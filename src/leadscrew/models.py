@@ -155,7 +155,8 @@ class LeadScrewModel(ABC):
 
         The batch dimensions ``...`` are the drive's :attr:`~Drive.shape`.
         """
-        return self._batched(tuple(_matrix(X) for X in self._second_order()))
+        M, C, K, F = self._second_order()
+        return self._batched(tuple(_matrix(X) for X in (M, self._with_slope(C), K, F)))
 
     @abstractmethod
     def _scale(self) -> list:
@@ -182,10 +183,15 @@ class LeadScrewModel(ABC):
         """
         if not self.drive.has_slope:
             return C
-        slope, T = self._slope(), self._scale()
-        g, L = self._friction_row(), self._velocity_row()
+        slope, u, w = self._slope_factors()
         n = len(C)
-        return [[C[i][j] + slope * (T[i] * g[i]) * (T[j] * L[j]) for j in range(n)] for i in range(n)]
+        return [[C[i][j] + slope * u[i] * w[j] for j in range(n)] for i in range(n)]
+
+    def _slope_factors(self) -> tuple[Any, list, list]:
+        """The slope term as ``slope * u w^T``: |N_ss| mu'_ss, u = T g and w = T L (entry lists)."""
+        T, g, L = self._scale(), self._friction_row(), self._velocity_row()
+        u = [t * x for t, x in zip(T, g, strict=True)]
+        return self._slope(), u, [t * x for t, x in zip(T, L, strict=True)]
 
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
@@ -204,6 +210,8 @@ class LeadScrewModel(ABC):
     @abstractmethod
     def _second_order(self) -> tuple[list, list, list, list]:
         """M, C, K, F as nested lists (rows) of entries that broadcast against the drive.
+
+        C without the friction slope term (:meth:`_with_slope` adds it).
 
         Each entry keeps its own shape (a constant stays a scalar), which lets
         :meth:`characteristic_polynomial` skip the work on entries that do not vary.
@@ -279,12 +287,37 @@ class LeadScrewModel(ABC):
 
         With the model's friction law (:attr:`friction`) for the slope term.
         """
+        return self._polynomials()[0]
+
+    def _polynomials(self) -> tuple[NDArray, NDArray]:
+        """Characteristic polynomials with and without the friction slope term, (..., 2n + 1) each.
+
+        The slope term ``slope * u w^T`` (:meth:`_slope_factors`) is rank one, so by the
+        matrix determinant lemma and Cramer's rule
+        ``det(P0 + s slope u w^T) = det P0 + s slope sum_j w_j det(P0 with column j := u)``,
+        with ``P0 = s^2 M + s C + K``; the column-replaced determinants have a constant
+        column and cost a fraction of the full one. Without a slope both are ``det P0``.
+        """
         from .polynomials import characteristic_polynomial
 
         M, C, K, _ = self._second_order()
-        a = characteristic_polynomial(M, C, K)
-        shape = self.drive.shape + a.shape[-1:]
-        return a if a.shape == shape else np.broadcast_to(a, shape).copy()
+        shape = self.drive.shape + (2 * self.dof + 1,)
+        a0 = characteristic_polynomial(M, C, K)
+        a0 = a0 if a0.shape == shape else np.broadcast_to(a0, shape).copy()
+        if not self.drive.has_slope:
+            return a0, a0
+        slope, u, w = self._slope_factors()
+        n, zero = self.dof, [0.0] * self.dof
+
+        def column(X: list, value: list, j: int) -> list:
+            return [[value[r] if c == j else X[r][c] for c in range(n)] for r in range(n)]
+
+        a = a0.copy()
+        for j in range(n):
+            if np.any(w[j]):
+                bj = characteristic_polynomial(column(M, zero, j), column(C, zero, j), column(K, u, j))
+                a[..., :-1] += (np.asarray(slope * w[j])[..., None] * bj[..., 1:])  # s * slope * w_j * b_j
+        return a, a0
 
     def _state_space(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         M, Cd, K, F = self.second_order()
@@ -577,7 +610,7 @@ class CompliantThreads(LeadScrewModel):
             ]
 
         K = coupled(d.k, kb)
-        C = self._with_slope(coupled(d.c, cb))
+        C = coupled(d.c, cb)
         F = [[d.k, 0.0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
 
@@ -664,7 +697,7 @@ class CompliantSupports(LeadScrewModel):
             [d.I - d.xi0 * t * mr2, -d.xi0 * t * mr2],
             [t**2 * mr2, t**2 * (d.m + d.m1) * d.rm**2],
         ]
-        C = self._with_slope([[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]])
+        C = [[d.c, 0.0], [0.0, d.c1 * d.rm**2 * t**2]]
         K = [[d.k, 0.0], [0.0, d.k1 * d.rm**2 * t**2]]
         F = [[d.k, -d.rm * d.xi0, 1.0], [0.0, d.rm * t, 0.0]]
         return M, C, K, F
@@ -759,7 +792,7 @@ class ThreeDOF(LeadScrewModel):
             return [[base[i][j] - rows[i] * kcx * g[j] for j in range(3)] for i in range(3)]
 
         K = coupled(d.k, d.kc, d.k1)
-        C = self._with_slope(coupled(d.c, d.cc, d.c1))
+        C = coupled(d.c, d.cc, d.c1)
         F = [[d.k, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]
         return M, C, K, F
 
