@@ -314,8 +314,10 @@ def _chapter_mechanism(model: LeadScrewModel, a: NDArray, unstable: NDArray,
     rh = model.routh_hurwitz()
     if rh is not None:
         return np.where(unstable, _routh_hurwitz_mechanism(rh, kinematic=model.kinematic_constraint), 0)
-    if z is None:  # the unstable points' roots, warm-started along the grid rows (NaN points are skipped)
-        z = polynomials.roots(np.where(unstable[..., None], a, np.nan))
+    if not np.any(unstable):
+        return np.zeros(unstable.shape, dtype=np.int8)
+    if z is None:  # on the whole grid: its warm starts make that cheaper than the unstable points alone
+        z = polynomials.roots(a)
     return _eigenvalue_mechanism(z.reshape(-1, z.shape[-1]), unstable.ravel()).reshape(unstable.shape)
 
 

@@ -183,15 +183,12 @@ class LeadScrewModel(ABC):
         """
         if not self.drive.has_slope:
             return C
-        slope, u, w = self._slope_factors()
+        slope, T = self._slope(), self._scale()
+        g, L = self._friction_row(), self._velocity_row()
         n = len(C)
-        return [[C[i][j] + slope * u[i] * w[j] for j in range(n)] for i in range(n)]
+        return [[C[i][j] + slope * (T[i] * g[i]) * (T[j] * L[j]) for j in range(n)] for i in range(n)]
 
-    def _slope_factors(self) -> tuple[Any, list, list]:
-        """The slope term as ``slope * u w^T``: |N_ss| mu'_ss, u = T g and w = T L (entry lists)."""
-        T, g, L = self._scale(), self._friction_row(), self._velocity_row()
-        u = [t * x for t, x in zip(T, g, strict=True)]
-        return self._slope(), u, [t * x for t, x in zip(T, L, strict=True)]
+
 
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
@@ -292,32 +289,21 @@ class LeadScrewModel(ABC):
     def _polynomials(self) -> tuple[NDArray, NDArray]:
         """Characteristic polynomials with and without the friction slope term, (..., 2n + 1) each.
 
-        The slope term ``slope * u w^T`` (:meth:`_slope_factors`) is rank one, so by the
-        matrix determinant lemma and Cramer's rule
-        ``det(P0 + s slope u w^T) = det P0 + s slope sum_j w_j det(P0 with column j := u)``,
-        with ``P0 = s^2 M + s C + K``; the column-replaced determinants have a constant
-        column and cost a fraction of the full one. Without a slope both are ``det P0``.
+        Without a slope both are the same array; the one without is the polynomial of
+        :meth:`without_slope` (the same matrices at the same mu_ss).
         """
         from .polynomials import characteristic_polynomial
 
         M, C, K, _ = self._second_order()
         shape = self.drive.shape + (2 * self.dof + 1,)
-        a0 = characteristic_polynomial(M, C, K)
-        a0 = a0 if a0.shape == shape else np.broadcast_to(a0, shape).copy()
+
+        def full(a: NDArray) -> NDArray:
+            return a if a.shape == shape else np.broadcast_to(a, shape).copy()
+
+        a0 = full(characteristic_polynomial(M, C, K))
         if not self.drive.has_slope:
             return a0, a0
-        slope, u, w = self._slope_factors()
-        n, zero = self.dof, [0.0] * self.dof
-
-        def column(X: list, value: list, j: int) -> list:
-            return [[value[r] if c == j else X[r][c] for c in range(n)] for r in range(n)]
-
-        a = a0.copy()
-        for j in range(n):
-            if np.any(w[j]):
-                bj = characteristic_polynomial(column(M, zero, j), column(C, zero, j), column(K, u, j))
-                a[..., :-1] += (np.asarray(slope * w[j])[..., None] * bj[..., 1:])  # s * slope * w_j * b_j
-        return a, a0
+        return full(characteristic_polynomial(M, self._with_slope(C), K)), a0
 
     def _state_space(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         M, Cd, K, F = self.second_order()
