@@ -37,7 +37,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from . import criteria
+from . import criteria, polynomials
 from .errors import ParameterError
 from .linear import LinearModel
 from .params import Drive
@@ -188,8 +188,6 @@ class LeadScrewModel(ABC):
         n = len(C)
         return [[C[i][j] + slope * (T[i] * g[i]) * (T[j] * L[j]) for j in range(n)] for i in range(n)]
 
-
-
     def output_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Outputs as y = Cq q + Cv q' + Ca q'' + Du u (closed form).
 
@@ -284,26 +282,25 @@ class LeadScrewModel(ABC):
 
         With the model's friction law (:attr:`friction`) for the slope term.
         """
-        return self._polynomials()[0]
+        M, C, K, _ = self._second_order()
+        return self._full_batch(polynomials.characteristic_polynomial(M, self._with_slope(C), K))
 
     def _polynomials(self) -> tuple[NDArray, NDArray]:
         """Characteristic polynomials with and without the friction slope term, (..., 2n + 1) each.
 
-        Without a slope both are the same array; the one without is the polynomial of
-        :meth:`without_slope` (the same matrices at the same mu_ss).
+        The one without is the polynomial of :meth:`without_slope` (the same matrices at
+        the same mu_ss); without a slope both are the same array.
         """
-        from .polynomials import characteristic_polynomial
-
-        M, C, K, _ = self._second_order()
-        shape = self.drive.shape + (2 * self.dof + 1,)
-
-        def full(a: NDArray) -> NDArray:
-            return a if a.shape == shape else np.broadcast_to(a, shape).copy()
-
-        a0 = full(characteristic_polynomial(M, C, K))
+        a = self.characteristic_polynomial()
         if not self.drive.has_slope:
-            return a0, a0
-        return full(characteristic_polynomial(M, self._with_slope(C), K)), a0
+            return a, a
+        M, C, K, _ = self._second_order()
+        return a, self._full_batch(polynomials.characteristic_polynomial(M, C, K))
+
+    def _full_batch(self, a: NDArray) -> NDArray:
+        """Coefficients broadcast to the drive's whole batch shape (a copy where needed)."""
+        shape = self.drive.shape + a.shape[-1:]
+        return a if a.shape == shape else np.broadcast_to(a, shape).copy()
 
     def _state_space(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         M, Cd, K, F = self.second_order()
