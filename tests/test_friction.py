@@ -331,3 +331,11 @@ def test_mechanism_plot_has_a_legend_entry_for_every_colour():
     drawn = [f for f in MECHANISM_COLORS if result.has_mechanism(f).any()]
     assert drawn == [MODE_COUPLING, NEGATIVE_SLOPE]
     assert labels == [MECHANISMS[f] for f in drawn]
+
+
+@pytest.mark.parametrize(("setting", "name"),
+                         [("mu_v=0.5", "mu_v"), ("v_s=1e-2", "v_s"), ("mu_s=0.3", "mu_s")])
+def test_simulation_commands_refuse_friction_they_do_not_integrate(cli, setting, name):
+    extra = ["--set", "mu_s=0.3"] if name == "v_s" else []
+    code, _, err = cli("simulate", "--set", setting, *extra, "--t-end", "0.01", "--discard", "0")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and f"error: {name}" in err
