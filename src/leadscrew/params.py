@@ -28,7 +28,10 @@ __all__ = ["Drive", "DEFAULTS", "UNITS", "DESCRIPTIONS", "PARAMETER_NAMES"]
 #: stiffness of Fig. 7.15; ``m1 = 0.232`` kg the screw mass of Sect. 7.5. The chapter
 #: varies ``cc``, ``k1`` and ``c1``; we take ``cc = 100`` N s/m (Figs. 7.9, 7.11),
 #: ``k1 = 1e8`` N/m (a stiff support, the upper end of Fig. 7.17) and ``c1 = 100`` N s/m
-#: (the middle row of Fig. 7.18).
+#: (the middle row of Fig. 7.18). The friction law beyond the chapter defaults to its
+#: constant coefficient: ``v_s = mu_v = 0``, and ``mu_s`` here is the value of the default
+#: drive, since a drive whose ``mu_s`` is not given takes it equal to ``mu`` (see
+#: :class:`Drive`).
 DEFAULTS: dict[str, float] = {
     "rm": 5.18e-3,
     "lam_deg": 5.57,
