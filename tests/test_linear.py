@@ -205,11 +205,17 @@ def test_lemmas_7_5_7_6_one_damper_alone_destabilizes(d, factor, zero):
     mu = min(factor * d.tan_lam, 0.9 / d.tan_lam)
     assume(mu > 1.01 * d.tan_lam)
     d = d.replace(R=abs(d.R) * np.sign(d.Omega), mu=mu, **{zero: 0.0})
-    assert verdict(CompliantThreads(d)) == UNSTABLE
     rh = criteria.routh_hurwitz_threads(d)
     # the proofs' closed forms: D5 = c^2 kbar_c^2 mbar^2 (1 - mu cot lam) or cc^2 k^2 ...
     other = d.c * d.kbar_c if zero == "cc" else d.cbar_c * d.k
-    assert float(rh.D5) == pytest.approx(other**2 * d.mbar**2 * (1 - d.mu / d.tan_lam), rel=1e-6)
+    d5 = other**2 * d.mbar**2 * (1 - d.mu / d.tan_lam)
+    # D5 = D4 a1 - a0 a3^2 (over a positive factor): its sign is decidable in floating point
+    # only where it stands above the rounding of those terms (a draw with kc = 1e8, cc = 1
+    # grows at 6e-13 1/s beside 1e4 rad/s: marginal to every exact test in doubles)
+    a1 = rh.coefficients[..., 3]
+    assume(abs(d5) > 1e-9 * abs(float(rh.D4 * a1)))
+    assert verdict(CompliantThreads(d)) == UNSTABLE
+    assert float(rh.D5) == pytest.approx(d5, rel=1e-6)
 
 
 # -------------------------------------------------------------- analysis object

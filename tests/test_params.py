@@ -127,3 +127,14 @@ def test_toml_round_trip_random(tmp_path_factory, d):
     path = tmp_path_factory.mktemp("toml") / "d.toml"
     d.save(path)
     assert Drive.load(path) == d
+
+
+def test_given_rebuilds_a_drive_whose_breakaway_coefficient_follows_mu():
+    # mu_s follows mu unless given; a drive rebuilt from given() (sweep specs, certificates)
+    # must keep following it, or a sweep over mu above the default would break mu_s >= mu
+    d = Drive(mu=0.25)
+    assert "mu_s" not in d.given() and d.mu_s == 0.25
+    rebuilt = Drive(**d.given())
+    assert rebuilt == d and rebuilt.replace(mu=0.3).mu_s == 0.3
+    pinned = Drive(mu=0.2, mu_s=0.26)
+    assert Drive(**pinned.given()).replace(mu=0.25).mu_s == 0.26

@@ -167,7 +167,7 @@ class Certificate:
         data = {
             "format": FORMAT,
             "model": self.model,
-            "drive": {n: float(v) for n, v in self.drive.as_dict().items()},
+            "drive": {n: float(v) for n, v in self.drive.given().items()},
             "box": {n: list(v) for n, v in self.box.as_dict().items()},
             "alpha_per_s": self.alpha,
             "verdict": self.verdict,

@@ -236,6 +236,10 @@ class _TM:
         return NotImplemented
 
 
+#: Parameters of the velocity-dependent friction law, kept as plain numbers.
+_FRICTION_LAW = ("mu_s", "v_s", "mu_v")
+
+
 def _model_drive(values: Mapping[str, Any]) -> Drive:
     """A :class:`Drive` holding Taylor models: its derived quantities then evaluate in them.
 
@@ -342,7 +346,10 @@ class Evaluator:
 
     def _values(self, space: _Space, centre: NDArray, half: NDArray | None = None) -> dict[str, _TM]:
         arb = _arb()
-        out = {n: _TM({space.zero: arb(v)}, space) for n, v in self.fixed.items()}
+        # the friction law's own parameters stay plain numbers: a certificate is for constant
+        # friction (they do not enter the matrices then)
+        out = {n: (v if n in _FRICTION_LAW else _TM({space.zero: arb(v)}, space))
+               for n, v in self.fixed.items()}
         for i, name in enumerate(self.box.names):
             c = {space.zero: arb(float(centre[i]))}
             if half is not None:

@@ -7,7 +7,14 @@ from pathlib import Path
 
 from ..maps import stability_map
 from ..mechanisms import MECHANISMS
-from ._common import add_drive_options, add_figure_options, model_from_args, parse_grid, print_json
+from ._common import (
+    add_drive_options,
+    add_figure_options,
+    add_friction_option,
+    model_from_args,
+    parse_grid,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -22,11 +29,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("map", help="stability map over two parameters (Figs. 7.1, 7.3, 7.5, 7.7, 7.18)")
     add_drive_options(p)
+    add_friction_option(p)
     for axis in ("x", "y"):
         p.add_argument(f"--{axis}", required=True, metavar="NAME:LO:HI:N[:log]",
                        help=f"parameter and grid of the {axis} axis")
-    p.add_argument("--style", choices=["hatch", "bw"], default="hatch",
-                   help="hatched unstable regions by mechanism, or black stable / white unstable")
+    p.add_argument("--style", choices=["hatch", "bw", "mechanism"], default="hatch",
+                   help="hatched unstable regions by mechanism, black stable / white unstable, or unstable "
+                        "regions coloured by mechanism")
     p.add_argument("--workers", type=int, default=2, metavar="N", help="threads (default: 2)")
     add_figure_options(p)
     p.set_defaults(func=cmd_map)

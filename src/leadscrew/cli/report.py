@@ -99,7 +99,7 @@ def _command(report: DesignReport) -> str:
 
     d = report.drive
     parts = ["leadscrew report", f"--model {report.model}"]
-    parts += [f"--set {k}={float(v)!r}" for k, v in d.as_dict().items() if float(v) != DEFAULTS[k]]
+    parts += [f"--set {k}={float(v)!r}" for k, v in d.given().items() if float(v) != DEFAULTS[k]]
     model = get_model(report.model, d)
     if report.uncertain != default_uncertainty(model):
         parts += [f"--uncertain {k}:{lo!r}:{hi!r}" + (":log" if log else "")

@@ -383,7 +383,7 @@ class SimulationResult:
         """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        meta = {"model": self.model, "drive": self.drive.as_dict(), "state_names": self.state_names,
+        meta = {"model": self.model, "drive": self.drive.given(), "state_names": self.state_names,
                 "coordinates": self.coordinates, "success": self.success, "status": self.status,
                 "message": self.message, "wall_s": self.wall_s, "backend": self.backend,
                 "stats": self.stats}

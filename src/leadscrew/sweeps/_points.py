@@ -105,7 +105,7 @@ def code_fingerprint() -> str:
 
 def sweep_spec(kind: str, model: LeadScrewModel, axes: list[tuple[str, list[float]]], settings: dict) -> dict:
     swept = {name for name, _ in axes}
-    fixed = {k: float(v) for k, v in model.drive.as_dict().items() if k not in swept}
+    fixed = {k: float(v) for k, v in model.drive.given().items() if k not in swept}
     return {"kind": kind, "model": model.name, "drive": fixed,
             "axes": [[name, values] for name, values in axes], "settings": settings,
             "code": code_fingerprint()}
