@@ -281,3 +281,13 @@ def test_plot_has_a_legend_entry_for_every_outcome(box):
                 "undecided (subdivision limit)": "undecided"}
     assert {k for k, v in expected.items() if v in cert.leaves_status} <= labels
     assert "witness" in labels
+
+
+@pytest.mark.parametrize(("drive", "box", "name"), [
+    (Drive(v_s=1e-2, mu_s=0.28), {"kc": (1e6, 1e7)}, "v_s"),
+    (Drive(mu_v=0.1), {"kc": (1e6, 1e7)}, "mu_v"),
+    (Drive(), {"v_s": (1e-3, 1e-2)}, "v_s"),
+])
+def test_velocity_dependent_friction_is_refused_by_name(drive, box, name):
+    with pytest.raises(ParameterError, match=name):
+        certify(get_model("threads", drive), box)

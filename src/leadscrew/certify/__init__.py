@@ -89,6 +89,10 @@ MIN_WIDTH = 1e-12
 # ------------------------------------------------------------------ the search
 def _check_box(model: LeadScrewModel, box: UncertaintyBox | Mapping[str, Any]) -> UncertaintyBox:
     box = UncertaintyBox.from_mapping(box.as_dict() if isinstance(box, UncertaintyBox) else box, model)
+    law = [n for n in ("v_s", "mu_v") if n in box.names or np.any(np.asarray(getattr(model.drive, n)) > 0)]
+    if law:
+        raise ParameterError(law[0], "a certificate needs a constant friction coefficient (v_s = mu_v = 0): "
+                                     "the enclosures of the velocity-dependent law are not implemented")
     if box.ndim > MAX_PARAMETERS:
         raise ParameterError("uncertain", f"a certificate takes 1 to {MAX_PARAMETERS} uncertain "
                                           f"parameters, got {box.ndim}: {', '.join(box.names)}")

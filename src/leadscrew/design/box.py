@@ -222,7 +222,7 @@ def mass_determinant(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> 
     ndarray, shape (batch)
         The determinant of the mass matrix, SI units of its entries' product.
     """
-    return np.linalg.det(type(model)(model.drive.replace(**values)).second_order()[0])
+    return np.linalg.det(model.with_drive(model.drive.replace(**values)).second_order()[0])
 
 
 def kinematic_point(model: LeadScrewModel, box: UncertaintyBox, n: int) -> dict[str, float] | None:
@@ -279,7 +279,7 @@ def margins(model: LeadScrewModel, values: Mapping[str, ArrayLike]) -> tuple[NDA
         part = {k: v[start:start + _CHUNK] for k, v in flat.items()}
         drive = model.drive.replace(**part)
         try:
-            ev = np.linalg.eigvals(type(model)(drive).state_matrix())
+            ev = np.linalg.eigvals(model.with_drive(drive).state_matrix())
         except np.linalg.LinAlgError:  # a singular mass matrix in the chunk: point by point
             count = len(next(iter(part.values()))) if part else 0
             ev = np.array([_eigenvalues_or_infinite(model, drive[i]) for i in range(count)]) if part else \
@@ -301,7 +301,7 @@ class _Unbounded(Exception):
 def _eigenvalues_or_infinite(model: LeadScrewModel, drive) -> NDArray:
     """Eigenvalues of one design, all +inf when its mass matrix is singular."""
     try:
-        return np.linalg.eigvals(type(model)(drive).state_matrix())
+        return np.linalg.eigvals(model.with_drive(drive).state_matrix())
     except np.linalg.LinAlgError:
         return np.full(2 * model.dof, np.inf + 0j)
 

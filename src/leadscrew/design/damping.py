@@ -277,7 +277,7 @@ def _mechanism(model: LeadScrewModel, design: Mapping[str, float], point: Mappin
     """What destabilizes steady sliding at one point: the stability map's mechanism flags, in words."""
     drive = model.drive.replace(**design, **point)
     k, c = float(drive.k), float(drive.c)  # every model has them; a 2 x 2 map whose first point is this one
-    grid = stability_map(type(model)(drive), ("k", [k, k * (1 + 1e-9)]), ("c", [c, c + 1e-9 * max(c, 1e-6)]),
+    grid = stability_map(model.with_drive(drive), ("k", [k, k * (1 + 1e-9)]), ("c", [c, c + 1e-9 * max(c, 1e-6)]),
                          workers=1)
     flags = int(grid.mechanism[0, 0])
     if not flags:

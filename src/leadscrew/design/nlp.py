@@ -91,7 +91,7 @@ def scenario_data(model: LeadScrewModel, box: UncertaintyBox, points: NDArray,
     fixed = {name: points[:, i] for i, name in enumerate(box.names)}
 
     def damping(values):
-        M, C, K, _ = type(model)(model.drive.replace(**fixed, **values)).second_order()
+        M, C, K, _ = model.with_drive(model.drive.replace(**fixed, **values)).second_order()
         return M, C, K
 
     lo = {k: v[0] for k, v in tune.items()}
