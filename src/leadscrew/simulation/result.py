@@ -319,7 +319,14 @@ class SimulationResult:
             ``dominant_frequency_hz`` [Hz] (NaN when :meth:`decayed`),
             ``amplitude_rad``, ``mean_amplitude_rad`` [rad], ``poincare`` (list of y1
             [rad] at y1' = 0), ``stick_fraction`` [-], ``decayed``, ``n_events``,
-            ``wall_s`` [s], ``success``, ``status``, ``message``.
+            ``wall_s`` [s], ``success``, ``status``, ``message``; then
+            ``contact_force_min_N``, ``contact_force_max_N`` [N],
+            ``flank_reversal_fraction`` [-] (:meth:`contact_force_range`,
+            :meth:`flank_reversal_fraction`), ``amplitude_about_mean_rad`` [rad],
+            ``nut_amplitude_m`` [m] (:meth:`amplitude_about_mean`,
+            :meth:`nut_amplitude`), ``regularity`` ("period-k", "irregular",
+            "decayed" or "no maxima"), ``period`` (k or None) and ``distinct_maxima``
+            (:meth:`regularity`).
         """
         return {
             "dominant_frequency_hz": self.dominant_frequency(discard),
@@ -333,6 +340,7 @@ class SimulationResult:
             "success": self.success,
             "status": self.status,
             "message": self.message,
+            **self._contact_and_regularity(discard),
         }
 
     # --------------------------------------------------------------- output
@@ -393,3 +401,162 @@ class SimulationResult:
             meta=np.array(json.dumps(meta, default=float)),
         )
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    # ---------------------------------- contact force, nut motion, regularity
+    def _window(self, discard: float) -> tuple[NDArray, NDArray]:
+        """Sample indices of the kept window and the time each sample stands for [s] (left rule)."""
+        t = self.t
+        dt = np.diff(t)
+        lo = np.maximum(t[:-1], discard)
+        return np.flatnonzero(self._kept(discard)), np.clip(t[1:] - lo, 0.0, dt)
+
+    def contact_force_range(self, discard: float = 2.0) -> tuple[float, float]:
+        """Smallest and largest normal contact force N in the kept window [N].
+
+        The models assume a bilateral thread contact without backlash: N < 0 means the
+        nut bears on the other flank of the thread (or, with backlash, lifts off), which
+        the models do not describe (docs/physics.rst, "Assumptions").
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+
+        Returns
+        -------
+        (float, float), [N]
+            ``(min N, max N)``; NaN for an empty window.
+        """
+        keep = self._kept(discard)
+        if not keep.any():
+            return float("nan"), float("nan")
+        n = self.N[keep]
+        return float(n.min()), float(n.max())
+
+    def flank_reversal_fraction(self, discard: float = 2.0) -> float:
+        """Fraction of the kept time with a negative contact force, N < 0 [-].
+
+        Time-weighted like :meth:`stick_fraction` (each sample stands for the time to
+        the next one); NaN for an empty window.
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Time before this is left out (transient).
+        """
+        _, span = self._window(discard)
+        total = span.sum()
+        return float(span[self.N[:-1] < 0].sum() / total) if total > 0 else float("nan")
+
+    def _time_mean(self, values: NDArray, discard: float) -> float:
+        """Time average of a sampled quantity over the kept window (left rule)."""
+        _, span = self._window(discard)
+        total = span.sum()
+        return float((span * values[:-1]).sum() / total) if total > 0 else float("nan")
+
+    def amplitude_about_mean(self, discard: float = 2.0) -> float:
+        """Largest deviation of y1 from its time average in the kept window [rad].
+
+        A stick-slip motion does not oscillate about steady sliding: y1 has a mean
+        offset (the screw lags while stuck), so this is the vibration amplitude,
+        whereas :meth:`amplitude` (the largest |y1|) includes the offset.
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        """
+        keep = self._kept(discard)
+        if not keep.any():
+            return float("nan")
+        y1 = self.y[:, 0]
+        return float(np.max(np.abs(y1[keep] - self._time_mean(y1, discard))))
+
+    def nut_deviation(self) -> NDArray:
+        """Axial nut position minus its steady translation ``rm tan(lam) Omega t`` [m], per sample.
+
+        The nut position is the coordinate ``x`` (thread and 3-DOF models) or, for the
+        support model (rigid threads), ``x1 + rm tan(lam) theta``; its steady offset is
+        not subtracted.
+
+        Returns
+        -------
+        ndarray, shape (M,), [m]
+        """
+        d = self.drive
+        tl = float(d.tan_lam)
+        if "x" in self.coordinates:
+            x = self.q[:, self.coordinates.index("x")]
+        else:
+            x = self.q[:, self.coordinates.index("x1")] + float(d.rm) * tl * self.q[:, 0]
+        return x - float(d.rm) * tl * float(d.Omega) * self.t
+
+    def nut_amplitude(self, discard: float = 2.0) -> float:
+        """Largest axial deviation of the nut from its mean motion in the kept window [m].
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Samples before this time are left out (transient).
+        """
+        keep = self._kept(discard)
+        if not keep.any():
+            return float("nan")
+        x = self.nut_deviation()
+        return float(np.max(np.abs(x[keep] - self._time_mean(x, discard))))
+
+    def regularity(self, discard: float = 2.0, *, rtol: float = 1e-3, max_period: int = 8) -> dict[str, Any]:
+        """Period-1, period-k or irregular, from the maxima of y1 (the Poincare section y1' = 0).
+
+        The maxima of y1 in time order (:meth:`poincare` with ``direction=-1``) repeat
+        every k crossings for a period-k motion (the chapter's bifurcation diagrams,
+        Figs. 7.9 and 7.14, count these points). The smallest ``k <= max_period`` with
+        ``|p[i + k] - p[i]| <= tol`` for all i is the period, with
+        ``tol = rtol * ptp(y1) + 100 atol``; without one the motion is irregular
+        (quasi-periodic or chaotic, or not yet settled).
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Maxima before this time are left out (transient).
+        rtol : float, optional
+            Tolerance relative to the peak-to-peak range of y1 in the window.
+        max_period : int, optional
+            The largest period classified as period-k.
+
+        Returns
+        -------
+        dict
+            ``regularity``: "period-k" (k an integer), "irregular", "decayed"
+            (:meth:`decayed`) or "no maxima" (fewer than ``2 max_period`` maxima to
+            judge: the window is too short); ``period``: k or None; ``distinct_maxima``:
+            the number of values of the maxima that differ by more than ``tol``;
+            ``maxima``: how many maxima the window holds.
+        """
+        keep = self._kept(discard)
+        peaks = self.poincare(discard, direction=-1)
+        out: dict[str, Any] = {"regularity": "no maxima", "period": None, "distinct_maxima": 0,
+                               "maxima": int(peaks.size)}
+        if self.decayed(discard):
+            return out | {"regularity": "decayed"}
+        if not keep.any() or peaks.size == 0:
+            return out
+        tol = rtol * float(np.ptp(self.y[keep, 0])) + DECAYED_ATOLS * float(self.stats.get("atol", 0.0))
+        out["distinct_maxima"] = int(1 + np.sum(np.diff(np.sort(peaks)) > tol))
+        if peaks.size < 2 * max_period:
+            return out
+        for k in range(1, max_period + 1):
+            if np.max(np.abs(peaks[k:] - peaks[:-k])) <= tol:
+                return out | {"regularity": f"period-{k}", "period": k}
+        return out | {"regularity": "irregular"}
+
+    def _contact_and_regularity(self, discard: float) -> dict[str, Any]:
+        """The keys :meth:`summary` adds for the contact force, the nut and the regularity."""
+        lo, hi = self.contact_force_range(discard)
+        reg = self.regularity(discard)
+        return {"contact_force_min_N": lo, "contact_force_max_N": hi,
+                "flank_reversal_fraction": self.flank_reversal_fraction(discard),
+                "amplitude_about_mean_rad": self.amplitude_about_mean(discard),
+                "nut_amplitude_m": self.nut_amplitude(discard),
+                "regularity": reg["regularity"], "period": reg["period"],
+                "distinct_maxima": reg["distinct_maxima"]}
