@@ -169,10 +169,91 @@ def test_simulation_is_run_for_the_unstable_drive(report, summary):
 def test_answer_in_plain_language(summary):
     a = summary["answer"]
     assert a["will_chatter"] is True
-    assert a["chatter"].startswith("Yes.") and "201.2 Hz" in a["chatter"]
-    assert a["why"].startswith("Mode coupling") and "modes 1 and 2 (141.5 and 201.2 Hz)" in a["why"]
-    assert f"c = {fmt(summary['damping']['damping']['c'])} N m s/rad" in a["fix"]
-    assert "mu x0.634" in a["fix"] and "+-30 %" in a["fix"]
+    assert a["chatter"].startswith("Yes:") and "201 Hz" in a["chatter"] and "91.7 1/s" in a["chatter"]
+    assert "irregular stick-slip at 100 Hz (half the mode's)" in a["chatter"]
+    assert "nut +-48 um" in a["chatter"] and "contact force up to 351 N" in a["chatter"]
+    assert "negative 31 % of the time" in a["chatter"]
+    assert a["why"].startswith("Friction in the self-locking threads") and "(142 and 201 Hz)" in a["why"]
+    least = summary["least_damping"]["damping"]
+    assert f"c = {fmt(least['c'])} N m s/rad" in a["fix"] and "cc = 5e3 N s/m (upper bound)" in a["fix"]
+    assert "1.13 N m drag (45.1 W at 40 rad/s)" in a["fix"]
+    assert "lead angle 12.3 deg (not self-locking)" in a["fix"] and "reverse the load" in a["fix"]
+    # three short lines: the lemmas, Hurwitz minors and the undamped flutter range are in section 3
+    text = " ".join(a[k] for k in ("chatter", "why", "fix"))
+    assert len(text.split()) < 175  # about 170 tokens, a third of them numbers and units (was ~250 words)
+    for detail in ("Lemma", "D4", "D5", "(7.", "flutter range", "worst case -"):
+        assert detail not in text
+
+
+def test_cost_of_every_recommended_design(report, summary):
+    d = report.drive
+    xi0 = (d.mu * d.s - d.tan_lam) / (1 + d.mu * d.s * d.tan_lam)  # (7.3)
+    for key, design in (("damping", report.damping), ("least_damping", report.least_damping)):
+        out = summary[key]
+        c = out["damping"]["c"]
+        assert out["steady_drag"] == {"c": pytest.approx(c * 40.0, rel=1e-12), "cc": 0.0}
+        assert out["steady_power_W"]["c"] == pytest.approx(c * 40.0**2, rel=1e-12)
+        assert out["steady_power_total_W"] == pytest.approx(c * 1600.0, rel=1e-12)
+        # the wind-up is the steady deviation u10 (7.2) of the screw angle: (-c Omega - rm xi0 R) / k
+        assert out["wind_up_rad"] == pytest.approx(abs(-c * 40.0 - d.rm * xi0 * d.R) / d.k, rel=1e-12)
+        assert out["nominal_wind_up_rad"] == pytest.approx(abs(-2e-4 * 40.0 - d.rm * xi0 * d.R), rel=1e-12)
+        assert out["at_bound"] == {"cc": "upper"} and design.at_bound == {"cc": "upper"}
+    # the issue's numbers: c ~ 150 x nominal, ~1.2 N m and ~48 W, wind-up 0.07 -> 1.25 rad
+    big = summary["damping"]
+    assert big["steady_drag"]["c"] == pytest.approx(1.19, abs=0.01)
+    assert big["steady_power_W"]["c"] == pytest.approx(47.7, abs=0.1)
+    assert big["nominal_wind_up_rad"] == pytest.approx(0.0691, abs=1e-4)
+    assert big["wind_up_rad"] == pytest.approx(1.254, abs=1e-3)
+    # the least damping reaches the stated margin with less drag than the largest margin
+    least = summary["least_damping"]
+    assert summary["required_margin_per_s"] == 10.0 and least["margin"] >= 10.0 * (1 - 1e-3)
+    assert least["objective"] == "min-damping" and least["steady_drag"]["c"] < big["steady_drag"]["c"]
+    page = html.render_html(report, dict.fromkeys(("loci", "map", "simulation", "contact", "damping"), b"x"))
+    assert "cc on its bound." in page and "steady drag torque c Omega" in page
+
+
+def _alpha(**change) -> float:
+    drive = Drive().replace(**change)
+    return float(-np.linalg.eigvals(get_model("threads", drive).state_matrix()).real.max())
+
+
+def test_single_changes_reach_the_margin_not_the_boundary(summary):
+    fixes = {f["param"]: f for f in summary["fixes"]}
+    assert {"lam_deg", "mu", "m", "cc", "kc", "k", "R", "Omega"} <= set(fixes)
+    for name in ("lam_deg", "mu", "m", "cc", "kc", "k"):
+        f = fixes[name]
+        # second route: eigenvalues of A at the quoted value and a little short of it
+        assert _alpha(**{name: f["value"]}) >= 10.0 - 1e-6
+        short = f["nominal"] * (f["value"] / f["nominal"]) ** 0.99
+        assert _alpha(**{name: short}) < 10.0
+    bounds = {b["param"]: b for b in summary["boundaries"]}
+    assert fixes["mu"]["value"] < bounds["mu"]["lower"]  # further than the bare boundary
+    # a lead that is not self-locking (tan(lam) >= mu), and the load reversed (Lemma 7.3)
+    assert np.tan(np.radians(fixes["lam_deg"]["value"])) >= 0.218 * (1 - 1e-6)
+    assert fixes["R"]["value"] == -100.0 and fixes["R"]["margin"] == pytest.approx(_alpha(R=-100.0))
+    assert fixes["Omega"]["value"] == -40.0 and fixes["Omega"]["margin"] >= 10.0
+    moves = [abs(np.log(f["factor"])) for f in summary["fixes"] if f["factor"] > 0]
+    assert moves == sorted(moves)
+
+
+def test_growing_uses_the_verdicts_tolerance(summary):
+    # the undamped drive is marginal: round-off real parts (~1e-13 1/s) are not "growing"
+    assert summary["mechanism"]["criteria"]["undamped_verdict"] == "marginal"
+    assert [m["growing"] for m in summary["undamped_modes"]] == [False, False]
+    assert [m["growing"] for m in summary["modes"]] == [False, True]
+
+
+def test_contact_force_and_regularity_in_the_summary(report, summary):
+    sim, res = summary["simulation"], report.simulation
+    keep = res.t >= 2.0
+    assert sim["contact_force_min_N"] == res.N[keep].min() and sim["contact_force_max_N"] == res.N[keep].max()
+    assert sim["contact_force_min_N"] < 0 and sim["steady_contact_force_N"] == pytest.approx(98.38, abs=0.01)
+    assert 0.25 < sim["flank_reversal_fraction"] < 0.4
+    assert sim["regularity"] == "irregular" and sim["period"] is None and sim["distinct_maxima"] > 8
+    assert sim["amplitude_about_mean_rad"] < sim["amplitude_rad"]
+    page = html.render_html(report, dict.fromkeys(("loci", "map", "simulation", "contact", "damping"), b"x"))
+    assert "The contact force reverses." in page and "bilateral contact without backlash" in page
+    assert "a subharmonic" in page and "The motion is not periodic" in page
 
 
 def test_html_is_self_contained(report, tmp_path):
@@ -182,10 +263,10 @@ def test_html_is_self_contained(report, tmp_path):
     assert not re.search(r"(src|href)\s*=\s*[\"'](?!data:|#)", text), "external resource referenced"
     assert "<link" not in text and "@import" not in text and "url(" not in text
     images = re.findall(r'<img src="data:image/png;base64,([^"]+)"', text)
-    assert len(images) == 4  # loci, map, simulation, damping
+    assert len(images) == 5  # loci, map, simulation, contact force, damping
     for payload in images:
         assert base64.b64decode(payload).startswith(b"\x89PNG\r\n\x1a\n")
-    assert len(re.findall(r"<img ", text)) == 4
+    assert len(re.findall(r"<img ", text)) == 5
 
 
 def test_stable_drive_needs_no_fix():
@@ -281,14 +362,15 @@ def test_data_flows_one_way_from_the_analysis_to_the_page():
     assert inside["_format"] == set()
     assert inside["results"] == {"_format", "html"}  # html only inside DesignReport.write_html
     assert inside["_narrative"] == {"_format", "results"}
-    assert inside["design"] == {"_narrative", "results"}
+    assert inside["design"] == {"_narrative", "results", "_format"}
     assert inside["html"] == {"_format"}
     plots = _runtime_imports(src.parent / "plotting" / "report.py")
-    assert plots <= {"__future__", "typing", "._base"}  # the figures import no analysis
+    # the figures import no analysis: only their sibling plotting modules
+    assert plots <= {"__future__", "typing", "._base", ".loci", ".damping"}
 
 
 def test_page_quotes_the_command_only_when_given(report):
-    pngs = dict.fromkeys(("loci", "map", "simulation", "damping"), b"\x89PNG\r\n\x1a\n")
+    pngs = dict.fromkeys(("loci", "map", "simulation", "contact", "damping"), b"\x89PNG\r\n\x1a\n")
     assert "Reproduce with" not in html.render_html(report, pngs)
     page = html.render_html(report, pngs, command="leadscrew report --model threads --out DIR")
     assert "Reproduce with <code>leadscrew report --model threads --out DIR</code>." in page

@@ -218,6 +218,50 @@ class DampingDesign:
         problem) or "cost" [-]."""
         return self.nlp.sensitivity_of
 
+    @property
+    def steady_drag(self) -> dict[str, float]:
+        """Drag of each tuned damper in steady sliding at the drive's speed, SI units.
+
+        ``c`` damps the screw's rotation against the frame: a torque ``c Omega``
+        [N m]. ``cc`` damps the rate of thread compression and ``c1`` the axial
+        velocity of the screw supports; both rates are zero in steady sliding, so their
+        steady force is 0 [N] (they dissipate only while the drive vibrates).
+        """
+        omega = float(self.drive.Omega)
+        return {k: (v * omega if k == "c" else 0.0) for k, v in self.damping.items()}
+
+    @property
+    def steady_power(self) -> dict[str, float]:
+        """Power each tuned damper dissipates in steady sliding [W]: ``c Omega**2`` for c, 0 for cc, c1."""
+        omega = float(self.drive.Omega)
+        return {k: (v * omega**2 if k == "c" else 0.0) for k, v in self.damping.items()}
+
+    @property
+    def wind_up(self) -> float:
+        """Steady twist of the motor-screw coupling with the recommended damping, ``|u10|`` (7.2) [rad]."""
+        return float(abs(self.drive.u10))
+
+    @property
+    def nominal_wind_up(self) -> float:
+        """The same with the nominal damping [rad]."""
+        return float(abs(self.drive.replace(**self.nominal_damping).u10))
+
+    @property
+    def at_bound(self) -> dict[str, str]:
+        """Tuned coefficients pinned on a bound of their range: ``{name: "upper" or "lower"}``.
+
+        Within ``1e-6`` of the range (relative); a lower bound of 0 is not listed (not
+        using a damper is no constraint of the design).
+        """
+        out = {}
+        for k, v in self.damping.items():
+            lo, hi = self.tune_bounds[k]
+            if v >= hi * (1 - 1e-6):
+                out[k] = "upper"
+            elif lo > 0 and v <= lo * (1 + 1e-6):
+                out[k] = "lower"
+        return out
+
     def summary(self) -> dict[str, Any]:
         """Plain-data summary (the JSON of ``leadscrew optimize``; strict JSON: NaN becomes None).
 

@@ -28,7 +28,8 @@ def _label(name: str) -> str:
 def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = None, xlabel: str = "",
                     ylabel: str = "", xlog: bool = False, ylog: bool = False, title: str | None = None,
                     marker: tuple[float, float] | None = None, marker_label: str | None = None,
-                    colorbar_label: str = "decay margin alpha [1/s]", cmap: str = "RdBu") -> PlotHandle:
+                    colorbar_label: str = "decay margin alpha [1/s]", cmap: str = "RdBu",
+                    limits: tuple[float, float] | None = None) -> PlotHandle:
     """A margin map: stable (alpha > 0, blue) and unstable (alpha < 0, red), with the boundary alpha = 0.
 
     Parameters
@@ -51,6 +52,11 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     cmap : str, optional
         Diverging colormap, centred on alpha = 0 (a map of one sign uses "Blues" for
         stable, "Reds_r" for unstable, spread over its range).
+    limits : (float, float), optional, [1/s]
+        The colour scale's range (and that of the contour levels) instead of the map's
+        own: several maps on one scale, so that a small spread of alpha is not drawn
+        across the whole colour range. The star is drawn unclipped, and the axes are
+        padded so that it lies inside them.
 
     Returns
     -------
@@ -62,7 +68,8 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     fig, axes = new_axes(ax)
     a = axes.flat[0]
     z = np.asarray(margin, dtype=float)
-    lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
+    zlo, zhi = float(np.nanmin(z)), float(np.nanmax(z))
+    lo, hi = (zlo, zhi) if limits is None else (min(limits[0], zlo), max(limits[1], zhi))
     span = max(abs(lo), abs(hi), 1e-12)
     if lo < 0 < hi:
         norm = TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
@@ -76,15 +83,16 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
         a.set_yscale("log")
     mesh = a.pcolormesh(x, y, z.T, cmap=cmap, norm=norm, shading="nearest")
     lines: list = [mesh]
-    if hi > lo:
-        levels = [v for v in MaxNLocator(7).tick_values(lo, hi) if lo < v < hi and v != 0.0]
+    if zhi > zlo:
+        levels = [v for v in MaxNLocator(7).tick_values(lo, hi) if zlo < v < zhi and v != 0.0]
         if levels:
             iso = a.contour(x, y, z.T, levels=levels, colors="0.25", linewidths=0.5)
             a.clabel(iso, fontsize="x-small", fmt="%.4g")
-    if lo < 0 < hi:
+    if zlo < 0 < zhi:
         lines.append(a.contour(x, y, z.T, levels=[0.0], colors="k", linewidths=1.6))
     fig.colorbar(mesh, ax=a, label=colorbar_label)
     if marker is not None:
+        _pad(a, np.asarray(x, dtype=float), np.asarray(y, dtype=float), xlog, ylog)
         lines += a.plot(*marker, marker="*", color="gold", markeredgecolor="k", markersize=14, linestyle="",
                         label=marker_label, clip_on=False, zorder=5)
         if marker_label:
@@ -94,6 +102,18 @@ def plot_margin_map(x: ArrayLike, y: ArrayLike, margin: ArrayLike, *, ax: Any = 
     if title:
         a.set_title(title, fontsize="medium")
     return PlotHandle(fig, axes, lines)
+
+
+def _pad(a: Any, x: np.ndarray, y: np.ndarray, xlog: bool, ylog: bool, frac: float = 0.06) -> None:
+    """Widen the axes by ``frac`` of their span on each side (in the drawn scale), for a marker on an edge."""
+    for values, log, setter in ((x, xlog, a.set_xlim), (y, ylog, a.set_ylim)):
+        lo, hi = float(values.min()), float(values.max())
+        if log and lo > 0:
+            r = (hi / lo) ** frac
+            setter(lo / r, hi * r)
+        elif hi > lo:
+            d = frac * (hi - lo)
+            setter(lo - d, hi + d)
 
 
 def plot_design(box: UncertaintyBox, panels: Sequence[tuple[str, WorstCase]], ax: Any = None,
@@ -113,7 +133,9 @@ def plot_design(box: UncertaintyBox, panels: Sequence[tuple[str, WorstCase]], ax
         scan of the box, left to right.
     ax : array of two matplotlib.axes.Axes (one for a single uncertain parameter), optional
     **kwargs
-        Passed to :func:`plot_margin_map`.
+        Passed to :func:`plot_margin_map`; ``limits`` defaults to the range of both maps,
+        so that the two designs share one colour scale (a design whose margin varies by
+        a small fraction of that range over the box is labelled with its spread).
 
     Returns
     -------
@@ -133,15 +155,23 @@ def plot_design(box: UncertaintyBox, panels: Sequence[tuple[str, WorstCase]], ax
         a.set_ylabel("decay margin alpha [1/s]")
         a.legend(fontsize="small")
         return PlotHandle(fig, axes, lines)
-    fig, axes = new_axes(ax, ncols=2, figsize=(11.5, 4.4))
+    fig, axes = new_axes(ax, ncols=2, figsize=(11.5, 4.6))
     lines = []
-    for a, (title, scan) in zip(axes.flat, panels, strict=True):
+    maps = []
+    for _, scan in panels:
         z = scan.grid_margin
-        if z.ndim > 2:
-            z = z.min(axis=tuple(range(2, z.ndim)))
+        maps.append(z.min(axis=tuple(range(2, z.ndim))) if z.ndim > 2 else z)
+    kwargs.setdefault("limits", (min(float(np.nanmin(z)) for z in maps),
+                                 max(float(np.nanmax(z)) for z in maps)))
+    for a, (title, scan), z in zip(axes.flat, panels, maps, strict=True):
         h = plot_margin_map(scan.axes[0], scan.axes[1], z, ax=a, xlabel=_label(box.names[0]),
                             ylabel=_label(box.names[1]), xlog=bool(box.log[0]), ylog=bool(box.log[1]),
                             title=title, marker=(scan.point[0], scan.point[1]), marker_label="worst case",
                             **kwargs)
+        spread = float(np.nanmax(z) - np.nanmin(z))
+        lo, hi = kwargs["limits"]
+        if hi > lo and spread < 0.02 * (hi - lo):
+            a.text(0.5, 0.5, f"alpha varies by only {spread:.2g} 1/s\nover the box", transform=a.transAxes,
+                   ha="center", va="center", fontsize="small", bbox=dict(fc="white", ec="0.5", alpha=0.85))
         lines += h.lines
     return PlotHandle(fig, axes, lines)

@@ -11,7 +11,7 @@ from ._base import PlotHandle, new_axes
 if TYPE_CHECKING:  # pragma: no cover
     from ..loci import EigenvalueLoci
 
-__all__ = ["plot_loci", "plot_pole_cloud", "parameter_label"]
+__all__ = ["plot_loci", "plot_pole_cloud", "parameter_label", "loci_keys"]
 
 _SHADE = dict(color="0.85", zorder=0, lw=0)
 
@@ -29,6 +29,37 @@ def parameter_label(param: str, unit: str) -> str:
     symbols = {"kc": r"$k_c$", "cc": r"$c_c$", "mu": r"$\mu$", "k1": r"$k_1$", "c1": r"$c_1$",
                "m1": r"$m_1$", "lam_deg": r"$\lambda$", "Omega": r"$\Omega$", "rm": r"$r_m$"}
     return f"{symbols.get(param, param)} [{unit}]"
+
+
+def loci_keys(sw: EigenvalueLoci) -> tuple[list, list[str]]:
+    """Legend handles and labels of what :func:`plot_loci` draws besides the branches.
+
+    The grey shading of the unstable ranges, the dashed stability boundaries and the
+    circles at coalescence points, each only when the sweep has them.
+
+    Parameters
+    ----------
+    sw : EigenvalueLoci
+
+    Returns
+    -------
+    handles : list of matplotlib artists
+    labels : list of str
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles, labels = [], []
+    if sw.unstable:
+        handles.append(Patch(**{k: v for k, v in _SHADE.items() if k != "zorder"}))
+        labels.append("unstable")
+    if len(sw.boundaries):
+        handles.append(Line2D([], [], color="k", ls="--", lw=0.8))
+        labels.append("stability boundary")
+    if len(sw.coalescence):
+        handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec="k", ms=7))
+        labels.append("coalescence")
+    return handles, labels
 
 
 def _shade(ax: Any, sw: EigenvalueLoci) -> None:
@@ -92,12 +123,8 @@ def plot_loci(sw: EigenvalueLoci, ax: Any = None, *, title: str | None = None,
     ax_re.set_title("(a) real parts", loc="left", fontsize=10)
     ax_f.set_title("(b) frequencies", loc="left", fontsize=10)
     handles, labels = ax_re.get_legend_handles_labels()
-    if sw.unstable:
-        from matplotlib.patches import Patch
-
-        handles.append(Patch(**{k: v for k, v in _SHADE.items() if k != "zorder"}))
-        labels.append("unstable")
-    ax_re.legend(handles, labels, fontsize=8, loc="best")
+    extra, extra_labels = loci_keys(sw)
+    ax_re.legend(handles + extra, labels + extra_labels, fontsize=8, loc="best")
     if title:
         fig.suptitle(title, fontsize=10)
     return PlotHandle(fig, axes, lines)

@@ -17,12 +17,13 @@ import numpy as np
 from ..mechanisms import KINEMATIC_CONSTRAINT, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
 from ..params import UNITS
 from ._format import fmt
-from .results import Answer, BoundaryDistance, Mechanism, mode_rows
+from .results import Answer, Fix, Mechanism, mode_rows
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..design import DampingDesign, UncertaintyBox
     from ..linear import ModalAnalysis
     from ..models import LeadScrewModel
+    from ..params import Drive
     from ..simulation import SimulationResult
 
 __all__: list[str] = []
@@ -159,19 +160,132 @@ def explain_mechanism(model: LeadScrewModel, an: ModalAnalysis, flags: int, mode
     return " ".join(parts)
 
 
-def short_answer(an: ModalAnalysis, mech: Mechanism, boundaries: tuple[BoundaryDistance, ...],
-                 sim: SimulationResult | None, sim_note: str, discard: float, damping: DampingDesign | None,
-                 damping_note: str, box_text: str) -> Answer:
-    """Will it chatter, why, and what fixes it: the report's :class:`Answer`.
+def damper_cost(design: DampingDesign, *, short: bool = False) -> str:
+    """The cost of a damper sizing's design in steady sliding, in words.
 
     Parameters
     ----------
+    design : DampingDesign
+        A result of :func:`leadscrew.design.optimize_damping`.
+    short : bool, optional
+        Numbers only, without the nominal wind-up.
+
+    Returns
+    -------
+    str
+        The drag torque ``c Omega`` [N m], the power ``c Omega**2`` [W] and the steady
+        wind-up of the coupling ``|u10|`` [rad] beside its nominal value, e.g.
+        ``"1.13 N m drag (45.1 W at 40 rad/s), coupling wind-up 1.16 rad (now 0.0691)"``.
+    """
+    drag = design.steady_drag.get("c", 0.0)
+    power = sum(design.steady_power.values())
+    omega = abs(float(design.drive.Omega))
+    if short:
+        return f"{fmt(drag)} N m, {fmt(power)} W, wind-up {fmt(design.wind_up)} rad"
+    return (f"{fmt(drag)} N m drag ({fmt(power)} W at {fmt(omega)} rad/s), coupling wind-up "
+            f"{fmt(design.wind_up)} rad (now {fmt(design.nominal_wind_up)})")
+
+
+def _values(design: DampingDesign) -> str:
+    pins = design.at_bound
+    return ", ".join(f"{k} = {fmt(v)} {UNITS[k]}" + (f" ({pins[k]} bound)" if k in pins else "")
+                     for k, v in design.damping.items())
+
+
+def plain_mechanism(drive: Drive, an: ModalAnalysis, mech: Mechanism) -> str:
+    """Why the drive chatters (or does not), in plain words without equation numbers.
+
+    Parameters
+    ----------
+    drive : Drive
+        The design.
+    an : ModalAnalysis
+        Its linear analysis about steady sliding.
+    mech : Mechanism
+        The mechanism at the design point (:attr:`Mechanism.explanation` has the
+        lemmas, the Routh-Hurwitz conditions and the undamped flutter range).
+
+    Returns
+    -------
+    str
+    """
+    lock = f"mu = {fmt(drive.mu)} > tan(lam) = {fmt(drive.tan_lam)}"
+    if an.verdict != "unstable":
+        if drive.s < 0:
+            return ("The axial load acts against the nut's motion; thread friction then cannot feed a "
+                    "vibration.")
+        if not drive.self_locking:
+            return (f"The lead is not self-locking (mu = {fmt(drive.mu)} <= tan(lam) = "
+                    f"{fmt(drive.tan_lam)}); thread friction then cannot feed a vibration.")
+        return (f"Thread friction could feed a vibration (a self-locking lead, {lock}, and the load along "
+                "the nut's motion), but the damping "
+                + ("takes out more energy than friction puts in." if an.verdict == "stable" else
+                   "is zero, so the modes neither grow nor decay."))
+    parts = []
+    rows = {r["mode"]: r for r in mode_rows(an)}
+    if mech.flags & MODE_COUPLING:
+        pair = ""
+        if mech.partner_mode and mech.unstable_modes:
+            fa, fb = sorted(rows[j]["frequency_hz"] for j in (mech.partner_mode, max(
+                mech.unstable_modes, key=lambda j: rows[j]["eigenvalue"][0])))
+            pair = f" ({fmt(fa)} and {fmt(fb)} Hz)"
+        parts.append(f"Friction in the self-locking threads ({lock}), with the load along the nut's motion, "
+                     f"couples the two vibration modes{pair} so that one feeds the other: mode-coupling "
+                     "flutter.")
+    if mech.flags & KINEMATIC_CONSTRAINT:
+        parts.append("Friction locks the nut's and the screw's accelerations together: the equations of "
+                     "motion no longer have a unique solution (the kinematic constraint, a Painleve-type "
+                     "paradox).")
+    if mech.flags & NEGATIVE_SQUARED_FREQUENCY:
+        parts.append("Friction takes away more stiffness than the drive has: one mode has no restoring force "
+                     "left and runs away.")
+    return " ".join(parts) or f"A mode grows at {fmt(an.spectral_abscissa)} 1/s."
+
+
+def _run_text(sim: SimulationResult, discard: float, f_mode: float) -> str:
+    """The stick-slip run in one sentence: regularity, frequency, amplitudes, contact force."""
+    reg = sim.regularity(discard)
+    f_dom = sim.dominant_frequency(discard)
+    kind = reg["regularity"]
+    motion = "stick-slip" if sim.stick_fraction(discard) > 0 else "vibration without sticking"
+    if kind.startswith("period-"):
+        what = f"{'periodic' if reg['period'] == 1 else kind} {motion}"
+    elif kind == "irregular":
+        what = f"irregular {motion}"
+    else:
+        what = motion
+    freq = f"at {fmt(f_dom)} Hz"
+    ratio = f_dom / f_mode if f_mode > 0 and np.isfinite(f_dom) else float("nan")
+    if np.isfinite(ratio) and 0 < ratio < 0.95:
+        k = int(round(1.0 / ratio))
+        if k >= 2 and abs(1.0 / ratio - k) < 0.05 * k:
+            freq += " (half the mode's)" if k == 2 else f" (1/{k} of the mode's)"
+    lo, hi = sim.contact_force_range(discard)
+    swing = fmt(sim.amplitude_about_mean(discard), 2)
+    nut = fmt(1e6 * sim.nut_amplitude(discard), 2)
+    verb = "settles into" if kind.startswith("period-") else "turns into"
+    text = (f"The run {verb} {what} {freq}: screw angle +-{swing} rad about its mean, nut +-{nut} um, "
+            f"contact force up to {fmt(hi)} N (steady {fmt(float(sim.drive.N0))} N)")
+    if lo < 0:
+        text += f", negative {fmt(100 * sim.flank_reversal_fraction(discard), 2)} % of the time"
+    return text + "."
+
+
+def short_answer(drive: Drive, an: ModalAnalysis, mech: Mechanism, fixes: tuple[Fix, ...],
+                 sim: SimulationResult | None, sim_note: str, discard: float, damping: DampingDesign | None,
+                 least: DampingDesign | None, required_margin: float, box_text: str) -> Answer:
+    """Will it chatter, why, and what fixes it: the report's :class:`Answer`, a few short lines.
+
+    Parameters
+    ----------
+    drive : Drive
+        The design.
     an : ModalAnalysis
         The linear analysis about steady sliding.
     mech : Mechanism
-        The mechanism at the design point (its explanation is the answer's "why").
-    boundaries : tuple of BoundaryDistance
-        The nearest boundaries; the four smallest moves are quoted.
+        The mechanism at the design point.
+    fixes : tuple of Fix
+        Single changes that reach ``required_margin``, smallest first (three are quoted).
     sim : SimulationResult or None
         The stick-slip run, if any.
     sim_note : str
@@ -179,11 +293,14 @@ def short_answer(an: ModalAnalysis, mech: Mechanism, boundaries: tuple[BoundaryD
     discard : float, [s]
         Transient left out of the run's numbers.
     damping : DampingDesign or None
-        The damper sizing.
-    damping_note : str
-        Its note (:func:`note_on_damping`).
+        The largest-margin damper sizing.
+    least : DampingDesign or None
+        The least damping that reaches ``required_margin`` over the box.
+    required_margin : float, [1/s]
+        The decay margin asked of a fix.
     box_text : str
-        The uncertainty box in words (:func:`describe_box`).
+        The uncertainty box in words (:func:`describe_box`); not quoted in the answer
+        (section 8 of the page gives it).
 
     Returns
     -------
@@ -191,73 +308,39 @@ def short_answer(an: ModalAnalysis, mech: Mechanism, boundaries: tuple[BoundaryD
     """
     unstable = an.verdict == "unstable"
     if unstable:
-        chatter = ("Yes. Steady sliding is unstable: small disturbances grow at "
-                   f"{fmt(an.spectral_abscissa, 4)} 1/s "
-                   f"at {fmt(mech.frequency_hz, 4)} Hz.")
+        chatter = f"Yes: disturbances grow at {fmt(an.spectral_abscissa)} 1/s at {fmt(mech.frequency_hz)} Hz."
         if sim is not None and sim.success:
-            chatter += (f" In the nonlinear run ({fmt(sim.t[-1])} s, the first {discard:g} s discarded) "
-                        "the drive "
-                        + ("settles into stick-slip vibration" if sim.stick_fraction(discard) > 0 else
-                           "settles into a friction-induced vibration without sticking")
-                        + ": screw-angle deviation up to "
-                        f"{fmt(sim.amplitude(discard))} rad, dominant frequency "
-                        f"{fmt(sim.dominant_frequency(discard), 4)} Hz "
-                        f"(the growing linear mode: {fmt(mech.frequency_hz, 4)} Hz), "
-                        f"stuck {fmt(100 * sim.stick_fraction(discard))} % of the time.")
+            chatter += " " + _run_text(sim, discard, mech.frequency_hz)
         elif sim_note:
             chatter += f" {sim_note}"
     elif an.verdict == "marginal":
-        chatter = ("On the edge: steady sliding is marginally stable (undamped modes neither grow nor "
-                   "decay); "
-                   "any destabilizing effect the model leaves out can make it chatter.")
+        chatter = ("On the edge: the modes neither grow nor decay; anything the model leaves out can tip it "
+                   "into chatter.")
     else:
-        chatter = (f"No, not from small disturbances: steady sliding is stable, every mode decays at "
-                   f"{fmt(-an.spectral_abscissa, 4)} 1/s or faster (smallest damping ratio "
-                   f"{fmt(float(np.min(an.damping_ratios)))}). This is a linear verdict; large disturbances "
-                   "are not covered.")
-    why = mech.explanation
-    moves = []
-    for b in boundaries:
-        near = b.nearest()
-        if near is None:
-            continue
-        side, value, factor = near
-        if np.isfinite(factor):
-            unit = "" if b.unit == "-" else f" {b.unit}"
-            moves.append((abs(np.log(factor)), f"{b.param} x{fmt(factor)} (to {fmt(value)}{unit})"))
-        else:
-            moves.append((np.inf, f"{b.param} to {fmt(value)} {b.unit}".rstrip(" -")))
-    moves.sort(key=lambda m: m[0])
-    move_text = ", ".join(m[1] for m in moves[:4])
-    fixes = []
+        chatter = (f"No: every mode decays at {fmt(-an.spectral_abscissa)} 1/s or faster (small "
+                   "disturbances; a linear verdict).")
+    why = plain_mechanism(drive, an, mech)
+    fix = []
     if an.verdict == "stable":
-        fixes.append("Nothing needs fixing at the nominal design; "
-                     + (f"the nearest stability boundaries are at {move_text}." if move_text else
-                        "no single parameter reaches a stability boundary within a factor 1e4."))
-    if damping is not None:
-        rec = ", ".join(f"{k} = {fmt(v)} {UNITS[k]}" for k, v in damping.damping.items())
-        nominal = f"nominal damping: worst case {fmt(damping.nominal_margin)} 1/s"
-        if damping.margin < damping.nominal_margin:
-            fixes.append(f"The damper sizing found no damping within the tuned bounds that keeps {box_text} "
-                         f"stable, and its result ({rec}, worst case {fmt(damping.margin)} 1/s) is worse "
-                         f"than the nominal damping ({fmt(damping.nominal_margin)} 1/s): a failure of the "
-                         "optimizer, "
-                         "not a recommendation.")
-        elif damping.margin > 0:
-            fixes.append(f"{'For robustness, d' if an.verdict == 'stable' else 'D'}amping {rec} keeps steady "
-                         f"sliding stable, every mode decaying at {fmt(damping.margin)} 1/s or faster, for "
-                         f"{box_text} ({nominal}).")
-            if damping_note:
-                fixes.append(damping_note)
-        else:
-            fixes.append(f"No damping within the tuned bounds keeps the whole box ({box_text}) stable: the "
-                         f"best found, {rec}, leaves a worst-case growth rate of {fmt(-damping.margin)} 1/s "
-                         f"({nominal}).")
-            if damping_note:
-                fixes.append(damping_note)
-    if unstable and move_text:
-        fixes.append(f"One change alone that restores stability (the smallest moves first): {move_text}.")
-    return Answer(unstable, chatter, why, " ".join(fixes))
+        fix.append("Nothing at the design.")
+    if least is not None:
+        fix.append(f"{_values(least)}: every mode decays at {fmt(required_margin)} 1/s over the box, at "
+                   f"{damper_cost(least)}.")
+    better = damping is not None and (least is None or damping.margin > least.margin * 1.01)
+    if damping is not None and damping.margin > 0 and better:
+        fix.append(f"Largest margin {fmt(damping.margin)} 1/s: {_values(damping)} "
+                   f"({damper_cost(damping, short=True)}).")
+    elif damping is not None and damping.margin <= 0:
+        fix.append(f"No damping within the tuned bounds keeps the whole box stable: the best, "
+                   f"{_values(damping)}, still lets modes grow at {fmt(-damping.margin)} 1/s somewhere in "
+                   "it.")
+    if unstable and fixes:
+        moves = [f.change for f in fixes if f.factor > 0][:3]
+        reverse = [f for f in fixes if f.factor < 0]
+        text = ("; ".join(moves) + ("; or reverse the load" if reverse else "")
+                if moves else "reverse the load relative to the motion")
+        fix.append(f"Or, without dampers, for {fmt(required_margin)} 1/s: {text}.")
+    return Answer(unstable, chatter, why, " ".join(fix))
 
 
 def note_on_damping(design: DampingDesign) -> str:

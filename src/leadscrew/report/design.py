@@ -18,8 +18,12 @@ frozen :class:`~leadscrew.report.results.DesignReport`:
   affinely or its nominal value is zero);
 * a stick-slip run when steady sliding is unstable
   (:func:`leadscrew.simulation.simulate`);
-* a recommended damping with its verified worst-case margin over an uncertainty box
-  (:func:`leadscrew.design.optimize_damping`), by default :func:`default_uncertainty`.
+* the damping with the largest verified worst-case margin over an uncertainty box
+  (:func:`leadscrew.design.optimize_damping`, by default over :func:`default_uncertainty`)
+  and the least damping that reaches a required margin (its min-damping objective), each
+  with its cost in steady sliding (drag, power, coupling wind-up);
+* the single changes of the design (each rank-one parameter, the lead angle, the sign
+  of the load and of the speed, the speed) that reach the same margin.
 
 The words of the report come from :mod:`._narrative`; the results it returns are in
 :mod:`.results`, the page in :mod:`.html`, which this module does not import.
@@ -33,8 +37,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..design import DAMPING_COEFFICIENTS, UncertaintyBox, optimize_damping
+from ..design.box import margins
 from ..errors import ParameterError
 from ..linear import ModalAnalysis
 from ..loci import eigenvalue_loci, unstable_intervals
@@ -44,8 +50,9 @@ from ..mechanisms import MECHANISMS
 from ..models import LeadScrewModel, get_model
 from ..params import DEFAULTS, UNITS, Drive
 from ..simulation import simulate
+from ._format import fmt
 from ._narrative import describe_box, explain_mechanism, note_on_damping, short_answer
-from .results import BoundaryDistance, DesignReport, Mechanism, mode_rows
+from .results import BoundaryDistance, DesignReport, Fix, Mechanism, mode_rows
 
 __all__ = [
     "design_report",
@@ -54,7 +61,20 @@ __all__ = [
     "BOUNDARY_PARAMETERS",
     "DEFAULT_TUNE_BOUNDS",
     "DEFAULT_BOX_TEXT",
+    "DEFAULT_REQUIRED_MARGIN",
+    "FIX_PARAMETERS",
+    "least_damping_weights",
 ]
+
+#: The decay margin [1/s] a fix must reach by default: every mode decays at least this
+#: fast (amplitude / e in 0.1 s) everywhere in the uncertainty box (damping), or at the
+#: design (single changes). A change quoted at the stability boundary leaves no margin.
+DEFAULT_REQUIRED_MARGIN = 10.0
+
+#: Parameters whose single change the report tries, beside :data:`BOUNDARY_PARAMETERS`:
+#: the lead angle (a non-self-locking lead, Lemma 7.4), the sign of the load and of the
+#: speed (Lemma 7.3) and the speed (which matters with velocity-dependent friction).
+FIX_PARAMETERS = ("lam_deg", "R", "Omega")
 
 #: Parameters whose nearest stability boundary the report gives, in this order (those
 #: the model has): stiffnesses and dampings of the contact and supports, friction, masses.
@@ -80,7 +100,8 @@ _BOUNDARY_SPAN = 1e4
 
 def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple] | None = None,
                   tune: Mapping[str, tuple[float, float]] | None = None, simulation: bool = True,
-                  t_end: float = 4.0, discard: float = 2.0, progress: bool = False) -> DesignReport:
+                  t_end: float = 4.0, discard: float = 2.0, required_margin: float = DEFAULT_REQUIRED_MARGIN,
+                  progress: bool = False) -> DesignReport:
     """Analyse one drive: will it chatter, why, and what damping fixes it.
 
     Parameters
@@ -99,6 +120,9 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         Simulated time.
     discard : float, [s]
         Initial transient left out of the simulation's numbers, ``0 <= discard < t_end``.
+    required_margin : float, [1/s]
+        Decay margin a fix must reach (:data:`DEFAULT_REQUIRED_MARGIN`): the least
+        damping over the box and the single changes at the design.
     progress : bool, optional
         Print one line per stage on stderr.
 
@@ -127,6 +151,9 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         raise ParameterError("t_end", f"must be a positive number of seconds, got {t_end!r}")
     if not 0 <= discard < t_end:
         raise ParameterError("discard", f"must lie in [0, t_end = {t_end:g}) s, got {discard!r}")
+    if not (np.isfinite(required_margin) and required_margin > 0):
+        raise ParameterError("required_margin",
+                             f"must be a positive decay rate in 1/s, got {required_margin!r}")
     box = UncertaintyBox.from_mapping(default_uncertainty(model) if uncertain is None else uncertain, model)
     box_text = describe_box(model, box, default=uncertain is None)
     timings: dict[str, float] = {}
@@ -173,11 +200,19 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         explanation=explain_mechanism(model, an, flags, modes, partner, crit),
     )
     boundaries = tuple(_boundary(model, n) for n in BOUNDARY_PARAMETERS if n in model.parameters)
+    fixes = _fixes(model, required_margin)
     done("mechanism_and_boundaries")
 
     tune = dict(tune) if tune is not None else default_tuning(model)
-    stage(f"damper sizing ({', '.join(tune)}) over {box_text}")
+    stage(f"damper sizing ({', '.join(tune)}) over {box_text}: the largest margin, and the least damping "
+          f"for {required_margin:g} 1/s")
     damping = optimize_damping(model, tune, box.as_dict(), objective="max-margin")
+    least = None
+    if damping.margin >= required_margin:
+        least = optimize_damping(model, tune, box.as_dict(), objective="min-damping",
+                                 min_margin=required_margin, weights=least_damping_weights(tune))
+        if least.margin < required_margin * (1 - 1e-3):  # not verified: no recommendation
+            least = None
     damping_note = note_on_damping(damping)
     done("damping")
 
@@ -194,12 +229,14 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         sim_note = sim.message if sim.success else f"The simulation stopped early: {sim.message}"
         done("simulation")
 
-    answer = short_answer(an, mech, boundaries, sim, sim_note, discard, damping, damping_note, box_text)
+    answer = short_answer(d, an, mech, fixes, sim, sim_note, discard, damping, least, required_margin,
+                          box_text)
     return DesignReport(
         model=model.name, title=model.title, drive=d, analysis=an, undamped=undamped, mechanism=mech,
         stiffness=stiff, stiffness_sweep=stiff_sweep, mu_sweep=mu_sweep, stability_map=map_,
         design_index=(iy, ix), boundaries=boundaries, simulation=sim, simulation_note=sim_note,
-        discard=float(discard), damping=damping, damping_note=damping_note, uncertain=box.as_dict(),
+        discard=float(discard), damping=damping, least_damping=least, required_margin=float(required_margin),
+        fixes=fixes, damping_note=damping_note, uncertain=box.as_dict(),
         box_text=box_text,
         answer=answer, timings=timings,
     )
@@ -255,6 +292,27 @@ def default_tuning(model: LeadScrewModel) -> dict[str, tuple[float, float]]:
     return out
 
 
+def least_damping_weights(tune: Mapping[str, tuple[float, float]]) -> dict[str, float]:
+    """Cost weights of the least-damping design: what a damper costs in steady sliding.
+
+    ``c`` (the screw's rotational damping) drags in steady sliding, ``c Omega`` [N m];
+    ``cc`` and ``c1`` act on rates that are zero there and dissipate only while the drive
+    vibrates. The min-damping objective (cost ``sum(w_i value_i / hi_i)``) therefore
+    weighs c with 1 and cc, c1 with 0.1, so that the least damping is the least drag.
+
+    Parameters
+    ----------
+    tune : mapping of str to (float, float)
+        The tuned coefficients and their bounds.
+
+    Returns
+    -------
+    dict of str to float
+        ``{name: weight}`` [-].
+    """
+    return {k: (1.0 if k == "c" else 0.1) for k in tune}
+
+
 def _stiffness(model: LeadScrewModel) -> str:
     return "kc" if "kc" in model.parameters else "k1"
 
@@ -300,6 +358,85 @@ def _boundary(model: LeadScrewModel, name: str) -> BoundaryDistance:
         upper = float("nan")
     factor = (lambda v: v / p0) if p0 > 0 else (lambda v: float("nan"))
     return BoundaryDistance(name, UNITS[name], p0, lower, upper, factor(lower), factor(upper), method)
+
+
+def _alpha(model: LeadScrewModel, name: str, values: np.ndarray) -> np.ndarray:
+    """Decay margin -max Re(lambda) [1/s] of the design with one parameter replaced."""
+    return margins(model, {name: np.asarray(values, dtype=float)})[0]
+
+
+def _move(model: LeadScrewModel, name: str, target: float) -> Fix | None:
+    """The smallest change of one parameter (on a log scale) that reaches the margin ``target``."""
+    d = model.drive
+    p0 = float(getattr(d, name))
+    if p0 == 0:
+        return None
+    sign = np.sign(p0)
+    hi_limit = np.inf
+    if name == "mu":
+        hi_limit = 0.999 / float(d.tan_lam)  # the models assume mu < cot(lam)
+    elif name == "lam_deg":
+        hi_limit = 0.999 * float(np.degrees(np.arctan(1.0 / d.mu))) if d.mu > 0 else 89.0
+    span = 100.0 if name in ("Omega", "R", "lam_deg") else _BOUNDARY_SPAN
+    best = None
+    for direction in (1.0, -1.0):
+        factors = np.geomspace(1.0, span**direction, 241)
+        values = p0 * factors
+        values = values[np.abs(values) < hi_limit]
+        if values.size < 2:
+            continue
+        alpha = _alpha(model, name, values)
+        hit = np.flatnonzero(alpha >= target)
+        if not hit.size:
+            continue
+        i = int(hit[0])
+        if i == 0:
+            return None  # the design already reaches the margin
+        a, b = np.log(abs(values[i - 1])), np.log(abs(values[i]))
+        root = brentq(lambda u: float(_alpha(model, name, [sign * np.exp(u)])[0]) - target, a, b, xtol=1e-10)
+        value = float(sign * np.exp(root))
+        # the root is on the near side of the margin; step just inside it so the margin is met
+        value *= (1 + 1e-9) ** direction
+        if best is None or abs(np.log(value / p0)) < abs(np.log(best / p0)):
+            best = value
+    if best is None:
+        return None
+    unit = UNITS[name]
+    u = "" if unit == "-" else f" {unit}"
+    change = f"{name} x{fmt(best / p0)} (to {fmt(best)}{u})"
+    if name == "lam_deg":
+        change = f"lead angle {fmt(best)} deg"
+        if d.self_locking and np.tan(np.radians(best)) >= d.mu:
+            change += " (not self-locking)"
+    return Fix(name, unit, p0, best, best / p0, float(_alpha(model, name, [best])[0]), change)
+
+
+def _reversal(model: LeadScrewModel, name: str) -> Fix:
+    """The design with the sign of R or Omega reversed (the load against the nut's motion)."""
+    p0 = float(getattr(model.drive, name))
+    alpha = float(_alpha(model, name, [-p0])[0])
+    what = "the axial load" if name == "R" else "the direction of travel"
+    return Fix(name, UNITS[name], p0, -p0, -1.0, alpha, f"reverse {what} ({name} = {fmt(-p0)} {UNITS[name]})")
+
+
+def _fixes(model: LeadScrewModel, target: float) -> tuple[Fix, ...]:
+    """Single changes that make every mode decay at ``target`` 1/s at the design, smallest moves first.
+
+    Each rank-one parameter of :data:`BOUNDARY_PARAMETERS` the model has, the lead angle and
+    the speed are scanned a factor 1e4 (100 for the lead angle and the speed) either way
+    and the crossing of the margin refined; reversing the load or the speed (one point
+    each) is listed when it reaches the margin. A parameter whose change never reaches
+    the margin is left out.
+    """
+    moves = []
+    for name in (*BOUNDARY_PARAMETERS, "lam_deg", "Omega"):
+        if name in model.parameters or name in FIX_PARAMETERS:
+            fix = _move(model, name, target)
+            if fix is not None:
+                moves.append(fix)
+    moves.sort(key=lambda f: abs(np.log(f.factor)))
+    reversals = [f for f in (_reversal(model, "R"), _reversal(model, "Omega")) if f.margin >= target]
+    return tuple(moves + reversals)
 
 
 def _mode_numbers(an: ModalAnalysis) -> tuple[list[int], int | None]:

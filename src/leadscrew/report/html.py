@@ -44,26 +44,49 @@ h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 2px solid #e1e4e8; pad
 .answer dt { font-weight: 700; margin-top: 8px; }
 .answer dd { margin: 2px 0 6px 0; }
 .verdict { font-weight: 700; text-transform: uppercase; }
+.scroll { overflow-x: auto; max-width: 100%; -webkit-overflow-scrolling: touch; }
 table { border-collapse: collapse; margin: 8px 0 12px; font-size: 0.92em; }
 th, td { border: 1px solid #d0d7de; padding: 3px 9px; text-align: left; vertical-align: top; }
 th { background: #f6f8fa; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr.grow td { background: #fff1f0; }
 .cols { display: flex; gap: 28px; flex-wrap: wrap; align-items: flex-start; }
+.cols > div { min-width: 0; max-width: 100%; }
 figure { margin: 12px 0 18px; }
-figure img { max-width: 100%; height: auto; border: 1px solid #e1e4e8; }
+figure img { max-width: 100%; height: auto; border: 1px solid #e1e4e8; cursor: zoom-in; }
+figure.full { position: fixed; inset: 0; margin: 0; z-index: 10; overflow: auto; background: #fff;
+              padding: 8px; }
+figure.full img { max-width: none; cursor: zoom-out; }
+figure.full figcaption { display: none; }
 figcaption { font-size: 0.9em; color: #424a53; max-width: 1000px; }
 .note { color: #57606a; font-size: 0.9em; }
-code { background: #f6f8fa; padding: 1px 4px; border-radius: 3px; }
+.assumption { background: #fff8e5; border-left: 4px solid #bf8700; padding: 6px 12px; }
+.pin { color: #cf222e; font-weight: 600; white-space: nowrap; }
+h3 { font-size: 1.05em; margin-top: 1.4em; }
+code { background: #f6f8fa; padding: 1px 4px; border-radius: 3px; overflow-wrap: anywhere; }
+p, dd, figcaption { overflow-wrap: break-word; }
+@media (max-width: 640px) { main { padding: 12px 12px 32px; } h1 { font-size: 1.35em; } }
 footer { margin-top: 2.5em; font-size: 0.85em; color: #57606a; }
 """
 
-# Marks broken images even if a load event fired before the handlers could run.
+# Marks broken images even if a load event fired before the handlers could run; a tap on a
+# figure shows it full size (tap again to close); the page records its own width and the
+# window's so that a headless browser can tell whether anything widens the page.
 _SCRIPT = """
 window.addEventListener("load", function () {
   document.querySelectorAll("img").forEach(function (img) {
     if (!img.dataset.loaded) { img.dataset.loaded = (img.complete && img.naturalWidth > 0) ? "1" : "0"; }
   });
+  document.querySelectorAll("figure").forEach(function (fig) {
+    fig.addEventListener("click", function () { fig.classList.toggle("full"); });
+  });
+  var wide = 0;
+  document.querySelectorAll(".scroll").forEach(function (box) {
+    if (box.scrollWidth > box.clientWidth) { wide += 1; }
+  });
+  document.body.dataset.pageWidth = String(document.documentElement.scrollWidth);
+  document.body.dataset.windowWidth = String(window.innerWidth);
+  document.body.dataset.scrollingTables = String(wide);
   document.body.dataset.imagesChecked = "1";
 });
 """
@@ -91,11 +114,13 @@ def _unit(name: str) -> str:
 
 
 def _table(head: list[str], rows: list[list[str]], classes: list[str] | None = None) -> str:
-    out = ["<table><thead><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr></thead><tbody>"]
+    """A table inside a box that scrolls sideways on a narrow screen (the page never widens)."""
+    out = ['<div class="scroll"><table><thead><tr>' + "".join(f"<th>{h}</th>" for h in head)
+           + "</tr></thead><tbody>"]
     for i, row in enumerate(rows):
         cls = f' class="{classes[i]}"' if classes and classes[i] else ""
         out.append(f"<tr{cls}>" + "".join(row) + "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "\n".join(out)
 
 
@@ -171,7 +196,7 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
     w("<h1>Will this lead screw drive chatter?</h1>")
     w(f'<p class="subtitle">Design report for the {_e(report.title)} model ("{_e(report.model)}"), '
       "Chapter 7 of Vahid-Araghi &amp; Golnaraghi, <em>Friction-Induced Vibration in Lead Screw Drives</em>. "
-      "SI units throughout (lead angle in degrees).</p>")
+      "SI units throughout (lead angle in degrees). Tap or click a figure to see it full size.</p>")
 
     w(f'<section class="answer {kind}" id="answer"><dl>')
     w(f"<dt>Will it chatter?</dt><dd>{_e(ans.chatter)}</dd>")
@@ -248,12 +273,19 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
     # 4 loci
     stiff = report.stiffness
     w(f'<h2 id="loci">4. Eigenvalue loci in {_e(stiff)} and mu</h2>')
+    sweeps = (report.stiffness_sweep, report.mu_sweep)
+    keys = ["One colour per mode (numbered as in the table of section 2)", "dotted red line: the design"]
+    if any(len(sw.boundaries) for sw in sweeps):
+        keys.append("dashed black lines: the stability boundaries")
+    if any(sw.unstable for sw in sweeps):
+        keys.append("grey: unstable ranges")
+    if any(len(sw.coalescence) for sw in sweeps):
+        keys.append("circles: coalescence points, where two eigenvalues meet")
     w(_figure(figs["loci"], "eigenvalue loci",
               f"Real parts and frequencies of the eigenvalues as {_e(stiff)} varies over a factor 100 either "
               f"way (left) and mu from 0 to {_f(report.mu_sweep.values[-1], 3)} (right), the other "
               "parameters "
-              f"at the design; dotted red line: the design. Along {_e(stiff)}: "
-              f"{_intervals(report.stiffness_sweep)}. "
+              f"at the design. {'; '.join(keys)}. Along {_e(stiff)}: {_intervals(report.stiffness_sweep)}. "
               f"Along mu: {_intervals(report.mu_sweep)}."))
 
     # 5 map
@@ -281,6 +313,22 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
                      _txt(near[0] if near else "none")])
     w(_table(["parameter", "meaning", "nominal", "boundary below", "factor", "boundary above", "factor",
               "nearest"], rows))
+    target = report.required_margin
+    w(f"<h3>One change that restores stability with a margin of {_f(target)} 1/s</h3>")
+    w("<p>A change quoted at the boundary above leaves zero margin: there the growth rate is zero and the "
+      f"smallest disturbance or drift takes the drive back. Each change below makes every mode decay at "
+      f"{_f(target)} 1/s or faster at the design (the other parameters fixed), which includes the lead angle "
+      "(a lead that is not self-locking, tan(lam) &gt; mu, cannot flutter), the direction of the load "
+      "relative to the motion and the speed (it matters only with velocity-dependent friction; with constant "
+      "friction no speed reaches the margin). Smallest moves first.</p>")
+    if report.fixes:
+        w(_table(["change", "parameter", "nominal", "new value", "factor", "decay margin [1/s]"],
+                 [[_txt(f.change), f"<td><code>{_e(f.param)}</code></td>",
+                   f'<td class="num">{_f(f.nominal)} {_e(_unit(f.param))}</td>',
+                   f'<td class="num">{_f(f.value)} {_e(_unit(f.param))}</td>', _num(f.factor, 3),
+                   _num(f.margin)] for f in report.fixes]))
+    else:
+        w("<p>No single change within a factor 10<sup>4</sup> reaches it.</p>")
 
     # 7 stick-slip
     w('<h2 id="simulation">7. Stick-slip vibration</h2>')
@@ -290,17 +338,46 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
         w(f"<p>Nonlinear hybrid simulation (slip and stick modes, Sect. 7.4) from the chapter's initial "
           f"condition (screw-rate deviation -Omega/2), {_f(sim.t[-1], 3)} s, the first {dsc:g} s "
           f"discarded. Simulator: {_e(report.simulation_note.rstrip('.'))}.</p>")
+        reg = sim.regularity(dsc)
+        lo, hi = sim.contact_force_range(dsc)
+        f_dom = sim.dominant_frequency(dsc)
         w(_table(["quantity", "value"], [
-            [_txt("amplitude, largest |y1| [rad]"), _num(sim.amplitude(dsc))],
+            [_txt("motion (from the maxima of y1 at y1' = 0)"),
+             _txt(f"{reg['regularity']}, {reg['distinct_maxima']} distinct maxima of {reg['maxima']}")],
+            [_txt("amplitude about the mean, largest |y1 - mean y1| [rad]"),
+             _num(sim.amplitude_about_mean(dsc))],
+            [_txt("largest |y1| (includes the mean offset) [rad]"), _num(sim.amplitude(dsc))],
             [_txt("averaged amplitude of y1 (Fig. 7.15) [rad]"), _num(sim.mean_amplitude(dsc))],
-            [_txt("dominant frequency [Hz]"), _num(sim.dominant_frequency(dsc))],
+            [_txt("nut amplitude about its mean motion [um]"), _num(1e6 * sim.nut_amplitude(dsc))],
+            [_txt("contact force N, smallest .. largest [N]"),
+             f'<td class="num">{_f(lo)} .. {_f(hi)}</td>'],
+            [_txt("steady contact force N0 [N]"), _num(float(d.N0))],
+            [_txt("fraction of time with N < 0 (other flank) [-]"),
+             _num(sim.flank_reversal_fraction(dsc), 3)],
+            [_txt("dominant frequency [Hz]"), _num(f_dom)],
+            [_txt("frequency of the growing linear mode [Hz]"), _num(mech.frequency_hz)],
             [_txt("fraction of time stuck [-]"), _num(sim.stick_fraction(dsc), 3)],
             [_txt("mode switches"), _num(len(sim.events))],
         ]))
+        w(f"<p>{_e(_regularity_text(reg, f_dom, mech.frequency_hz))}</p>")
+        if lo < 0:
+            w(f'<p class="assumption"><strong>The contact force reverses.</strong> N swings from {_f(lo)} to '
+              f"{_f(hi)} N about its steady {_f(float(d.N0))} N and is negative "
+              f"{_f(100 * sim.flank_reversal_fraction(dsc), 2)} % of the time: the nut then bears on the "
+              "other "
+              "flank of the thread. The models assume a bilateral contact without backlash (docs: physics, "
+              "'Assumptions and where the models stop being valid'); a nut with backlash would lift off "
+              "and hit the other flank instead, which they do not describe, so the numbers of this run are "
+              "those of a preloaded, backlash-free nut.</p>")
         w(_figure(figs["simulation"], "stick-slip phase portrait",
-                  "Left: phase portrait of the screw-angle deviation y1 (rad) and its rate; stick segments "
-                  "lie on the dashed line y1' = -Omega. Right: amplitude spectrum of y1, the dominant "
-                  "frequency marked."))
+                  "Left: phase portrait of the screw-angle deviation y1 (rad) and its rate after the "
+                  "discarded "
+                  "transient; stick segments lie on the line y1' = -Omega. Right: amplitude spectrum of y1, "
+                  "the dominant frequency and the growing linear mode marked."))
+        w(_figure(figs["contact"], "contact force",
+                  "The last 50 ms of the run: the contact force N(t) (top) with its steady value N0 and "
+                  "the part below zero (the other flank) shaded, and the screw-angle deviation y1(t) with "
+                  "its mean (bottom)."))
     else:
         w(f"<p>{_e(report.simulation_note)}</p>")
 
@@ -308,26 +385,72 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
     w('<h2 id="damping">8. Recommended damping</h2>')
     dd = report.damping
     if dd is not None:
-        w("<p>Damping chosen to maximize the worst-case decay margin (every eigenvalue has real part at "
-          f"most -alpha) over the uncertainty box: <strong>{_e(report.box_text)}</strong>. The margin is "
-          "verified "
-          f"by a dense eigenvalue scan of the box, not only claimed by the optimizer. "
-          f"Status: {_e(dd.status)}.</p>")
-        rows = [[f"<td><code>{_e(k)}</code></td>", f'<td class="num">{_f(dd.nominal_damping[k])}</td>',
-                 f'<td class="num"><strong>{_f(v)}</strong></td>',
-                 _txt(f"{dd.tune_bounds[k][0]:g} .. {dd.tune_bounds[k][1]:g}"), _txt(UNITS[k])]
-                for k, v in dd.damping.items()]
-        rows.append([_txt("worst-case decay margin alpha [1/s]"), _num(dd.nominal_margin),
-                     f'<td class="num"><strong>{_f(dd.margin)}</strong></td>', _txt(""), _txt("1/s")])
-        rows.append([_txt("smallest damping ratio over the box"), _num(dd.nominal_scan.damping_ratio, 3),
-                     _num(dd.damping_ratio, 3), _txt(""), _txt("-")])
-        w(_table(["", "nominal", "recommended", "allowed range", "unit"], rows))
+        least = report.least_damping
+        target = report.required_margin
+        w("<p>Damping chosen over the uncertainty box: <strong>" + _e(report.box_text) + "</strong>. "
+          + (f"The least damping that makes every mode decay at {_f(target)} 1/s or faster everywhere in "
+             "the box (min-damping objective, weighted by what each damper costs in steady sliding) "
+             "comes first, the damping with the largest worst-case decay margin beside it. "
+             if least is not None else
+             f"No damping within the tuned bounds reaches a worst-case decay margin of {_f(target)} 1/s, so "
+             "only the damping with the largest margin is given. ")
+          + "Every margin is verified by a dense eigenvalue scan of the box, not only claimed by the "
+          f"optimizer. Status: {_e(dd.status)}.</p>")
+        designs = ([("least damping for " + fmt(target) + " 1/s", least)] if least is not None else [])
+        designs.append(("largest margin", dd))
+        head = ["", "nominal"] + [_e(n) for n, _ in designs] + ["allowed range", "unit"]
+        rows = []
+        for k in dd.damping:
+            cells = [f"<td><code>{_e(k)}</code></td>", _num(dd.nominal_damping[k])]
+            for _, des in designs:
+                pin = des.at_bound.get(k)
+                cells.append(f'<td class="num"><strong>{_f(des.damping[k])}</strong>'
+                             + (f' <span class="pin">({pin} bound)</span>' if pin else "") + "</td>")
+            bounds = f"{dd.tune_bounds[k][0]:g} .. {dd.tune_bounds[k][1]:g}"
+            rows.append(cells + [_txt(bounds), _txt(UNITS[k])])
+        nominal_drag = float(dd.nominal_damping.get("c", 0.0)) * float(d.Omega)
+
+        def row(label, nominal, values, unit, digits=4):
+            return ([_txt(label), _num(nominal, digits)] + [_num(v, digits) for v in values]
+                    + [_txt(""), _txt(unit)])
+
+        rows.append(row("worst-case decay margin alpha", dd.nominal_margin, [x.margin for _, x in designs],
+                        "1/s"))
+        rows.append(row("smallest damping ratio over the box", dd.nominal_scan.damping_ratio,
+                        [x.damping_ratio for _, x in designs], "-", 3))
+        rows.append(row("steady drag torque c Omega", nominal_drag,
+                        [x.steady_drag.get("c", 0.0) for _, x in designs], "N m"))
+        rows.append(row("steady power dissipated", nominal_drag * float(d.Omega),
+                        [sum(x.steady_power.values()) for _, x in designs], "W"))
+        rows.append(row("coupling wind-up |u10| (7.2)", dd.nominal_wind_up, [x.wind_up for _, x in designs],
+                        "rad"))
+        w(_table(head, rows))
+        pinned = sorted({k for _, x in designs for k in x.at_bound})
+        if pinned:
+            w(f'<p class="assumption"><strong>{_e(", ".join(pinned))} on '
+              f"{'its' if len(pinned) == 1 else 'their'} bound.</strong> The optimizer wanted more; the "
+              "design is only as good as that bound is real (widen it with <code>--tune</code> if the "
+              "hardware allows).</p>")
+        w('<p class="note">Costs in steady sliding at Omega = ' + _f(abs(float(d.Omega))) + " rad/s: c "
+                                                                                            "damps the "
+          "screw's rotation against the frame, a drag torque c Omega and a power c Omega<sup>2</sup> that "
+          "the "
+          "motor supplies and the dampers turn into heat, and a steady twist of the coupling (the screw "
+          "lags the "
+          "motor by u10). cc damps the rate of thread compression and c1 the axial velocity of the supports: "
+          "both are zero in steady sliding, so they cost no drag and dissipate only while the drive vibrates."
+          "</p>")
         worst = ", ".join(f"{k} = {v:.4g}" for k, v in dd.worst_case.items())
-        w(f"<p>Worst case of the recommended design: {_e(worst)}. {_e(report.damping_note)}</p>")
+        w(f"<p>Worst case of the largest-margin design: {_e(worst)}. {_e(report.damping_note)}</p>")
+        lead = (f"the least damping for {fmt(target)} 1/s" if least is not None
+                else "the largest-margin damping")
         w(_figure(figs["damping"], "damper sizing",
-                  "Decay margin alpha over the uncertainty box (blue: stable, red: unstable, black line: "
-                  "alpha = 0), nominal damping (left) and recommended damping (right); star: the worst "
-                  "case."))
+                  "Worst-case decay margin alpha over the uncertainty box for the nominal damping (left) "
+                  f"and {lead} "
+                  "(right), both on one colour scale (red: modes grow, blue: they decay); thin lines are "
+                  "contours of "
+                  "alpha, the thick black line is alpha = 0 where a panel crosses it, and the star marks the "
+                  "worst point of the box for that design."))
 
     w("<footer>")
     total = sum(report.timings.values())
@@ -351,6 +474,41 @@ _CRITERIA = {
     "undamped_discriminant": "a2^2 - 4 a0 a4; < 0 is undamped flutter (7.22)",
     "undamped_natural_frequencies_hz": "natural frequencies of the undamped model [Hz]",
 }
+
+
+def _regularity_text(reg: dict[str, Any], f_dom: float, f_mode: float) -> str:
+    """What the Poincare maxima and the spectrum say about the motion, in words."""
+    kind = reg["regularity"]
+    if kind == "irregular":
+        text = (f"The motion is not periodic: its {reg['maxima']} maxima of y1 take {reg['distinct_maxima']} "
+                "distinct values and no period of up to 8 oscillations repeats them (quasi-periodic or "
+                "chaotic stick-slip, or a transient longer than the run).")
+    elif kind.startswith("period-"):
+        k = reg["period"]
+        text = ("The motion is periodic: every maximum of y1 repeats the one before (period-1)." if k == 1
+                else
+                f"The motion is {kind}: the maxima of y1 take {k} values and repeat every {k} oscillations, "
+                "so "
+                f"the motion's period is {k} oscillations long.")
+    else:
+        text = f"The motion's maxima: {kind}."
+    if np.isfinite(f_dom) and np.isfinite(f_mode) and f_mode > 0:
+        r = f_mode / f_dom
+        k = int(round(r))
+        if k >= 2 and abs(r - k) < 0.05 * k:
+            text += (f" The dominant frequency {fmt(f_dom, 4)} Hz is 1/{k} of the growing mode's "
+                     f"{fmt(f_mode, 4)} "
+                     f"Hz: a subharmonic. The mode still vibrates near its own frequency, but sticking and "
+                     "the contact-force reversals vary from one oscillation to the next, so the motion "
+                     "repeats "
+                     f"(or nearly repeats) only every {k} oscillations, and that longer cycle carries the "
+                     "largest peak of the spectrum.")
+        elif abs(r - 1) < 0.05:
+            text += f" The dominant frequency {fmt(f_dom, 4)} Hz is the growing mode's ({fmt(f_mode, 4)} Hz)."
+        else:
+            text += (f" The dominant frequency {fmt(f_dom, 4)} Hz differs from the growing mode's "
+                     f"{fmt(f_mode, 4)} Hz: the nonlinear motion is not that of the linear mode.")
+    return text
 
 
 #: Names of 0.1 that moved to :mod:`leadscrew.plotting.report`, for one release.

@@ -26,10 +26,11 @@ from ..maps import StabilityMap
 from ..mechanisms import MODE_COUPLING
 from ..models import get_model
 from ..params import DESCRIPTIONS, UNITS, Drive
+from ..polynomials import RTOL
 from ..simulation import SimulationResult
 from ._format import load_direction
 
-__all__ = ["DesignReport", "Mechanism", "BoundaryDistance", "Answer"]
+__all__ = ["DesignReport", "Mechanism", "BoundaryDistance", "Fix", "Answer"]
 
 
 def mode_rows(analysis: ModalAnalysis) -> list[dict[str, Any]]:
@@ -45,20 +46,33 @@ def mode_rows(analysis: ModalAnalysis) -> list[dict[str, Any]]:
     list of dict
         ``mode`` (1-based, ascending natural frequency), ``eigenvalue`` [re, im]
         [1/s], ``frequency_hz``, ``natural_frequency_hz`` [Hz], ``damping_ratio``
-        [-] and ``growing`` (real part > 0).
+        [-] and ``growing``: the real part is positive beyond the tolerance of the
+        verdict (:data:`leadscrew.polynomials.RTOL` relative to ``|lambda|``) and the
+        verdict is "unstable", so that a mode of a marginal (undamped) drive whose real
+        part is a round-off 1e-13 1/s is not called growing.
     """
     ev = analysis.eigenvalues
+    unstable = analysis.verdict == "unstable"
     keep = ev.imag >= 0
     rows = []
     for i in np.flatnonzero(keep):
         rows.append({"eigenvalue": [float(ev[i].real), float(ev[i].imag)],
                      "frequency_hz": float(analysis.frequencies_hz[i]),
                      "natural_frequency_hz": float(analysis.natural_frequencies_hz[i]),
-                     "damping_ratio": float(analysis.damping_ratios[i]), "growing": bool(ev[i].real > 0)})
+                     "damping_ratio": float(analysis.damping_ratios[i]),
+                     "growing": bool(unstable and ev[i].real > RTOL * abs(ev[i]))})
     rows.sort(key=lambda r: r["natural_frequency_hz"])
     for j, r in enumerate(rows):
         r["mode"] = j + 1
     return [{"mode": r.pop("mode"), **r} for r in rows]
+
+
+def _cost(design: DampingDesign) -> dict[str, Any]:
+    """The steady-sliding cost of a damper sizing's design, for ``summary.json``."""
+    return {"steady_drag": design.steady_drag, "steady_power_W": design.steady_power,
+            "steady_power_total_W": float(sum(design.steady_power.values())),
+            "wind_up_rad": design.wind_up, "nominal_wind_up_rad": design.nominal_wind_up,
+            "at_bound": design.at_bound}
 
 
 @dataclass(frozen=True)
@@ -153,6 +167,39 @@ class BoundaryDistance:
 
 
 @dataclass(frozen=True)
+class Fix:
+    """One change of the design, alone, that makes steady sliding decay at a required margin.
+
+    Attributes
+    ----------
+    param : str
+        The parameter changed (``lam_deg``, ``R`` and ``Omega`` included).
+    unit : str
+        Its unit.
+    nominal : float, [unit]
+        Its value in the design.
+    value : float, [unit]
+        The value at which every mode decays at the required margin (for a sign change:
+        the nominal value reversed).
+    factor : float, [-]
+        ``value / nominal`` (-1 for a sign change).
+    margin : float, [1/s]
+        The decay margin ``-max Re(lambda)`` at ``value``: the required margin for a
+        move, whatever the reversal gives for a sign change.
+    change : str
+        The change in words, e.g. ``"mu x0.55 (to 0.12)"``.
+    """
+
+    param: str
+    unit: str
+    nominal: float
+    value: float
+    factor: float
+    margin: float
+    change: str
+
+
+@dataclass(frozen=True)
 class Answer:
     """The report's short answer in plain language.
 
@@ -215,7 +262,15 @@ class DesignReport:
     discard : float, [s]
         Transient left out of the simulation's amplitude, frequency and stick fraction.
     damping : DampingDesign or None
-        The recommended damping and its verified worst-case margin over the box.
+        The damping with the largest verified worst-case margin over the box.
+    least_damping : DampingDesign or None
+        The least damping (min-damping objective) whose verified worst-case margin over
+        the box reaches ``required_margin``; None when the largest margin does not reach
+        it or there is no damper sizing.
+    required_margin : float, [1/s]
+        The decay margin the report asks of a fix (the least damping and ``fixes``).
+    fixes : tuple of Fix
+        Single changes that reach ``required_margin``, smallest moves first.
     damping_note : str
         What the recommendation means (bounds reached, infeasible, ...).
     uncertain : dict of str to tuple
@@ -244,6 +299,9 @@ class DesignReport:
     simulation_note: str
     discard: float
     damping: DampingDesign | None
+    least_damping: DampingDesign | None
+    required_margin: float
+    fixes: tuple[Fix, ...]
     damping_note: str
     uncertain: dict[str, tuple]
     box_text: str
@@ -276,13 +334,21 @@ class DesignReport:
         if self.simulation is not None:
             s = self.simulation.summary(self.discard)
             sim = {k: s[k] for k in ("dominant_frequency_hz", "amplitude_rad", "mean_amplitude_rad",
-                                     "stick_fraction", "n_events", "success", "status", "message", "wall_s")}
+                                     "stick_fraction", "n_events", "success", "status", "message", "wall_s",
+                                     "amplitude_about_mean_rad", "nut_amplitude_m", "contact_force_min_N",
+                                     "contact_force_max_N", "flank_reversal_fraction", "regularity", "period",
+                                     "distinct_maxima")}
+            sim["steady_contact_force_N"] = float(d.N0)
             sim |= {"poincare_points": len(s["poincare"]), "t_end_s": float(self.simulation.t[-1]),
                     "discard_s": self.discard, "initial_condition": get_model(self.model, d).default_ic()}
         damping = None
         if self.damping is not None:
-            damping = self.damping.summary()
+            damping = self.damping.summary() | _cost(self.damping)
             damping["box"] = self.box_text
+        least = None
+        if self.least_damping is not None:
+            least = self.least_damping.summary() | _cost(self.least_damping)
+            least["box"] = self.box_text
         map_ = self.stability_map
         iy, ix = self.design_index
         out = {
@@ -319,6 +385,9 @@ class DesignReport:
             "simulation_note": self.simulation_note,
             "damping": damping,
             "damping_note": self.damping_note,
+            "least_damping": least,
+            "required_margin_per_s": self.required_margin,
+            "fixes": [vars(f) for f in self.fixes],
             "uncertain": {k: list(v) for k, v in self.uncertain.items()},
             "answer": {"will_chatter": self.answer.will_chatter, "chatter": self.answer.chatter,
                        "why": self.answer.why, "fix": self.answer.fix},
