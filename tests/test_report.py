@@ -22,6 +22,7 @@ from leadscrew import Drive, criteria, get_model, polynomials
 from leadscrew.design import optimize_damping
 from leadscrew.maps import MECHANISMS, MODE_COUPLING
 from leadscrew.report import (
+    DEFAULT_REQUIRED_MARGIN,
     DEFAULT_TUNE_BOUNDS,
     default_tuning,
     default_uncertainty,
@@ -318,6 +319,14 @@ def test_cli_help_states_the_default_bounds(cli):
     text = " ".join(out.split())
     for name, (lo, hi) in DEFAULT_TUNE_BOUNDS.items():
         assert f"{name} {lo:g}..{hi:g}" in text
+    assert "each upper bound raised to 10 times the drive's value when that is larger" in text
+    assert f"(default {DEFAULT_REQUIRED_MARGIN:g})" in text
+    # what the help says is what default_tuning does: the stated bounds, or 10 x the drive's value
+    assert default_tuning(get_model("threads")) == {"c": (0.0, 0.05), "cc": (0.0, 5000.0)}
+    assert default_tuning(get_model("threads", Drive(c=0.01)))["c"] == (0.0, pytest.approx(0.1))
+    from leadscrew.cli import report as cli_report
+
+    assert cli_report.DEFAULT_REQUIRED_MARGIN == DEFAULT_REQUIRED_MARGIN
 
 
 @pytest.mark.parametrize("name, change, sentence", [

@@ -4,7 +4,7 @@
 
     leadscrew report [--design FILE.toml] [--model M] [--set NAME=VALUE ...] --out DIR
                      [--uncertain NAME:LO:HI[:log] ...] [--tune NAME:LO:HI ...]
-                     [--no-simulation] [--t-end T] [--discard TD] [--json]
+                     [--margin ALPHA] [--no-simulation] [--t-end T] [--discard TD] [--json]
 
 writes ``DIR/report.html`` (self-contained: figures embedded, opens offline) and
 ``DIR/summary.json`` (every number of the report). One line per stage goes to stderr;
@@ -28,6 +28,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["register"]
 
+#: leadscrew.report.DEFAULT_REQUIRED_MARGIN [1/s], repeated so that the CLI starts without importing
+#: the report (tests/test_report.py checks that they agree).
+DEFAULT_REQUIRED_MARGIN = 10.0
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``report`` command.
@@ -46,7 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "+-30 %% and kc (k1 for the support model) within a factor 3 of the design")
     p.add_argument("--tune", metavar="NAME:LO:HI", action="append", default=[],
                    help="damping coefficient to choose and its bounds, SI units (repeatable); default: the "
-                        "model's among c 0..0.05, cc 0..5000, c1 0..5000")
+                        "model's among c 0..0.05, cc 0..5000, c1 0..5000, each upper bound raised to 10 "
+                        "times the drive's value when that is larger")
+    p.add_argument("--margin", type=float, default=DEFAULT_REQUIRED_MARGIN, metavar="ALPHA",
+                   help="decay margin [1/s] a fix must reach: the least damping over the box and the single "
+                        f"changes at the design (default {DEFAULT_REQUIRED_MARGIN:g})")
     p.add_argument("--no-simulation", action="store_true", help="skip the stick-slip simulation")
     p.add_argument("--t-end", type=float, default=4.0, metavar="T", help="simulated time [s] (default 4)")
     p.add_argument("--discard", type=float, default=2.0, metavar="TD",
@@ -62,7 +70,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     rep = design_report(model, uncertain=parse_ranges(args.uncertain, "--uncertain", log=True) or None,
                         tune=parse_ranges(args.tune, "--tune", log=False) or None,
                         simulation=not args.no_simulation, t_end=args.t_end, discard=args.discard,
-                        progress=True)
+                        required_margin=args.margin, progress=True)
     print("leadscrew report: figures and HTML", file=sys.stderr, flush=True)
     html, summary = rep.save(args.out, command=_command(rep))
     print(f"leadscrew report: wrote {html} and {summary} ({time.perf_counter() - start:.1f} s)",
@@ -97,6 +105,8 @@ def _command(report: DesignReport) -> str:
                   for k, (lo, hi, log) in report.uncertain.items()]
     if report.damping is not None and report.damping.tune_bounds != default_tuning(model):
         parts += [f"--tune {k}:{lo!r}:{hi!r}" for k, (lo, hi) in report.damping.tune_bounds.items()]
+    if report.required_margin != DEFAULT_REQUIRED_MARGIN:
+        parts.append(f"--margin {report.required_margin!r}")
     if report.simulation is None and report.analysis.verdict == "unstable":
         parts.append("--no-simulation")
     return " ".join(parts + ["--out DIR"])

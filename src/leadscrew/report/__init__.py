@@ -10,17 +10,21 @@ from ._format import fmt, load_direction
 from .design import (
     BOUNDARY_PARAMETERS,
     DEFAULT_BOX_TEXT,
+    DEFAULT_REQUIRED_MARGIN,
     DEFAULT_TUNE_BOUNDS,
+    FIX_PARAMETERS,
     default_tuning,
     default_uncertainty,
     design_report,
+    least_damping_weights,
 )
-from .results import Answer, BoundaryDistance, DesignReport, Mechanism
+from .results import Answer, BoundaryDistance, DesignReport, Fix, Mechanism
 
 __all__ = [
     "DesignReport",
     "Mechanism",
     "BoundaryDistance",
+    "Fix",
     "Answer",
     "design_report",
     "default_uncertainty",
@@ -30,4 +34,7 @@ __all__ = [
     "BOUNDARY_PARAMETERS",
     "DEFAULT_TUNE_BOUNDS",
     "DEFAULT_BOX_TEXT",
+    "DEFAULT_REQUIRED_MARGIN",
+    "FIX_PARAMETERS",
+    "least_damping_weights",
 ]
