@@ -2,8 +2,11 @@
 
 Public means: the names in the ``__all__`` of every module of the package (private
 modules such as ``cli._common`` included: they are the command authors' API), and the
-public methods and properties of those classes. Docstrings are read as the API
-reference shows them (:func:`inspect.getdoc`, so an override inherits its base's).
+public methods and properties of those classes. All of them need the docstring; a page
+in the API reference is needed only by those a documented module lists (not the command
+modules' ``register`` hooks nor private helpers, see ``docs/_ext/leadscrew_api.py``).
+Docstrings are read as the API reference shows them (:func:`inspect.getdoc`, so an
+override inherits its base's).
 
 The rules, checked with numpydoc's own parser (:mod:`numpydoc.docscrape`):
 
@@ -37,7 +40,7 @@ from numpydoc.docscrape import NumpyDocString
 from leadscrew.params import PARAMETER_NAMES
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "docs" / "_ext"))
-from leadscrew_api import api_inventory, public_names, walk_modules  # noqa: E402
+from leadscrew_api import api_inventory, is_documented, public_names, walk_modules  # noqa: E402
 
 PACKAGE = "leadscrew"
 PHYSICAL_SUFFIXES = ("_s", "_hz", "_rad", "_deg")
@@ -177,7 +180,14 @@ def test_docstring_documents_parameters_and_units(qualname):
     assert not problems, f"{qualname}: " + "; ".join(problems)
 
 
-@pytest.mark.parametrize("qualname", list(PUBLIC))
+def _listed_by_documented_modules() -> dict[str, object]:
+    """The public objects that a documented module (public, not a command module) lists."""
+    ids = {id(getattr(m, n, None)) for m in walk_modules(PACKAGE) if is_documented(m.__name__)
+           for n in public_names(m)}
+    return {q: o for q, o in PUBLIC.items() if id(o) in ids}
+
+
+@pytest.mark.parametrize("qualname", list(_listed_by_documented_modules()))
 def test_public_object_has_an_api_reference_page(qualname):
     obj = PUBLIC[qualname]
     modules = {m.__name__: m for m in walk_modules(PACKAGE)}
@@ -196,6 +206,10 @@ def test_inventory_puts_reexports_on_the_defining_page():
     assert "Drive" not in INVENTORY["leadscrew"]
     assert "PlotHandle" in INVENTORY["leadscrew.plotting"]
     assert "leadscrew.plotting._base" not in INVENTORY
+    # the command line is not Python API: no cli._common page, no command module's register hook
+    assert INVENTORY["leadscrew.cli"] == ["main", "build_parser"]
+    assert not [m for m in INVENTORY if m.startswith("leadscrew.cli.") or "._" in m]
+    assert not [m for m, names in INVENTORY.items() if "register" in names]
 
 
 def test_checker_flags_missing_parameters_and_units():

@@ -11,8 +11,12 @@ docs. The rules:
   module, the listing public module nearest to that definition (``leadscrew.plotting``
   for ``PlotHandle``, defined in ``plotting._base``). Re-exports between public modules
   (``leadscrew.Drive``) are not repeated;
-* a private module (``cli._common``) is documented only for the names that no
-  public module lists: the developer API of command modules.
+* private modules (``cli._common``, ``plotting._base``) have no page of their own: what
+  of them is public API is listed by a public module and documented there;
+* the command-line package (:data:`COMMAND_PACKAGES`: ``leadscrew.cli``) is documented
+  as a package only (``main``, ``build_parser``: running the command line from Python);
+  its command modules, whose only public name is their ``register`` hook, are the
+  command line itself, whose reference is ``docs/cli.rst``, not Python API.
 
 :func:`api_inventory` returns the result as ``{module: [names]}``; ``conf.py`` hands
 it to the autosummary templates, and ``tests/test_docstrings.py`` checks that every
@@ -28,12 +32,23 @@ import pkgutil
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["api_inventory", "submodules", "walk_modules", "public_names", "is_private"]
+__all__ = ["api_inventory", "submodules", "walk_modules", "public_names", "is_private", "is_documented",
+           "COMMAND_PACKAGES"]
+
+#: Packages whose submodules are command-line commands (documented on the CLI page instead).
+COMMAND_PACKAGES = ("leadscrew.cli",)
 
 
 def is_private(modname: str) -> bool:
     """True when any component of the dotted module name starts with an underscore."""
     return any(part.startswith("_") for part in modname.split("."))
+
+
+def is_documented(modname: str) -> bool:
+    """True when a module gets a page in the API reference (public, and not a command module)."""
+    if is_private(modname):
+        return False
+    return not any(modname.startswith(pkg + ".") for pkg in COMMAND_PACKAGES)
 
 
 def walk_modules(package: str) -> list[ModuleType]:
@@ -120,12 +135,11 @@ def api_inventory(package: str) -> dict[str, list[str]]:
     -------
     dict of str to list of str
         Dotted module name to the names documented on its page, in ``__all__``
-        order. Every public module is a key (possibly with no names: its page
-        then holds the module docstring and its submodules); a private module is a
-        key only if it has names of its own to document.
+        order. Every documented module (:func:`is_documented`) is a key (possibly
+        with no names: its page then holds the module docstring and its submodules).
     """
     modules = walk_modules(package)
-    public = {m.__name__: m for m in modules if not is_private(m.__name__)}
+    public = {m.__name__: m for m in modules if is_documented(m.__name__)}
     listed_publicly: set[int] = set()
     inventory: dict[str, list[str]] = {m: [] for m in public}
     # An object defined in a private (or foreign) module is documented once, in the
@@ -150,13 +164,6 @@ def api_inventory(package: str) -> dict[str, list[str]]:
     for modname, names in inventory.items():  # keep each module's __all__ order
         order = {n: i for i, n in enumerate(public_names(public[modname]))}
         names.sort(key=order.__getitem__)
-    for module in modules:
-        if is_private(module.__name__) and hasattr(module, "__all__"):
-            own = [n for n in module.__all__
-                   if id(getattr(module, n, None)) not in listed_publicly
-                   and not inspect.ismodule(getattr(module, n, None))]
-            if own:
-                inventory[module.__name__] = own
     return dict(sorted(inventory.items()))
 
 
