@@ -10,7 +10,7 @@ import numpy as np
 from .._grid import is_log_spaced
 from ._base import PlotHandle, new_axes
 
-__all__ = ["plot_bifurcation", "plot_amplitude_map", "plot_poincare_lines"]
+__all__ = ["plot_bifurcation", "plot_amplitude_map", "plot_poincare_lines", "decaying"]
 
 _GREY = "0.55"
 #: [rad] Below this max |y1| the motion has decayed to steady sliding and has no frequency.
@@ -18,18 +18,74 @@ _MIN_AMPLITUDE = 1e-6
 _SHADE = "0.92"
 
 
+#: A motion whose two-sided Poincare points shrink by this factor from the first to the last
+#: quarter of the kept window is a decaying transient, not a steady-state vibration.
+_DECAY_RATIO = 0.8
+
+
+def decaying(result: Any) -> np.ndarray:
+    """Which points of a sweep are decaying transients rather than steady-state vibration.
+
+    A point is decaying when its Poincare values (in time order) shrink: the mean of
+    ``|y1|`` over the last quarter of them is below ``0.8`` times that over the first
+    quarter (at least 8 values). Near a stability boundary steady sliding decays slowly
+    (Re lambda of a few 1/s), so after the discarded transient the motion is still there
+    and would otherwise look like a vibration.
+
+    Parameters
+    ----------
+    result : BifurcationResult
+        The sweep (its ``poincare`` arrays, in time order).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    out = np.zeros(len(result.poincare), dtype=bool)
+    for i, p in enumerate(result.poincare):
+        q = np.abs(np.asarray(p, dtype=float))
+        k = q.size // 4
+        if q.size >= 8 and q[:k].mean() > 0:
+            out[i] = q[-k:].mean() < _DECAY_RATIO * q[:k].mean()
+    return out
+
+
 def _poincare(ax: Any, result: Any, *, markersize: float = 1.5, color: str = "k") -> Any:
-    """Draw the two-sided Poincare bifurcation diagram of one BifurcationResult."""
-    x = np.concatenate([np.full(p.size, v) for v, p in zip(result.values, result.poincare, strict=True)])
-    y = np.concatenate(result.poincare) if result.poincare else np.zeros(0)
-    (line,) = ax.plot(x, y, ".", color=color, markersize=markersize, linestyle="none")
+    """Draw the two-sided Poincare bifurcation diagram of one BifurcationResult.
+
+    Decaying transients (:func:`decaying`) are drawn light grey and keyed; the steady-state
+    points in ``color``.
+    """
+    fading = decaying(result)
+
+    def points(mask):
+        sel = [(v, p) for v, p, m in zip(result.values, result.poincare, mask, strict=True) if m]
+        x = np.concatenate([np.full(p.size, v) for v, p in sel]) if sel else np.zeros(0)
+        y = np.concatenate([p for _, p in sel]) if sel else np.zeros(0)
+        return x, y
+
+    (line,) = ax.plot(*points(~fading), ".", color=color, markersize=markersize, linestyle="none",
+                      label="y1 at y1' = 0, steady state")
+    if fading.any():
+        ax.plot(*points(fading), ".", color="0.72", markersize=markersize, linestyle="none",
+                label="decaying transient (steady sliding stable)")
     bad = ~result.success
     if bad.any():
         ax.plot(result.values[bad], np.zeros(bad.sum()), "x", color="tab:red", label="failed point")
-        ax.legend(loc="best", fontsize="small")
     ax.set_ylabel("y1 at y1' = 0 [rad]")
     ax.set_xscale("log" if is_log_spaced(result.values) else "linear")
     return line
+
+
+def _keys(ax: Any, result: Any) -> None:
+    """Legend of a Poincare panel: its point kinds and the grey band where it has one."""
+    from matplotlib.patches import Patch
+
+    handles, labels = ax.get_legend_handles_labels()
+    if result.linear.unstable:
+        handles.append(Patch(color=_SHADE, lw=0))
+        labels.append("steady sliding unstable (linear)")
+    ax.legend(handles, labels, loc="best", fontsize="small", markerscale=4)
 
 
 def _shade_unstable(ax: Any, intervals: Sequence[tuple[float, float]]) -> None:
@@ -66,13 +122,17 @@ def plot_bifurcation(result: Any, ax: Any = None, *, markersize: float = 1.5, ti
     for axx in (a, b, c):
         _shade_unstable(axx, lin.unstable)
     lines = [_poincare(a, result, markersize=markersize)]
-    a.set_title("(a) two-sided Poincaré bifurcation diagram (grey band: steady sliding unstable)",
-                fontsize="medium")
+    _keys(a, result)
+    a.set_title("(a) two-sided Poincaré bifurcation diagram", fontsize="medium")
 
-    vibrating = result.amplitude_rad > _MIN_AMPLITUDE
+    fading = decaying(result)
+    vibrating = (result.amplitude_rad > _MIN_AMPLITUDE) & ~fading
     (dom,) = b.plot(result.values, np.where(vibrating, result.dominant_frequency_hz, np.nan), "k.-",
-                    markersize=3, linewidth=0.8, label="dominant frequency of y1")
+                    markersize=3, linewidth=0.8, label="dominant frequency of y1 (steady state)")
     lines.append(dom)
+    if fading.any():
+        lines += b.plot(result.values[fading], result.dominant_frequency_hz[fading], "o", mfc="none",
+                        mec="0.6", markersize=3, linestyle="none", label="frequency of a decaying transient")
     freq = lin.frequencies_hz  # conjugate branches coincide
     for k in range(freq.shape[1]):
         lines += b.plot(lin.values, freq[:, k], "--", color=_GREY, linewidth=1.0,
@@ -82,8 +142,10 @@ def plot_bifurcation(result: Any, ax: Any = None, *, markersize: float = 1.5, ti
     b.set_title("(b) frequency of the steady-state vibration", fontsize="medium")
 
     for k in range(lin.real_parts.shape[1]):
-        lines += c.plot(lin.values, lin.real_parts[:, k], "-", color="k", linewidth=1.0)
+        lines += c.plot(lin.values, lin.real_parts[:, k], "-", color="k", linewidth=1.0,
+                        label="Re λ of the modes" if k == 0 else None)
     c.axhline(0.0, color=_GREY, linewidth=0.8)
+    c.legend(loc="best", fontsize="small")
     c.set_ylabel("Re λ [1/s]")
     c.set_xlabel(f"{result.param} [{result.unit}]")
     c.set_title("(c) real parts of the eigenvalues of the linear model", fontsize="medium")
@@ -136,20 +198,28 @@ def plot_amplitude_map(amap: Any, ax: Any = None, *, row: int | None = None, col
         lines.append(a.contour(amap.linear_x_values, amap.linear_y_values, sa, levels=[0.0], colors="w",
                                linewidths=1.2, linestyles="-"))
     bad = np.array([[e is not None for e in r] for r in amap.errors])
+    keys: list = []
     if bad.any():
         iy, ix = np.nonzero(bad)
-        a.plot(xs[ix], ys[iy], "x", color="tab:red", label="failed point")
-        a.legend(loc="upper right", fontsize="small")
+        keys += [(a.plot(xs[ix], ys[iy], "x", color="tab:red")[0], "failed point")]
+    if len(lines) > 1:
+        from matplotlib.lines import Line2D
+
+        keys.append((Line2D([], [], color="w", lw=1.2), "linear stability boundary (Re λ_max = 0)"))
     if row is not None:
-        a.axhline(ys[row], color="w", linestyle="--", linewidth=1.2)
+        keys.append((a.axhline(ys[row], color="w", linestyle="--", linewidth=1.2),
+                     f"{amap.y_param} = {ys[row]:.3g} {amap.y_unit}"))
     if column is not None:
-        a.axvline(xs[column], color="w", linestyle=":", linewidth=1.5)
+        keys.append((a.axvline(xs[column], color="w", linestyle=":", linewidth=1.5),
+                     f"{amap.x_param} = {xs[column]:.3g} {amap.x_unit}"))
+    if keys:  # white lines: a dark key box so that they show
+        a.legend([k for k, _ in keys], [t for _, t in keys], loc="lower left", fontsize="x-small",
+                 facecolor="0.3", edgecolor="0.3", labelcolor="w", framealpha=0.85)
     a.set_xscale("log" if xlog else "linear")
     a.set_yscale("log" if ylog else "linear")
     a.set_xlabel(f"{amap.x_param} [{amap.x_unit}]")
     a.set_ylabel(f"{amap.y_param} [{amap.y_unit}]")
-    a.set_title(title or "averaged amplitude of y1 (white line: linear stability boundary)",
-                fontsize="medium")
+    a.set_title(title or "averaged amplitude of y1", fontsize="medium")
     return PlotHandle(fig, axes, lines)
 
 
