@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from leadscrew import Drive, get_model
+from leadscrew.plotting.bifurcation import decaying
 from leadscrew.sweeps import BifurcationResult, bifurcation
 
 #: figure -> (file tag, c [N m s/rad], cc [N s/m], the chapter's unstable kc range [N/m])
@@ -51,12 +52,13 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
         res.plot(title=f"Fig. {fig}: m = 1 kg, c = {c:g} N m s/rad, cc = {cc:g} N s/m").savefig(
             out_dir / f"{tag}_bifurcation.png")
         unstable = [tuple(float(x) for x in iv) for iv in res.linear.unstable]
-        vib = res.values[res.amplitude_rad > 1e-4]
+        steady = ~decaying(res)  # a decaying transient near the boundaries is not a vibration
+        vib = res.values[(res.amplitude_rad > 1e-4) & steady]
         f_up = res.linear.frequencies_hz.max(axis=1)
         upper = np.interp(res.values, res.linear.values, f_up)
-        above = res.values[res.dominant_frequency_hz > 1.02 * upper]
+        above = res.values[(res.dominant_frequency_hz > 1.02 * upper) & steady]
         npts = res.distinct_points()
-        doubled = res.values[(npts >= 4) & (res.amplitude_rad > 1e-4)]  # a decaying transient has many
+        doubled = res.values[(npts >= 4) & (res.amplitude_rad > 1e-4) & steady]
         entry = {
             "chapter_unstable_kc": chapter,
             "unstable_kc": unstable,
@@ -73,7 +75,8 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
         print(f"  unstable kc: chapter {chapter[0]:.3g} .. {chapter[1]:.3g}; linear model "
               + ", ".join(f"{a:.3g} .. {b:.3g}" for a, b in unstable))
         if vib.size:
-            print(f"  vibration (max|y1| > 1e-4 rad) for kc {vib.min():.3g} .. {vib.max():.3g}, "
+            print(f"  steady vibration (max|y1| > 1e-4 rad, not decaying) for kc {vib.min():.3g} .. "
+                  f"{vib.max():.3g}, "
                   f"max amplitude {entry['max_amplitude_rad']:.3g} rad")
         if above.size:
             print(f"  dominant frequency above the upper eigenfrequency for kc {above.min():.3g} .. "
@@ -81,7 +84,8 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
         if fig == "7.13":
             lo, hi = PERIOD_DOUBLING_7_13
             got = f"{doubled.min():.3g} .. {doubled.max():.3g}" if doubled.size else "none"
-            print(f"  period doubling (>= 4 distinct Poincare values): chapter {lo:.3g} .. {hi:.3g}; "
+            print(f"  period doubling (>= 4 distinct Poincare values, not decaying): chapter {lo:.3g} .. "
+                  f"{hi:.3g}; "
                   f"ours {got}")
         if res.failed:
             print(f"  {len(res.failed)} failed points, e.g. {res.failed[0]}")

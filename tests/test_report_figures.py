@@ -36,7 +36,7 @@ def test_decaying_transients_are_not_drawn_as_steady_vibration():
     h = plot_bifurcation(res)
     a, b, c = h.axes.flat
     keyed_a = [t.get_text() for t in a.get_legend().get_texts()]
-    assert keyed_a == ["y1 at y1' = 0, steady state", "decaying transient (steady sliding stable)",
+    assert keyed_a == ["y1 at y1' = 0, steady state", "decaying transient",
                        "steady sliding unstable (linear)"]
     steady_pts = a.get_lines()[0]
     assert set(np.asarray(steady_pts.get_xdata())) == {2.0}  # only the steady point in black

@@ -68,7 +68,7 @@ def _poincare(ax: Any, result: Any, *, markersize: float = 1.5, color: str = "k"
                       label="y1 at y1' = 0, steady state")
     if fading.any():
         ax.plot(*points(fading), ".", color="0.72", markersize=markersize, linestyle="none",
-                label="decaying transient (steady sliding stable)")
+                label="decaying transient")
     bad = ~result.success
     if bad.any():
         ax.plot(result.values[bad], np.zeros(bad.sum()), "x", color="tab:red", label="failed point")
@@ -249,4 +249,5 @@ def plot_poincare_lines(results: Sequence[Any], ax: Any = None, *, markersize: f
         if titles is not None:
             axx.set_title(titles[k], fontsize="medium")
         _shade_unstable(axx, res.linear.unstable)
+        _keys(axx, res)
     return PlotHandle(fig, axes, lines)
