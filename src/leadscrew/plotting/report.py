@@ -95,6 +95,9 @@ def plot_report_loci(report: DesignReport) -> PlotHandle:
 def plot_report_map(report: DesignReport) -> PlotHandle:
     """The stability map around the design with the design marked by a star.
 
+    The key holds the mechanisms' hatches, the exact stability boundary, the line
+    mu = tan(lam) and the star.
+
     Parameters
     ----------
     report : DesignReport
@@ -117,6 +120,11 @@ def plot_report_map(report: DesignReport) -> PlotHandle:
     if legend is not None:
         handles = list(legend.legend_handles) + handles[-1:]
         labels = [t.get_text() for t in legend.get_texts()] + labels[-1:]
+    if np.nanmin(m.margin) < 0 < np.nanmax(m.margin):  # the map draws the exact boundary: key it
+        from matplotlib.lines import Line2D
+
+        handles.insert(-1, Line2D([], [], color="k", lw=1.4))
+        labels.insert(-1, "stability boundary (exact)")
     ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")
     h.figure.set_size_inches(8.0, 6.4)
     return PlotHandle(h.figure, h.axes, [*h.lines, star])
