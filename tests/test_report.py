@@ -375,6 +375,7 @@ def test_data_flows_one_way_from_the_analysis_to_the_page():
     assert inside["html"] == {"_format"}
     plots = _runtime_imports(src.parent / "plotting" / "report.py")
     # the figures import no analysis: only their sibling plotting modules
+    plots = {m for m in plots if not m.startswith("matplotlib")}
     assert plots <= {"__future__", "typing", "._base", ".loci", ".damping"}
 
 

@@ -323,9 +323,12 @@ def short_answer(drive: Drive, an: ModalAnalysis, mech: Mechanism, fixes: tuple[
     fix = []
     if an.verdict == "stable":
         fix.append("Nothing at the design.")
-    if least is not None:
+    if least is not None and unstable:
         fix.append(f"{_values(least)}: every mode decays at {fmt(required_margin)} 1/s over the box, at "
                    f"{damper_cost(least)}.")
+    elif least is not None:
+        fix.append(f"To keep every mode decaying at {fmt(required_margin)} 1/s over the whole box: "
+                   f"{_values(least)}, at {damper_cost(least)}.")
     better = damping is not None and (least is None or damping.margin > least.margin * 1.01)
     if damping is not None and damping.margin > 0 and better:
         fix.append(f"Largest margin {fmt(damping.margin)} 1/s: {_values(damping)} "

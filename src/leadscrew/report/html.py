@@ -414,8 +414,12 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
             return ([_txt(label), _num(nominal, digits)] + [_num(v, digits) for v in values]
                     + [_txt(""), _txt(unit)])
 
-        rows.append(row("worst-case decay margin alpha", dd.nominal_margin, [x.margin for _, x in designs],
-                        "1/s"))
+        def margin_cell(alpha: float) -> str:  # a negative margin is a growth rate: say so
+            grow = f'<br><span class="pin">modes grow at {_f(-alpha)} 1/s</span>' if alpha < 0 else ""
+            return f'<td class="num">{_f(alpha)}{grow}</td>'
+
+        rows.append([_txt("worst-case decay margin alpha"), margin_cell(dd.nominal_margin)]
+                    + [margin_cell(x.margin) for _, x in designs] + [_txt(""), _txt("1/s")])
         rows.append(row("smallest damping ratio over the box", dd.nominal_scan.damping_ratio,
                         [x.damping_ratio for _, x in designs], "-", 3))
         rows.append(row("steady drag torque c Omega", nominal_drag,
