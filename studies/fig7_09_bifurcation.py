@@ -1,6 +1,6 @@
 """Figs. 7.9, 7.11 and 7.13: Poincare bifurcation diagrams, frequency and eigenvalues against kc.
 
-Spec section 6: the compliant-thread model with m = 1 kg, kc swept over 1e4 ... 1e6 N/m,
+Sect. 7.4 of the chapter: the compliant-thread model with m = 1 kg, kc swept over 1e4 ... 1e6 N/m,
 initial deviation y1 = y2 = y2' = 0, y1' = -Omega/2, 4 s simulated and the first 2 s
 discarded; the two-sided Poincare section y1' = 0. Three damping cases:
 
@@ -10,6 +10,11 @@ discarded; the two-sided Poincare section y1' = 0. Three damping cases:
   frequency first follows the upper mode, then switches to the lower one.
 * Fig. 7.13: c = 5e-5, cc = 10; unstable for 1.8e5 < kc < 7.8e5; period-doubled
   vibration for 1.8e5 < kc < 5.7e5.
+
+Near the stability boundaries steady sliding decays slowly (Re lambda of a few 1/s, as at
+the edges of Fig. 7.11), so after the discarded 2 s the motion is still visible; such
+decaying transients (their Poincare points shrink over the kept window) are drawn grey
+and left out of the vibration and period-doubling ranges printed below.
 
 Every simulation is stored in ``out_dir/fig7_NN_points``; a re-run only re-plots.
 """

@@ -1,6 +1,6 @@
 """Fig. 7.15: averaged amplitude of y1 over the support damping c and the contact damping cc.
 
-Spec section 6: compliant-thread model, m = 5 kg, kc = 2e7 N/m (undamped natural
+Sect. 7.4 of the chapter: compliant-thread model, m = 5 kg, kc = 2e7 N/m (undamped natural
 frequencies about 148.2 and 194.6 Hz), initial deviation y1 = y2 = 0,
 y1' = y2' = -Omega/10, 4 s simulated and the first second discarded; log axes. The
 chapter's axis ranges are not in its text; we take c in 1e-5 ... 1e-3 N m s/rad and cc
