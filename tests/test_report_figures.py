@@ -21,27 +21,29 @@ def _sweep():
     t = np.arange(200)
     steady = 0.05 * np.where(t % 2, 1.0, -1.0)               # a limit cycle: maxima and minima repeat
     fading = 0.05 * np.exp(-t / 60.0) * np.where(t % 2, 1.0, -1.0)  # Re lambda < 0: shrinking extrema
-    values = np.array([1.0, 2.0, 3.0])
-    linear = SimpleNamespace(values=values, unstable=[(1.5, 2.5)], frequencies_hz=np.full((3, 2), 90.0),
+    values = np.array([1.0, 2.0, 3.0, 2.2])
+    linear = SimpleNamespace(values=values[:3], unstable=[(1.5, 2.5)], frequencies_hz=np.full((3, 2), 90.0),
                              real_parts=np.array([[-2.0, -50.0], [5.0, -60.0], [-2.0, -50.0]]))
-    return SimpleNamespace(values=values, poincare=[fading, steady, fading], success=np.ones(3, bool),
-                           amplitude_rad=np.array([0.05, 0.05, 0.05]),
-                           dominant_frequency_hz=np.array([90.0, 95.0, 90.0]), linear=linear, param="kc",
+    # the last point shrinks too, but steady sliding is unstable there: it settles on another vibration
+    return SimpleNamespace(values=values, poincare=[fading, steady, fading, fading], success=np.ones(4, bool),
+                           amplitude_rad=np.full(4, 0.05),
+                           dominant_frequency_hz=np.array([90.0, 95.0, 90.0, 92.0]), linear=linear,
+                           param="kc",
                            unit="N/m")
 
 
 def test_decaying_transients_are_not_drawn_as_steady_vibration():
     res = _sweep()
-    assert decaying(res).tolist() == [True, False, True]
+    assert decaying(res).tolist() == [True, False, True, False]
     h = plot_bifurcation(res)
     a, b, c = h.axes.flat
     keyed_a = [t.get_text() for t in a.get_legend().get_texts()]
     assert keyed_a == ["y1 at y1' = 0, steady state", "decaying transient",
                        "steady sliding unstable (linear)"]
     steady_pts = a.get_lines()[0]
-    assert set(np.asarray(steady_pts.get_xdata())) == {2.0}  # only the steady point in black
+    assert set(np.asarray(steady_pts.get_xdata())) == {2.0, 2.2}  # the points in the unstable band in black
     dom = b.get_lines()[0]
-    np.testing.assert_array_equal(np.isnan(np.asarray(dom.get_ydata(), float)), [True, False, True])
+    np.testing.assert_array_equal(np.isnan(np.asarray(dom.get_ydata(), float)), [True, False, True, False])
     assert "frequency of a decaying transient" in [t.get_text() for t in b.get_legend().get_texts()]
     assert [t.get_text() for t in c.get_legend().get_texts()] == ["Re λ of the modes"]
 

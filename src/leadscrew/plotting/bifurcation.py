@@ -26,11 +26,13 @@ _DECAY_RATIO = 0.8
 def decaying(result: Any) -> np.ndarray:
     """Which points of a sweep are decaying transients rather than steady-state vibration.
 
-    A point is decaying when its Poincare values (in time order) shrink: the mean of
+    A point is decaying when steady sliding is linearly stable there (outside the sweep's
+    unstable intervals) and its Poincare values (in time order) shrink: the mean of
     ``|y1|`` over the last quarter of them is below ``0.8`` times that over the first
     quarter (at least 8 values). Near a stability boundary steady sliding decays slowly
     (Re lambda of a few 1/s), so after the discarded transient the motion is still there
-    and would otherwise look like a vibration.
+    and would otherwise look like a vibration. (Where steady sliding is unstable, a
+    shrinking motion is settling on another vibration, not decaying.)
 
     Parameters
     ----------
@@ -42,7 +44,10 @@ def decaying(result: Any) -> np.ndarray:
     ndarray of bool, shape (n,)
     """
     out = np.zeros(len(result.poincare), dtype=bool)
-    for i, p in enumerate(result.poincare):
+    unstable = [(float(lo), float(hi)) for lo, hi in result.linear.unstable]
+    for i, (v, p) in enumerate(zip(result.values, result.poincare, strict=True)):
+        if any(lo <= v <= hi for lo, hi in unstable):
+            continue
         q = np.abs(np.asarray(p, dtype=float))
         k = q.size // 4
         if q.size >= 8 and q[:k].mean() > 0:
