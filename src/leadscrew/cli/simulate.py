@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from ._common import (
     add_drive_options,
@@ -61,9 +60,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         res.save(args.save)
     if args.json:  # NaN (no frequency of a decayed motion, an empty window) is not JSON: null
         keys = ("dominant_frequency_hz", "amplitude_rad", "poincare", "stick_fraction", "n_events", "wall_s",
-                "decayed", "success", "message")
-        out = {k: None if isinstance(s[k], float) and math.isnan(s[k]) else s[k] for k in keys}
-        print_json({**out, "backend": res.backend})
+                "decayed", "success", "message", "contact_force_min_N", "contact_force_max_N",
+                "flank_reversal_fraction", "amplitude_about_mean_rad", "nut_amplitude_m", "regularity",
+                "period")
+        print_json({**{k: s[k] for k in keys}, "backend": res.backend})  # NaN becomes null
     else:
         print(f"{model.title}: {res.message}")
         freq = ("none (decayed to steady sliding)" if s["decayed"]
