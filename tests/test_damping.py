@@ -396,3 +396,31 @@ def test_characteristic_polynomial_of_shift_matches_shifted_eigenvalues(threads)
     shifted = characteristic_polynomial(M, C - 2 * a * M, K - a * C + a**2 * M)
     lam = np.sort_complex(np.linalg.eigvals(threads.state_matrix()))
     np.testing.assert_allclose(np.sort_complex(np.roots(shifted)), lam + a, rtol=1e-7)
+
+
+def test_a_worst_case_the_scans_miss_is_found_by_the_certificate_and_joins_the_scenarios(monkeypatch):
+    # A scan blind to kc < 3e6 N/m (as a sliver between grid lines would be) overstates the
+    # margin; the certificate over the whole box finds the worse point near kc = 1.06e6, which
+    # joins the scenarios, and the reported bracket holds the dense minimum of the design.
+    import leadscrew.design.exchange as exchange_module
+    from leadscrew.design.box import UncertaintyBox, margins, worst_case
+
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=100.0))
+
+    def blind(model_, box, design, n):
+        return worst_case(model_, UncertaintyBox.from_mapping({"kc": (3e6, 1e7, True)}, model_), design, n=n)
+
+    monkeypatch.setattr(exchange_module, "worst_case", blind)
+    res = optimize_damping(model, {"c": (0.0, 2e-3), "cc": (0.0, 300.0)}, {"kc": (1e5, 1e7, True)},
+                           scan_points=9)
+    cert = res.certificate
+    kc = np.geomspace(1e5, 1e7, 20001)
+    dense = margins(model, {**res.damping, "kc": kc})[0]
+    assert cert.verdict == "certified"
+    # margin_lower is proved, margin_upper attained at a point: a dense grid cannot go below either
+    assert cert.margin_lower <= dense.min() and cert.margin_upper == pytest.approx(dense.min(), abs=1e-6)
+    assert cert.worst_point["kc"] == pytest.approx(kc[np.argmin(dense)], rel=2e-2)
+    assert res.margin > cert.margin_upper + 1.0  # the blind scan's margin is too good
+    found = res.nlp.scenarios[:, 0]
+    assert np.any(np.abs(np.log(found / cert.worst_point["kc"])) < 2e-2)  # the missed point is a scenario
+    assert res.summary()["certified"]["margin_upper_per_s"] == pytest.approx(cert.margin_upper)

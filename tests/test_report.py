@@ -150,6 +150,11 @@ def test_recommended_damping_and_its_margin(report, summary):
     assert alpha.min() == pytest.approx(damping["margin"], rel=1e-3)
     assert damping["nominal_margin"] < 0  # the nominal damping is unstable somewhere in the box
     assert "cc reached the upper bound" in summary["damping_note"]
+    # the certificate brackets the worst case over the whole box: proved below the dense grid
+    cert = damping["certified"]
+    assert cert["verdict"] == "certified"
+    assert cert["margin_lower_per_s"] <= alpha.min() and cert["margin_upper_per_s"] <= alpha.min() + 1e-9
+    assert cert["margin_upper_per_s"] - cert["margin_lower_per_s"] <= cert["tol_per_s"] + 1e-12
 
 
 def test_simulation_is_run_for_the_unstable_drive(report, summary):

@@ -99,6 +99,12 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         worst = ", ".join(f"{k} = {v:.6g}" for k, v in res.worst_case.items())
         print(f"  verified worst-case margin alpha = {res.margin:.6g} 1/s at {worst}")
         print(f"  smallest damping ratio over the box = {res.damping_ratio:.4g}")
+        cert = res.certificate
+        if cert is not None and cert.margin_lower is not None:
+            print(f"  certified worst-case margin: {cert.margin_lower:.6g} .. {cert.margin_upper:.6g} 1/s "
+                  "(proved for every point of the box)")
+        elif cert is not None:
+            print(f"  certificate: {cert.verdict}, worst {cert.margin_upper:.6g} 1/s at {cert.worst_point}")
         print(f"  nominal damping: worst-case margin {res.nominal_margin:.6g} 1/s")
         if res.mechanism:
             print(f"  mechanism at the worst case: {res.mechanism}")

@@ -55,6 +55,9 @@ __all__ = ["DampingDesign", "optimize_damping", "DAMPING_COEFFICIENTS", "OBJECTI
 DAMPING_COEFFICIENTS = ("c", "cc", "c1")
 #: The objectives of :func:`optimize_damping`.
 OBJECTIVES = ("max-margin", "min-damping")
+
+#: Most exchange restarts from certificates that find a point worse than the scans saw.
+CERTIFY_ROUNDS = 3
 #: The outcomes of :func:`optimize_damping` (:attr:`DampingDesign.status`).
 STATUSES: dict[str, str] = {
     "converged": "the verified worst case meets the claim of the scenario NLP (and the requirement)",
@@ -126,6 +129,11 @@ class DampingDesign:
         The scenario NLPs: claimed margin, final scenarios, history, sensitivities.
     wall_s : float, [s]
         Wall-clock time.
+    certificate : Certificate or None
+        The certified worst-case margin bracket of the recommended design over the box
+        (:func:`leadscrew.certify.certified_margin`): ``margin_lower`` proved for every
+        point, ``margin_upper`` attained at ``worst_point``. None when not asked for or
+        the box has more than 3 parameters.
     """
 
     model: str
@@ -148,6 +156,7 @@ class DampingDesign:
     start_scan: WorstCase = field(repr=False)
     nlp: NLPStats = field(repr=False)
     wall_s: float = 0.0
+    certificate: Any = field(default=None, repr=False)
 
     @property
     def margin(self) -> float:
@@ -294,6 +303,9 @@ class DampingDesign:
             "uncertain": {k: list(v) for k, v in self.box.as_dict().items()},
             "sensitivity": dict(self.sensitivity),
             "sensitivity_of": self.sensitivity_of,
+            "certified": None if self.certificate is None else {
+                k: self.certificate.summary()[k] for k in ("verdict", "margin_lower_per_s",
+                                                           "margin_upper_per_s", "worst_point", "tol_per_s")},
         })
 
     def plot(self, ax: Any = None, **kwargs: Any):
@@ -414,6 +426,40 @@ def _run_phases(model: LeadScrewModel, exchange: ScenarioExchange, starts: list
     return run, (None if exchange.kinematic is not None else exchange.safeguard(run))
 
 
+def _certified(model: LeadScrewModel, exchange: ScenarioExchange, run: ExchangeRun, choice: Choice
+               ) -> tuple[ExchangeRun, Choice, Any]:
+    """The certified margin bracket of the chosen design; a worse point the scans missed goes on.
+
+    When the certificate's worst point is worse than the dense scan of the design by more
+    than the exchange's tolerance (a sliver between the scan's grid lines), it joins the
+    scenarios and the exchange runs again from the chosen design, at most
+    :data:`CERTIFY_ROUNDS` times. Returns the last run, its safeguarded choice and the
+    certificate of that choice.
+    """
+    from ..certify import certified_margin
+
+    def bracket(c: Choice):
+        return certified_margin(model.with_drive(model.drive.replace(**exchange.tuning.values(c.u))),
+                                exchange.box)
+
+    cert = bracket(choice)
+    for _ in range(CERTIFY_ROUNDS):
+        missed = (cert.worst_point is not None and cert.margin_upper is not None
+                  and not exchange.acceptance.reaches(cert.margin_upper, choice.scan.margin))
+        if not missed:
+            break
+        exchange.note(f"certificate: worst case {cert.margin_upper:.6g} 1/s at {cert.worst_point}, "
+                      f"below the scan's {choice.scan.margin:.6g} 1/s: a new scenario")
+        point = np.array([cert.worst_point[n] for n in exchange.box.names])
+        exchange.scenarios = np.vstack([exchange.scenarios, point[None, :]])
+        run = exchange.run(run.nlp, run.phase, choice.u, cert.margin_upper, run.alpha_fixed)
+        if exchange.kinematic is not None:
+            break
+        choice = exchange.safeguard(run)
+        cert = bracket(choice)
+    return run, choice, cert
+
+
 def _kinematic_outcome(model: LeadScrewModel, exchange: ScenarioExchange) -> tuple[Choice, str, str]:
     """The best verified design so far, the message and the mechanism when the box reaches D1 <= 0."""
     best = exchange.best()
@@ -463,7 +509,8 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
                      uncertain: Mapping[str, tuple], *, objective: str = "max-margin",
                      min_margin: float | None = None, weights: Mapping[str, float] | None = None,
                      min_damping_ratio: float | None = None, scan_points: int | None = None,
-                     max_iter: int = 25, rtol: float = 0.01, progress: bool = False) -> DampingDesign:
+                     max_iter: int = 25, rtol: float = 0.01, certify: bool = True,
+                     progress: bool = False) -> DampingDesign:
     """Damping coefficients that keep steady sliding stable with a margin over an uncertainty box.
 
     Parameters
@@ -494,6 +541,11 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
     rtol : float, optional
         The verified worst-case margin must be within ``rtol * |claimed| + 1e-3`` 1/s of
         the claimed one.
+    certify : bool, optional
+        Bracket the recommended design's worst-case margin with a certificate
+        (:func:`leadscrew.certify.certified_margin`, boxes of 1 to 3 parameters). Where
+        it finds a point worse than the dense scan saw, that point joins the scenarios
+        and the exchange goes on (at most :data:`CERTIFY_ROUNDS` times).
     progress : bool, optional
         Print one line per iteration on stderr.
 
@@ -554,6 +606,9 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
                   f"(nominal damping {nominal_scan.margin:.6g} 1/s)")
 
     run, choice = _run_phases(model, exchange, starts)
+    certificate = None
+    if certify and choice is not None and box.ndim <= 3:
+        run, choice, certificate = _certified(model, exchange, run, choice)
     if choice is None:  # the kinematic constraint, which no damping removes
         choice, message, mechanism = _kinematic_outcome(model, exchange)
         status = choice.status
@@ -568,4 +623,5 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
         required_damping_ratio=min_damping_ratio, cost=tuning.cost(choice.u), nominal_damping=nominal,
         start_damping=tuning.values(start.u), scan=choice.scan, nominal_scan=nominal_scan,
         start_scan=start.scan, nlp=exchange.stats(run, sensitivity), wall_s=time.perf_counter() - start_time,
+        certificate=certificate,
     )

@@ -481,6 +481,16 @@ class ScenarioExchange:
         self.references: list[Candidate] = []
         self.kinematic = kinematic_point(model, box, scan_points)
 
+    def note(self, message: str) -> None:
+        """Report a step of the exchange to its progress log (if any).
+
+        Parameters
+        ----------
+        message : str
+            One line.
+        """
+        self._log(message)
+
     def verify(self, u: ArrayLike) -> WorstCase:
         """The verified worst case of a scaled design: dense scan of the box with refinement.
 

@@ -420,6 +420,17 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
 
         rows.append([_txt("worst-case decay margin alpha"), margin_cell(dd.nominal_margin)]
                     + [margin_cell(x.margin) for _, x in designs] + [_txt(""), _txt("1/s")])
+        def certified_cell(design) -> str:  # the proof over the whole box, or where it fails
+            cert = design.certificate
+            if cert is None:
+                return _txt("not certified")
+            if cert.margin_lower is None:
+                where = ", ".join(f"{k} = {_f(v)}" for k, v in (cert.worst_point or {}).items())
+                return _txt(f"{cert.verdict}: worst {_f(cert.margin_upper)} 1/s at {where}")
+            return _txt(f"certified: {_f(cert.margin_lower)} .. {_f(cert.margin_upper)}")
+
+        rows.append([_txt("certified margin bracket (proof over the box)"), _txt("")]
+                    + [certified_cell(x) for _, x in designs] + [_txt(""), _txt("1/s")])
         rows.append(row("smallest damping ratio over the box", dd.nominal_scan.damping_ratio,
                         [x.damping_ratio for _, x in designs], "-", 3))
         rows.append(row("steady drag torque c Omega", nominal_drag,
