@@ -61,11 +61,15 @@ def inventory_context() -> dict:
 
 
 def _documented(name: str, modules) -> bool:
-    """Whether ``name`` is a listed module or an object of one."""
+    """Whether ``name`` is a listed module or one of the names documented for it.
+
+    A submodule is an attribute of its package once imported, so an attribute alone does
+    not make a page current: it must be among the module's documented names.
+    """
     if name in modules:
         return True
     parent, _, attr = name.rpartition(".")
-    return parent in modules and hasattr(importlib.import_module(parent), attr)
+    return parent in modules and attr in modules[parent]
 
 
 def write_api_index(app) -> None:
