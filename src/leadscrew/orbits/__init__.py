@@ -1,0 +1,10 @@
+"""Stick-slip limit cycles as periodic orbits of the hybrid system.
+
+:func:`periodic_orbit` finds the orbit a run ends on by shooting with its mode
+sequence fixed (Newton with the exact derivatives of the affine modes) and gives its
+period, shape, mode sequence and Floquet multipliers (:class:`PeriodicOrbit`).
+"""
+
+from .orbit import MAX_PERIOD_K, PeriodicOrbit, periodic_orbit
+
+__all__ = ["periodic_orbit", "PeriodicOrbit", "MAX_PERIOD_K"]

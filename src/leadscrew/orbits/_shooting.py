@@ -1,0 +1,250 @@
+"""Shooting for periodic orbits of the hybrid stick-slip system with the mode sequence held fixed.
+
+Internal module (the public entry is :func:`leadscrew.orbits.periodic_orbit`).
+
+With constant friction and T0 = F0 = 0 every mode is affine, ``x' = A x + b``, and a
+segment of duration ``tau`` from ``x`` is the closed form of
+:class:`leadscrew.simulation._exact.ModeFlow`. An orbit starts on the Poincare section
+``y1' = 0`` crossed downwards (``y1'' < 0``: a maximum of the screw angle deviation
+y1; there the screw turns at the motor speed, ``theta' = Omega``, so the point is
+always in slip, never in stick, where ``y1' = -Omega``). It is a chain of pieces
+``p = 0..m`` in modes ``mode_p``: piece ``p < m`` ends where its guard ``row_p``
+vanishes (a mode switch), the last one (in the mode of the first) ends back on the
+section. The unknowns are the start state ``x0`` (2n) and the durations
+``tau_0..tau_m``; the equations are
+
+* ``x0`` on the section: ``e_sec . x0 = 0`` (fixes the phase);
+* each switch on its guard: ``G_p[row_p] . x_{p+1} + g0_p[row_p] = 0`` (m equations);
+* periodicity: ``x_{m+1} - x0 = 0`` (2n equations),
+
+a square system solved by Newton's method with the exact Jacobian: ``d x_{p+1} / d x_p``
+is the transition matrix of the piece and ``d x_{p+1} / d tau_p`` its state rate. A
+converged chain is only a candidate: the hybrid driver (the exact backend) is run from
+``x0`` over the period and must pass the same mode sequence and return to ``x0``; its
+end state gives the periodicity residual.
+
+The Floquet multipliers: the monodromy matrix is the product, in time order, of the
+pieces' transition matrices and the saltation matrices of the switches
+(:func:`leadscrew.simulation._exact.saltation`). It maps the flow direction
+``f(x0)`` to itself (the trivial multiplier 1). The Jacobian of the Poincare map is
+the monodromy projected along ``f(x0)`` onto the section and restricted to it (the
+section coordinates: every state but y1'); its eigenvalues are the nontrivial
+multipliers, with the trivial one removed exactly rather than by picking an
+eigenvalue near 1. A stick phase holds y1' = -Omega whatever the variation: its
+saltation matrix is singular (rank 2n - 1) and the multipliers include an exact zero
+per collapsed direction. Those zeros are genuine (a variation along them dies in one
+period), they are not the trivial multiplier, which is 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..simulation._dae import System
+from ..simulation._exact import ExactPropagator, mode_flow, saltation
+from ..simulation._hybrid import HybridRun, Mode, _Trace
+
+__all__: list[str] = []
+
+#: periodicity residual (relative, per state) accepted as converged
+NEWTON_TOL = 1e-12
+#: Newton iterations at most
+MAX_NEWTON = 40
+#: a multiplier of modulus below this (relative to 1) counts as collapsed by a stick phase
+ZERO_MULTIPLIER = 1e-9
+
+
+@dataclass
+class Chain:
+    """A fixed mode sequence with a state on the section and the pieces' durations."""
+
+    modes: list[Mode]
+    rows: list[int]  # guard row ending piece p (len m = len(modes) - 1)
+    x0: NDArray
+    tau: NDArray  # (m + 1,) durations [s]
+
+
+@dataclass
+class Solved:
+    """A converged chain with its switch states, monodromy and multipliers."""
+
+    chain: Chain
+    states: list[NDArray]  # x_0 .. x_{m+1}
+    monodromy: NDArray
+    poincare_jacobian: NDArray
+    multipliers: NDArray  # nontrivial, largest modulus first
+    trivial: complex
+    iterations: int
+    newton_residual: float
+
+
+class Shooter:
+    """The mode logic, section and affine maps of one drive (a :class:`System`)."""
+
+    def __init__(self, system: System, mu_s: float) -> None:
+        self.sys = system
+        self.mu_s = mu_s
+        self.n = system.n
+        self.run = HybridRun(system, mu_s=mu_s, max_events=10**6, h_out=system.h_out,
+                             propagator=ExactPropagator(system))
+        #: index of y1' (the screw rate deviation) in the stacked state
+        self.sec = system.n + system.model.coordinates.index("theta")
+        self.keep = [i for i in range(2 * self.n) if i != self.sec]
+
+    # ------------------------------------------------------------ runs
+    def simulate(self, x0: NDArray, t_end: float, *, max_events: int = 10**6):
+        """Hybrid run of the exact backend.
+
+        Returns ``(t, x, z, mode codes, switches, start mode, status, message)``.
+        """
+        run = HybridRun(self.sys, mu_s=self.mu_s, max_events=max_events, h_out=self.sys.h_out,
+                        propagator=ExactPropagator(self.sys))
+        trace = _Trace([], [], [], [])
+        status, message = run.run(np.asarray(x0, dtype=float), float(t_end), trace)
+        t, x, z, mode = trace.arrays(self.n)
+        return t, x, z, mode, run.switches, run.start_mode, status, message
+
+    def rate(self, mode: Mode, x: NDArray) -> NDArray:
+        A, b = self.run._maps(mode)[:2]
+        return A @ x + b
+
+    def down_crossings(self, t: NDArray, x: NDArray, mode: NDArray) -> NDArray:
+        """Sample indices where y1' crosses zero downwards (in slip; the exact backend samples them)."""
+        s = x[:, self.sec]
+        i = np.flatnonzero((s[:-1] > 0) & (s[1:] <= 0) & (mode[1:] != 0) & (t[1:] > t[:-1]))
+        return i + 1
+
+    # ------------------------------------------------------------ pieces
+    def _piece(self, mode: Mode, x: NDArray, tau: float) -> tuple[NDArray, NDArray, NDArray]:
+        """End state, transition matrix and end rate of a piece."""
+        flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
+        xe = flow.states(x, np.array([tau]))[0]
+        return xe, flow.transition(tau), flow.A @ xe + flow.b
+
+    def _guard(self, mode: Mode, row: int) -> tuple[NDArray, float]:
+        G, g0 = self.run._maps(mode)[4:6]
+        return G[row], float(g0[row])
+
+    def residual(self, chain: Chain, scale: NDArray, *, jacobian: bool = True):
+        """Scaled residual (1 + m + 2n,), its Jacobian in the unknowns (x0, tau), and the states."""
+        n2, m = 2 * self.n, len(chain.modes) - 1
+        nu = n2 + m + 1
+        x = chain.x0.copy()
+        states = [x]
+        Dx = np.zeros((n2, nu))
+        Dx[:, :n2] = np.eye(n2)
+        r = np.zeros(1 + m + n2)
+        J = np.zeros((1 + m + n2, nu))
+        r[0] = x[self.sec] / scale[self.sec]
+        J[0, self.sec] = 1.0 / scale[self.sec]
+        for p, mode in enumerate(chain.modes):
+            xe, Phi, f = self._piece(mode, x, float(chain.tau[p]))
+            Dx = Phi @ Dx
+            Dx[:, n2 + p] += f
+            x = xe
+            states.append(x)
+            if p < m:
+                g, g0 = self._guard(mode, chain.rows[p])
+                gs = float(np.abs(g * scale).sum()) or 1.0
+                r[1 + p] = (g @ x + g0) / gs
+                J[1 + p] = g @ Dx / gs
+        r[1 + m:] = (x - chain.x0) / scale
+        J[1 + m:] = (Dx - np.hstack([np.eye(n2), np.zeros((n2, m + 1))])) / scale[:, None]
+        return r, J, states
+
+    def newton(self, chain: Chain, scale: NDArray, *, tol: float = NEWTON_TOL,
+               max_iter: int = MAX_NEWTON) -> tuple[Chain, int, float, str]:
+        """Newton on the chain; returns the chain, iterations, final max-norm residual and a message."""
+        n2 = 2 * self.n
+        period = float(chain.tau.sum())
+        col = np.concatenate([scale, np.full(chain.tau.size, period)])
+        r, J, _ = self.residual(chain, scale)
+        norm = float(np.abs(r).max())
+        for it in range(1, max_iter + 1):
+            try:
+                step = -np.linalg.solve(J * col[None, :], r) * col
+            except np.linalg.LinAlgError:
+                return chain, it, norm, "singular Newton matrix (a multiplier at 1: a fold?)"
+            lam, improved = 1.0, False
+            for _ in range(12):
+                trial = Chain(chain.modes, chain.rows, chain.x0 + lam * step[:n2],
+                              chain.tau + lam * step[n2:])
+                if np.all(trial.tau > 0):
+                    r_t, J_t, _ = self.residual(trial, scale)
+                    norm_t = float(np.abs(r_t).max())
+                    if np.isfinite(norm_t) and (norm_t < norm or norm_t < tol):
+                        improved = True
+                        break
+                lam /= 2
+            if not improved:
+                if norm < 1e3 * tol:
+                    return chain, it, norm, "converged (no further decrease at rounding level)"
+                return chain, it, norm, f"Newton stalled (step {it}, residual {norm:.3g})"
+            chain, r, J, norm = trial, r_t, J_t, norm_t
+            if norm < tol:
+                return chain, it, norm, "converged"
+        return chain, max_iter, norm, f"Newton did not converge in {max_iter} steps (residual {norm:.3g})"
+
+    # ------------------------------------------------------------ Floquet
+    def floquet(self, chain: Chain, states: list[NDArray]) -> tuple[NDArray, NDArray, NDArray, complex]:
+        """Monodromy (product of transition and saltation matrices), Poincare Jacobian,
+        nontrivial multipliers (largest modulus first) and the trivial multiplier."""
+        n2, m = 2 * self.n, len(chain.modes) - 1
+        M = np.eye(n2)
+        for p, mode in enumerate(chain.modes):
+            flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
+            M = flow.transition(float(chain.tau[p])) @ M
+            if p < m:
+                xe = states[p + 1]
+                g, _ = self._guard(mode, chain.rows[p])
+                M = saltation(self.rate(mode, xe), self.rate(chain.modes[p + 1], xe), g) @ M
+        f0 = self.rate(chain.modes[0], states[0])
+        e = np.zeros(n2)
+        e[self.sec] = 1.0
+        proj = np.eye(n2) - np.outer(f0, e) / float(e @ f0)
+        P = (proj @ M)[np.ix_(self.keep, self.keep)]
+        mult = np.linalg.eigvals(P)
+        mult = mult[np.argsort(-np.abs(mult), kind="stable")]
+        # the trivial multiplier: M f0 = lambda f0 with lambda = 1 for a periodic orbit
+        trivial = complex(float(f0 @ (M @ f0)) / float(f0 @ f0))
+        return M, P, mult, trivial
+
+    def solve(self, chain: Chain, scale: NDArray) -> tuple[Solved | None, str]:
+        """Newton, then the multipliers; None with the reason when Newton fails."""
+        chain, it, norm, msg = self.newton(chain, scale)
+        if not msg.startswith("converged"):
+            return None, msg
+        chain.x0[self.sec] = 0.0  # on the section exactly (Newton leaves ~1e-16 relative)
+        _, _, states = self.residual(chain, scale, jacobian=False)
+        M, P, mult, trivial = self.floquet(chain, states)
+        return Solved(chain, states, M, P, mult, trivial, it, norm), msg
+
+    # ------------------------------------------------------------ start
+    def chain_from_run(self, t: NDArray, x: NDArray, mode: NDArray, switches: list, start_mode: Mode,
+                       i0: int, i1: int) -> Chain:
+        """The chain between two down-crossing samples ``i0 < i1`` of a run."""
+        t0, t1 = float(t[i0]), float(t[i1])
+        inside = [s for s in switches if t0 < s[0] < t1]
+        before = [s for s in switches if s[0] <= t0]
+        first = before[-1][2] if before else start_mode
+        modes, rows, times = [first], [], [t0]
+        for te, _old, new, row, _xe in inside:
+            modes.append(new)
+            rows.append(int(row))
+            times.append(float(te))
+        times.append(t1)
+        modes.append(first)
+        if modes[-2] != first:
+            raise ValueError("the section crossing at the end is not in the mode of the start")
+        tau = np.diff(times)
+        # the last two entries: the final piece back to the section is in the first mode
+        modes = modes[:-1]
+        return Chain(modes, rows, x[i0].copy(), tau)
+
+    def scale(self, x: NDArray) -> NDArray:
+        """Per-state scale of an orbit's samples (the largest deviation), floored."""
+        s = np.abs(x).max(axis=0)
+        return np.maximum(s, 1e-9 * max(float(s.max()), 1e-300))

@@ -1,0 +1,159 @@
+"""Figures of periodic orbits: the orbit in the y1-y1' plane, Floquet multipliers, continuation branches."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._base import PlotHandle, new_axes
+
+__all__ = ["plot_orbit", "plot_multipliers", "plot_branch"]
+
+
+def plot_multipliers(multipliers: Any, ax: Any = None, *, label: str = "multipliers") -> PlotHandle:
+    """Floquet multipliers in the complex plane with the unit circle.
+
+    Parameters
+    ----------
+    multipliers : array_like of complex
+        The nontrivial multipliers.
+    ax : matplotlib Axes, optional
+        Axes to draw into; a new figure when omitted.
+    label : str
+        Legend entry of the multipliers.
+
+    Returns
+    -------
+    PlotHandle
+        ``lines``: the unit circle, the multipliers.
+    """
+    fig, axes = new_axes(ax)
+    ax = axes.flat[0]
+    phi = np.linspace(0, 2 * np.pi, 361)
+    (circle,) = ax.plot(np.cos(phi), np.sin(phi), color="0.5", lw=1, label="unit circle")
+    z = np.asarray(multipliers, dtype=complex)
+    (pts,) = ax.plot(z.real, z.imag, "o", color="tab:red", ms=6, label=label, linestyle="none")
+    ax.plot([1.0], [0.0], "+", color="k", ms=10, label="trivial multiplier 1 (set apart)")
+    r = max(1.15, float(np.abs(z).max(initial=0.0)) * 1.1)
+    ax.set_xlim(-r, r)
+    ax.set_ylim(-r, r)
+    ax.set_aspect("equal")
+    ax.axhline(0, color="0.85", lw=0.8, zorder=0)
+    ax.axvline(0, color="0.85", lw=0.8, zorder=0)
+    ax.set_xlabel("Re multiplier [-]")
+    ax.set_ylabel("Im multiplier [-]")
+    ax.legend(loc="upper left", fontsize="small")
+    return PlotHandle(fig, axes, [circle, pts])
+
+
+def plot_orbit(orbit: Any, ax: Any = None) -> PlotHandle:
+    """A periodic orbit in the y1-y1' plane with its stick segments marked, and its multipliers.
+
+    Parameters
+    ----------
+    orbit : PeriodicOrbit
+        The orbit (``t``, ``y``, ``mode`` samples over one period).
+    ax : array of two matplotlib Axes, optional
+        Phase-plane and complex-plane axes; a new 1 x 2 figure when omitted.
+
+    Returns
+    -------
+    PlotHandle
+        ``lines``: the slip part, the stick part, the Poincare points, the unit circle,
+        the multipliers.
+    """
+    fig, axes = new_axes(ax, ncols=2, figsize=(11.0, 4.6))
+    a0, a1 = axes.flat[0], axes.flat[1]
+    names = list(orbit.state_names)
+    lines = []
+    if orbit.y.size:
+        y1, y1d = orbit.y[:, names.index("y1")], orbit.y[:, names.index("y1dot")]
+        slip = np.where(orbit.mode != 0, y1d, np.nan)
+        stick = np.where(orbit.mode == 0, y1d, np.nan)
+        lines += a0.plot(y1, slip, color="tab:blue", lw=1.2, label="slip")
+        lines += a0.plot(y1, stick, color="tab:orange", lw=3.0, label="stick (y1' = -Omega)")
+        p = np.asarray(orbit.poincare)
+        lines += a0.plot(p, np.zeros_like(p), "ks", ms=5, label="Poincare points (y1' = 0)",
+                         linestyle="none")
+        a0.plot([orbit.x0[names.index("y1")]], [0.0], "r*", ms=11, label="start (y1' = 0, downwards)")
+        a0.legend(loc="best", fontsize="small")
+    a0.axhline(0, color="0.85", lw=0.8, zorder=0)
+    a0.set_xlabel("y1 [rad]")
+    a0.set_ylabel("y1' [rad/s]")
+    state = "stable" if orbit.stable else "unstable"
+    title = (f"{orbit.model}: period-{orbit.period_k} orbit, T = {orbit.period_s * 1e3:.4g} ms, "
+             f"{'/'.join(orbit.sequence)}, {state}" if orbit.success else f"no orbit: {orbit.message[:60]}")
+    a0.set_title(title, fontsize="medium")
+    h = plot_multipliers(orbit.multipliers, ax=a1)
+    a1.set_title("Floquet multipliers (nontrivial)", fontsize="medium")
+    return PlotHandle(fig, axes, lines + h.lines)
+
+
+def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | None = None) -> PlotHandle:
+    """Continuation branch: Poincare points of the orbits (stable solid, unstable dashed), bifurcations.
+
+    Parameters
+    ----------
+    result : ContinuationResult
+        The branch.
+    ax : array of two matplotlib Axes, optional
+        Axes for the Poincare diagram and the largest multiplier modulus; a new figure
+        when omitted.
+    brute : BifurcationResult, optional
+        Brute-force Poincare points of the same family, drawn underneath in grey.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    PlotHandle
+        ``lines``: the branch curves, then the bifurcation markers.
+    """
+    fig, axes = new_axes(ax, nrows=2, figsize=(8.0, 7.0), sharex=True)
+    a0, a1 = axes.flat[0], axes.flat[1]
+    lines = []
+    if brute is not None:
+        pairs = zip(brute.values, brute.poincare, strict=True)
+        x = np.concatenate([np.full(np.size(p), v) for v, p in pairs])
+        y = np.concatenate([np.asarray(p, dtype=float) for p in brute.poincare])
+        a0.plot(x, y, ".", color="0.6", ms=2.5, label="brute force (simulation, Poincare points)",
+                linestyle="none")
+    values = np.asarray(result.values, dtype=float)
+    if values.size:
+        width = max(len(p) for p in result.poincare)
+        P = np.full((values.size, width), np.nan)
+        for i, p in enumerate(result.poincare):
+            P[i, : len(p)] = np.sort(p)
+        stable = np.asarray(result.stable, dtype=bool)
+        for j in range(width):
+            for flag, style in ((True, "-"), (False, "--")):
+                col = np.where(stable == flag, P[:, j], np.nan)
+                # connect a stability change: extend each run by one point
+                ext = col.copy()
+                change = np.flatnonzero(stable[1:] != stable[:-1])
+                for c in change:
+                    if stable[c] == flag:
+                        ext[c + 1] = P[c + 1, j]
+                lines += a0.plot(values, ext, style, color="tab:blue", lw=1.4,
+                                 label=("stable orbit" if flag else "unstable orbit") if j == 0 else None)
+        rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
+        lines += a1.plot(values, rho, "-", color="tab:blue", lw=1.2, label="largest |multiplier|")
+        a1.axhline(1.0, color="k", lw=0.8)
+    colors = {"period-doubling": "tab:red", "fold": "tab:green", "torus": "tab:purple",
+              "sequence-change": "tab:orange", "end": "k"}
+    seen = set()
+    for b in result.bifurcations:
+        kind = b["type"]
+        lab = kind if kind not in seen else None
+        seen.add(kind)
+        lines.append(a0.axvline(b["value"], color=colors.get(kind, "k"), lw=1, ls=":", label=lab))
+        a1.axvline(b["value"], color=colors.get(kind, "k"), lw=1, ls=":")
+    a0.set_ylabel("y1 at y1' = 0 [rad]")
+    a1.set_ylabel("largest |multiplier| [-]")
+    a1.set_xlabel(f"{result.param} [{result.unit}]")
+    a0.legend(loc="best", fontsize="small")
+    a1.legend(loc="best", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return PlotHandle(fig, axes, lines)

@@ -1,0 +1,192 @@
+"""Periodic orbits: shooting, Floquet multipliers against simulations, the orbit command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from leadscrew import Drive, ParameterError, get_model
+from leadscrew.orbits import periodic_orbit
+from leadscrew.orbits._shooting import Shooter
+from leadscrew.simulation import run as run_module
+from leadscrew.simulation import simulate
+from leadscrew.simulation._dae import get_system
+from leadscrew.simulation._exact import mode_flow
+
+FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
+
+
+@pytest.fixture(scope="module")
+def fig710():
+    model = get_model("threads", Drive(**FIG_7_10))
+    return model, periodic_orbit(model, t_end=1.0)
+
+
+def _shooter(model):
+    return Shooter(get_system(model, "book", 1e-8, 1e-10), float(model.drive.mu))
+
+
+def _returns(shooter, x0, t_end):
+    """States at the downward crossings of y1' = 0 of an exact run from x0 (stacked order)."""
+    t, x, _, mode, _, _, status, message = shooter.simulate(x0, t_end)
+    assert status == 0, message
+    i = shooter.down_crossings(t, x, mode)
+    return x[i[t[i] > 1e-6]]  # not the start (on the section)
+
+
+def test_fig_7_10_orbit_matches_the_long_run(fig710):
+    model, orbit = fig710
+    assert orbit.success, orbit.message
+    assert orbit.residual < 1e-10
+    assert orbit.sequence == ("slip+", "stick", "slip+") and orbit.period_k == 1
+    # second method: the last switches and Poincare points of the 4 s brute-force run
+    res = simulate(model, t_end=4.0, backend="exact")
+    starts = [e.time for e in res.events if e.to_mode == "stick"]
+    assert orbit.period_s == pytest.approx(starts[-1] - starts[-2], rel=1e-9)
+    assert orbit.frequency_hz == pytest.approx(1 / orbit.period_s)
+    p = np.array(res.poincare(3.9))
+    np.testing.assert_allclose(sorted(orbit.poincare), [p.min(), p.max()], rtol=1e-9)
+    assert orbit.amplitude_rad == pytest.approx(np.abs(res.y[res.t > 3.9, 0]).max(), rel=1e-6)
+    # the trivial multiplier is 1 (the flow direction), set apart; one exact zero from the stick phase
+    assert abs(orbit.trivial_multiplier - 1) < 1e-9
+    assert orbit.stick_collapsed == 1 and abs(orbit.multipliers[-1]) < 1e-12
+    assert orbit.stable and abs(orbit.multipliers[0]) < 1
+    # the monodromy has the trivial multiplier too, with the flow direction as eigenvector
+    lam = np.linalg.eigvals(orbit.monodromy)
+    assert np.min(np.abs(lam - 1)) < 1e-9
+    np.testing.assert_allclose(np.sort_complex(lam[np.argsort(np.abs(lam - 1))[1:]]),
+                               np.sort_complex(orbit.multipliers), atol=1e-9)
+
+
+def test_multipliers_match_finite_differences_of_the_simulated_poincare_map(fig710):
+    # second method: central differences of the return map of runs of the hybrid driver (which
+    # locates the switches itself), in the section coordinates y1, y2, y2'
+    model, orbit = fig710
+    shooter = _shooter(model)
+    x0 = orbit.x0[np.argsort(model.state_order)]
+    keep = shooter.keep
+    scale = np.abs(orbit.y).max(axis=0)[np.argsort(model.state_order)]
+    J = np.zeros((len(keep), len(keep)))
+    for j, i in enumerate(keep):
+        h = 1e-6 * scale[i]
+        ends = []
+        for s in (1, -1):
+            x = x0.copy()
+            x[i] += s * h
+            ends.append(_returns(shooter, x, 1.5 * orbit.period_s)[0][keep])
+        J[:, j] = (ends[0] - ends[1]) / (2 * h)
+    fd = np.linalg.eigvals(J)
+    fd = fd[np.argsort(-np.abs(fd))]
+    np.testing.assert_allclose(fd, orbit.multipliers, atol=1e-6)
+
+
+def test_product_of_a_slip_segments_multipliers_is_the_exponential_of_its_trace(fig710):
+    # Liouville: over a pure-slip segment det(transition) = exp(trace(A) tau); the slip segment of the
+    # orbit is its last piece followed by its first (the section cuts it)
+    model, orbit = fig710
+    system = get_system(model, "book", 1e-8, 1e-10)
+    flow = mode_flow(system, "slip", 1.0)
+    tau = orbit.durations_s[-1] + orbit.durations_s[0]
+    Phi = flow.transition(orbit.durations_s[0]) @ flow.transition(orbit.durations_s[-1])
+    eig = np.linalg.eigvals(Phi)
+    assert np.prod(eig).real == pytest.approx(np.exp(np.trace(flow.A) * tau), rel=1e-9)
+    assert abs(np.prod(eig).imag) < 1e-12
+    # the whole orbit: a stick phase makes the product of the multipliers (and det M) zero
+    assert abs(np.prod(orbit.multipliers)) < 1e-12 and abs(np.linalg.det(orbit.monodromy)) < 1e-12
+
+
+def test_a_perturbed_run_is_attracted_at_the_rate_of_the_largest_multiplier(fig710):
+    model, orbit = fig710
+    shooter = _shooter(model)
+    inv = np.argsort(model.state_order)
+    x0 = orbit.x0[inv]
+    # the eigenvector of the largest multiplier of the Poincare map, on the section (y1' = 0)
+    lam1 = orbit.multipliers[0]
+    assert abs(lam1.imag) < 1e-12
+    n2 = x0.size
+    e = np.zeros(n2)
+    e[shooter.sec] = 1.0
+    f0 = shooter.rate(shooter.run.initial_mode(x0, 0.0), x0)
+    P = (np.eye(n2) - np.outer(f0, e) / (e @ f0)) @ orbit.monodromy
+    w, V = np.linalg.eig(P[np.ix_(shooter.keep, shooter.keep)])
+    v = np.zeros(n2)
+    v[shooter.keep] = np.real(V[:, np.argmin(np.abs(w - lam1))])
+    scale = np.abs(orbit.y).max(axis=0)[inv]
+    v *= 1e-5 / np.max(np.abs(v) / scale)
+    ret = _returns(shooter, x0 + v, 12.5 * orbit.period_s)
+    d = np.max(np.abs(ret - x0) / scale, axis=1)
+    rates = d[1:] / d[:-1]
+    np.testing.assert_allclose(rates[:8], abs(lam1), rtol=1e-3)
+    assert d[-1] < 2e-6 * abs(lam1) ** 6
+
+
+def test_period_two_orbit_of_the_fig_7_13_family():
+    # Fig. 7.13 (c = 5e-5, cc = 10): period doubling for kc inside 1.8e5 .. 5.7e5
+    model = get_model("threads", Drive(m=1.0, c=5e-5, cc=10.0, kc=3e5))
+    orbit = periodic_orbit(model, t_end=2.0)
+    assert orbit.success, orbit.message
+    assert orbit.period_k == 2 and orbit.residual < 1e-10
+    assert len(orbit.poincare) == 4 and len(set(np.round(orbit.poincare, 6))) == 4
+
+
+def test_a_start_that_decays_to_steady_sliding_is_reported(cli):
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e5))
+    orbit = periodic_orbit(model, t_end=1.0)
+    assert not orbit.success and "decays to steady sliding" in orbit.message
+    code, out, _ = cli("orbit", "--set", "m=1", "--set", "c=4e-4", "--set", "kc=1e5", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["success"] is False and "steady sliding" in data["message"] and data["period_s"] is None
+
+
+def test_orbit_command_prints_the_issue_keys(cli, tmp_path):
+    png = tmp_path / "orbit.png"
+    code, out, err = cli("orbit", "--set", "m=1", "--set", "c=4e-4", "--set", "cc=100", "--set", "kc=5e5",
+                         "--json", "--plot", str(png))
+    assert code == 0, err
+    data = json.loads(out)
+    assert list(data) == ["period_s", "frequency_hz", "sequence", "amplitude_rad", "poincare", "multipliers",
+                          "stable", "residual", "success", "message"]
+    assert data["success"] and data["stable"] and data["residual"] < 1e-10
+    assert data["sequence"] == ["slip+", "stick", "slip+"]
+    assert data["period_s"] == pytest.approx(9.3556692866e-3, rel=1e-9)
+    assert data["multipliers"][0][0] == pytest.approx(0.69004400914, rel=1e-8)
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["--period-k", "9"], "period_k"),
+    (["--period-k", "0"], "period_k"),
+    (["--set", "k1=1e6"], "k1"),
+    (["--set", "T0=0.01"], "T0"),
+    (["--set", "F0=1"], "F0"),
+    (["--ic", "y7=1"], "ic"),
+    (["--t-end", "-1"], "t_end"),
+])
+def test_bad_orbit_input_is_one_line_and_exit_2(cli, argv, name):
+    code, out, err = cli("orbit", "--set", "m=1", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and name in err
+
+
+def test_non_affine_modes_are_refused(monkeypatch, cli):
+    # the velocity-dependent friction law (v_s, mu_v) makes the modes non-affine; stand in with m
+    monkeypatch.setattr(run_module, "NONLINEAR_FRICTION", ("m",))
+    with pytest.raises(ParameterError) as err:
+        periodic_orbit(get_model("threads", Drive(**FIG_7_10)))
+    assert err.value.name == "m" and "affine" in str(err.value)
+    code, _, err_text = cli("orbit", "--set", "m=1")
+    assert code == 2 and "m = 1" in err_text
+
+
+def test_plot_has_the_orbit_stick_segments_and_the_unit_circle(fig710):
+    _, orbit = fig710
+    h = orbit.plot()
+    labels = [t.get_text() for t in h.axes.flat[0].get_legend().get_texts()]
+    assert "slip" in labels and any(lab.startswith("stick") for lab in labels)
+    labels1 = [t.get_text() for t in h.axes.flat[1].get_legend().get_texts()]
+    assert "unit circle" in labels1
+    stick = h.lines[1].get_ydata()
+    assert np.nanmax(np.abs(np.asarray(stick) + 40.0)) < 1e-9  # stick is y1' = -Omega
