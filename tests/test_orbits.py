@@ -190,3 +190,80 @@ def test_plot_has_the_orbit_stick_segments_and_the_unit_circle(fig710):
     assert "unit circle" in labels1
     stick = h.lines[1].get_ydata()
     assert np.nanmax(np.abs(np.asarray(stick) + 40.0)) < 1e-9  # stick is y1' = -Omega
+
+
+# ------------------------------------------------------------------ continuation
+FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2)
+
+
+@pytest.fixture(scope="module")
+def fig79_model():
+    return get_model("threads", Drive(**FIG_7_9))
+
+
+def test_the_fig_7_9_branch_folds_just_past_the_linear_stability_boundary(fig79_model):
+    from leadscrew.loci import unstable_intervals
+    from leadscrew.orbits import continuation
+
+    (_, upper), = unstable_intervals(fig79_model, "kc", 1e4, 1e6, log=True)
+    res = continuation(fig79_model, "kc", 6.5e5, 6.7e5, min_points=10)
+    folds = [b for b in res.bifurcations if b["type"] == "fold"]
+    assert len(folds) == 1, res.message
+    fold = folds[0]
+    # a multiplier at +1 where the stable branch turns back, beyond the linear boundary (6.6436e5):
+    # stable stick-slip coexists with stable steady sliding in between
+    assert abs(fold["multiplier"] - 1) < 0.02
+    assert upper * 1.0003 < fold["value"] < upper * 1.002
+    assert res.stable.all() and not res.success and "664" in res.message
+    # located to 1e-6: a converged orbit within 1e-6 relative of the fold value
+    assert np.min(np.abs(res.values - fold["value"])) < 1e-6 * fold["value"]
+
+
+def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_model):
+    from leadscrew.loci import unstable_intervals
+    from leadscrew.orbits import continuation
+
+    (lower, _), = unstable_intervals(fig79_model, "kc", 1e4, 1e6, log=True)
+    res = continuation(fig79_model, "kc", 2.1e5, 2.3e5, min_points=10)
+    change = [b for b in res.bifurcations if b["type"] == "sequence-change"]
+    assert len(change) == 1
+    b = change[0]
+    # the stick phase shrinks to nothing: the cycle grazes y1' = -Omega where steady sliding loses
+    # stability (in slip the modes are linear, so the cycle needs stick: no stick-slip below it)
+    assert b["shortest_piece"][0] == "stick" and b["shortest_piece"][1] < 1e-5
+    assert abs(b["value"] - lower) < 2e-6 * lower
+    assert res.values.min() > lower and res.stable.all()
+    # along the branch the amplitude grows with kc (Fig. 7.9) and the period matches single orbits
+    i = int(np.argmax(res.values))
+    one = periodic_orbit(get_model("threads", Drive(**FIG_7_9, kc=float(res.values[i]))), t_end=2.0)
+    assert one.success, one.message
+    assert res.period_s[i] == pytest.approx(one.period_s, rel=1e-9)
+    np.testing.assert_allclose(res.multipliers[i], one.multipliers, atol=1e-8)
+    assert np.all(np.diff(res.amplitude_rad[np.argsort(res.values)]) > 0)
+
+
+def test_bifurcation_types_from_the_multiplier_that_crossed():
+    from leadscrew.orbits.continuation import _kind
+
+    assert _kind(np.array([-1.02, 0.3]))[0] == "period-doubling"
+    assert _kind(np.array([1.01, 0.3]))[0] == "fold"
+    assert _kind(np.array([0.6 + 0.81j, 0.6 - 0.81j]))[0] == "torus"
+
+
+def test_continuation_command_json_and_bad_input(cli, tmp_path):
+    code, out, err = cli("continuation", "--set", "m=1", "--set", "c=4e-4", "--set", "cc=100",
+                         "--param", "kc", "--range", "4e5", "4.2e5", "--min-points", "5", "--json", "--plot",
+                         str(tmp_path / "b.png"))
+    assert code == 0, err
+    data = json.loads(out)
+    assert list(data) == ["param", "points", "bifurcations"] and data["param"] == "kc"
+    assert len(data["points"]) >= 5 and data["bifurcations"] == []
+    p = data["points"][0]
+    assert list(p) == ["kc", "period_s", "amplitude_rad", "poincare", "multipliers", "stable", "sequence"]
+    assert p["sequence"] == ["slip+", "stick", "slip+"] and p["stable"] is True
+    for argv, name in ((["--param", "k1", "--range", "1e6", "2e6"], "k1"),
+                       (["--param", "kc", "--range", "-1", "2e5"], "kc = -1"),
+                       (["--param", "kc", "--range", "3e5", "2e5"], "LO < HI"),
+                       (["--param", "kc", "--range", "2e5", "3e5", "--period-k", "9"], "period_k")):
+        code, out, err = cli("continuation", "--set", "m=1", *argv)
+        assert code == 2 and out == "" and err.count("\n") == 1 and name in err

@@ -5,6 +5,7 @@ sequence fixed (Newton with the exact derivatives of the affine modes) and gives
 period, shape, mode sequence and Floquet multipliers (:class:`PeriodicOrbit`).
 """
 
+from .continuation import ContinuationResult, continuation
 from .orbit import MAX_PERIOD_K, PeriodicOrbit, periodic_orbit
 
-__all__ = ["periodic_orbit", "PeriodicOrbit", "MAX_PERIOD_K"]
+__all__ = ["periodic_orbit", "PeriodicOrbit", "continuation", "ContinuationResult", "MAX_PERIOD_K"]
