@@ -267,3 +267,24 @@ def test_continuation_command_json_and_bad_input(cli, tmp_path):
                        (["--param", "kc", "--range", "2e5", "3e5", "--period-k", "9"], "period_k")):
         code, out, err = cli("continuation", "--set", "m=1", *argv)
         assert code == 2 and out == "" and err.count("\n") == 1 and name in err
+
+
+def test_stick_slip_coexists_with_stable_steady_sliding_beyond_the_fig_7_13_boundary():
+    # kc = 8.5e5 lies above the linear boundary 7.83e5 of Fig. 7.13's family but below the fold the
+    # continuation finds (8.90e5): the chapter's small start decays, a large one ends on a stable cycle
+    from leadscrew.loci import unstable_intervals
+
+    model = get_model("threads", Drive(m=1.0, c=5e-5, cc=10.0, kc=8.5e5))
+    (_, upper), = unstable_intervals(model, "kc", 1e4, 1e6, log=True)
+    assert upper < 8.5e5
+    small = periodic_orbit(model, t_end=1.0)
+    assert not small.success
+    res = simulate(model, t_end=2.0, backend="exact")
+    # no stick after the first half second, and the slip oscillation decays (steady sliding is stable)
+    assert not [e for e in res.events if e.time > 0.5]
+    late, early = (np.abs(res.y[(res.t > a) & (res.t <= a + 0.5), 0]).max() for a in (1.5, 1.0))
+    assert late < 0.5 * early
+    large = periodic_orbit(model, t_end=1.0, ic={"y1": -0.1})
+    assert large.success and large.stable and large.residual < 1e-10
+    assert large.multipliers[0] == pytest.approx(0.7486385, abs=1e-6)
+    assert large.amplitude_rad == pytest.approx(0.0505904479, rel=1e-8)

@@ -120,3 +120,23 @@ def test_fig7_16_bifurcation_lines(tmp_path):
     r = run("fig7_16", tmp_path)
     # the chapter: multi-period and chaotic motion along both lines
     assert all(v["values_with_more_than_4"] > 0 for v in r.values())
+
+
+@pytest.mark.slow
+def test_fig7_13_orbits_continuation(tmp_path):
+    r = run("fig7_13_orbits", tmp_path)
+    # the Fig. 7.9 branch: grazing at the lower linear boundary, a fold 0.07 % above the upper one
+    r9 = r["7.9"]
+    assert r9["branch_ends"] == {"lower": "sequence-change", "upper": "fold"}
+    assert r9["branch_kc"][0] == pytest.approx(r9["linear_unstable_kc"][0], rel=2e-6)
+    assert r9["branch_kc"][1] == pytest.approx(6.6483e5, rel=1e-4)
+    assert r["7.11"]["coexistence_kc"] == []
+    # Fig. 7.13: stick-slip beyond both linear boundaries; four Poincare values without a flip
+    r13 = r["7.13"]
+    assert r13["branch_ends"] == {"lower": "fold", "upper": "fold"}
+    assert r13["branch_kc"][0] == pytest.approx(1.63357e5, rel=1e-4)
+    assert r13["branch_kc"][1] == pytest.approx(8.90176e5, rel=1e-4)
+    assert r13["period_doubling_bifurcations"] == [] and r13["most_negative_real_multiplier"] > -1
+    lo, hi = r13["four_poincare_values_kc"]
+    assert lo == pytest.approx(2.07e5, rel=0.02) and hi == pytest.approx(5.365e5, rel=1e-3)
+    assert r["coexistence_families"] == ["7.9", "7.13"]

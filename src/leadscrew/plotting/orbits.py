@@ -121,22 +121,24 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
                 linestyle="none")
     values = np.asarray(result.values, dtype=float)
     if values.size:
-        width = max(len(p) for p in result.poincare)
-        P = np.full((values.size, width), np.nan)
-        for i, p in enumerate(result.poincare):
-            P[i, : len(p)] = np.sort(p)
+        count = np.array([len(p) for p in result.poincare])
         stable = np.asarray(result.stable, dtype=bool)
-        for j in range(width):
-            for flag, style in ((True, "-"), (False, "--")):
-                col = np.where(stable == flag, P[:, j], np.nan)
-                # connect a stability change: extend each run by one point
-                ext = col.copy()
-                change = np.flatnonzero(stable[1:] != stable[:-1])
-                for c in change:
-                    if stable[c] == flag:
-                        ext[c + 1] = P[c + 1, j]
-                lines += a0.plot(values, ext, style, color="tab:blue", lw=1.4,
-                                 label=("stable orbit" if flag else "unstable orbit") if j == 0 else None)
+        labelled = set()
+        # runs of equal section count (a line per sorted Poincare value) and equal stability; a run is
+        # extended by the next point of the same count so that a stability change stays connected
+        start = 0
+        for i in range(1, values.size + 1):
+            if i < values.size and count[i] == count[start] and stable[i] == stable[start]:
+                continue
+            stop = i + 1 if i < values.size and count[i] == count[start] else i
+            P = np.array([np.sort(result.poincare[q]) for q in range(start, stop)])
+            flag = bool(stable[start])
+            name = "stable orbit" if flag else "unstable orbit"
+            for j in range(P.shape[1]):
+                lines += a0.plot(values[start:stop], P[:, j], "-" if flag else "--", color="tab:blue", lw=1.4,
+                                 label=name if name not in labelled else None)
+                labelled.add(name)
+            start = i
         rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
         lines += a1.plot(values, rho, "-", color="tab:blue", lw=1.2, label="largest |multiplier|")
         a1.axhline(1.0, color="k", lw=0.8)

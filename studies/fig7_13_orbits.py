@@ -1,0 +1,153 @@
+"""Figs. 7.9, 7.11 and 7.13 redone as continuation of the stick-slip orbit over kc, brute force underneath.
+
+The families of :mod:`fig7_09_bifurcation` (compliant threads, m = 1 kg; c, cc per
+figure). For each, the periodic orbit the chapter's run ends on is continued in kc
+(:func:`leadscrew.orbits.continuation`, log steps) from 0.8 times the lower to 1.5 times
+the upper linear stability boundary, so that each branch is followed past the
+boundaries until it ends, and its Floquet multipliers give stability (solid: stable,
+dashed: unstable) and the bifurcations. Underneath: the brute-force Poincare points of
+the same family (4 s runs, 2 s discarded, the store of :mod:`fig7_09_bifurcation`).
+
+What it states:
+
+* where the branch ends at each side, and how (a fold: a multiplier at +1, the branch
+  turns back; grazing: the stick phase shrinks to nothing where steady sliding loses
+  stability, since in slip the modes are linear and a cycle needs stick);
+* whether stable stick-slip coexists with stable steady sliding: a stable orbit at a kc
+  where the linear model (docs/physics.rst, Sect. 7.2 of the chapter) is stable;
+* Fig. 7.13's "period doubling" (the chapter: 1.8e5 < kc < 5.7e5, read as four distinct
+  Poincare values): the kc interval where the orbit has four section values, and whether
+  any multiplier goes through -1 (a period-doubling bifurcation) anywhere on the branch.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from fig7_09_bifurcation import CASES, PERIOD_DOUBLING_7_13, run_case
+from leadscrew import Drive, get_model
+from leadscrew.loci import unstable_intervals
+from leadscrew.orbits import continuation
+from leadscrew.plotting import new_axes
+
+
+def _family(fig: str) -> dict:
+    tag, c, cc, chapter = CASES[fig]
+    model = get_model("threads", Drive(m=1.0, c=c, cc=cc))
+    (lin_lo, lin_hi), = unstable_intervals(model, "kc", 1e4, 1e6, log=True)
+    res = continuation(model, "kc", 0.8 * lin_lo, 1.5 * lin_hi, log=True, min_points=100, max_points=800)
+    return {"model": model, "res": res, "linear": (lin_lo, lin_hi), "chapter": chapter, "c": c, "cc": cc}
+
+
+def _analyse(fig: str, fam: dict) -> dict:
+    res, (lin_lo, lin_hi) = fam["res"], fam["linear"]
+    v = res.values
+    stable = v[res.stable]
+    ends = (float(v.min()), float(v.max()))
+    how = {}
+    for side, value in (("lower", ends[0]), ("upper", ends[1])):
+        near = [b for b in res.bifurcations if abs(b["value"] - value) <= 1e-5 * value]
+        how[side] = near[0]["type"] if near else "range end"
+    # stable orbits where steady sliding is stable too (the linear model)
+    outside = stable[(stable < lin_lo) | (stable > lin_hi)]
+    coexist = []
+    if outside.size:
+        below, above = outside[outside < lin_lo], outside[outside > lin_hi]
+        if below.size:
+            coexist.append((float(below.min()), float(lin_lo)))
+        if above.size:
+            coexist.append((float(lin_hi), float(above.max())))
+    npo = np.array([len(p) for p in res.poincare])
+    four = v[npo >= 4]
+    flips = [b for b in res.bifurcations if b["type"] == "period-doubling"]
+    real = np.concatenate([m[(np.abs(m.imag) < 1e-12) & (np.abs(m) > 1e-9)].real for m in res.multipliers])
+    # the period where the number of section values changes (a doubled period would jump by 2)
+    order = np.argsort(v)
+    change = np.flatnonzero(np.diff(npo[order]) != 0)
+    jumps = [float(res.period_s[order][i + 1] / res.period_s[order][i]) for i in change]
+    return {
+        "linear_unstable_kc": (float(lin_lo), float(lin_hi)),
+        "chapter_unstable_kc": fam["chapter"],
+        "branch_kc": ends, "branch_ends": how, "points": int(v.size),
+        "stable_kc": (float(stable.min()), float(stable.max())) if stable.size else None,
+        "all_stable": bool(res.stable.all()),
+        "coexistence_kc": coexist,
+        "four_poincare_values_kc": (float(four.min()), float(four.max())) if four.size else None,
+        "period_doubling_bifurcations": [float(b["value"]) for b in flips],
+        "most_negative_real_multiplier": float(real.min(initial=np.inf)),
+        "period_ratio_where_the_section_count_changes": jumps,
+        "bifurcations": [{"type": b["type"], "kc": float(b["value"]),
+                          "multiplier": [float(np.real(b["multiplier"])), float(np.imag(b["multiplier"]))]}
+                         for b in res.bifurcations],
+        "wall_s": float(res.wall_s),
+    }
+
+
+def main(out_dir: Path, *, full: bool = False) -> dict:
+    out_dir = Path(out_dir)
+    n = 300 if full else 60
+    fig_, axes = new_axes(nrows=2, ncols=3, figsize=(17.0, 8.5), sharex="col")
+    summary = {}
+    for j, fig in enumerate(CASES):
+        tag, c, cc, _ = CASES[fig]
+        fam = _family(fig)
+        brute = run_case(fig, out_dir, n=n)
+        res = fam["res"]
+        res.plot(ax=axes[:, j], brute=brute)
+        lo, hi = fam["linear"]
+        for ax in axes[:, j]:
+            ax.axvspan(lo, hi, color="0.93", zorder=0, lw=0)
+            ax.set_xscale("log")
+            ax.set_xlim(0.75 * lo, 1.6 * hi)
+        axes[0, j].set_title(f"Fig. {fig}: c = {c:g} N m s/rad, cc = {cc:g} N s/m (grey band: steady sliding "
+                             "unstable)", fontsize="small")
+        entry = summary[fig] = _analyse(fig, fam)
+        print(f"Fig. {fig} (c = {c:g}, cc = {cc:g}): {entry['points']} orbits in {entry['wall_s']:.2f} s")
+        print(f"  steady sliding unstable for kc {lo:.6g} .. {hi:.6g} (chapter {fam['chapter'][0]:.2g} .. "
+              f"{fam['chapter'][1]:.2g})")
+        b0, b1 = entry["branch_kc"]
+        print(f"  stick-slip branch from kc = {b0:.7g} ({entry['branch_ends']['lower']}) to kc = {b1:.7g} "
+              f"({entry['branch_ends']['upper']}); " + ("every orbit on it stable" if entry["all_stable"]
+                                                      else f"stable for {entry['stable_kc']}"))
+        if entry["coexistence_kc"]:
+            for a, b in entry["coexistence_kc"]:
+                print(f"  COEXISTENCE: stable stick-slip and stable steady sliding for kc {a:.7g} .. "
+                      f"{b:.7g} ({100 * (b - a) / a:.2g} % of kc): a drive there is linearly stable but "
+                      "chatters after a large enough disturbance")
+        else:
+            print("  no coexistence: the branch ends by grazing where steady sliding loses stability; the "
+                  "linear verdict is the whole answer for this family")
+        if fig == "7.13":
+            lo_c, hi_c = PERIOD_DOUBLING_7_13
+            four = entry["four_poincare_values_kc"]
+            print(f"  chapter: period doubling for {lo_c:.2g} < kc < {hi_c:.2g} (four Poincare values in 4 s "
+                  "runs)")
+            print(f"  orbits: four Poincare values (two maxima of y1 per cycle) for kc "
+                  f"{four[0]:.6g} .. {four[1]:.6g}; period-doubling bifurcations (a multiplier through -1) "
+                  f"on the branch: {entry['period_doubling_bifurcations'] or 'none'} (most negative real "
+                  f"multiplier {entry['most_negative_real_multiplier']:.3g}); where the number of Poincare "
+                  "values changes the period changes by a factor "
+                  + ", ".join(f"{r:.4f}" for r in entry["period_ratio_where_the_section_count_changes"])
+                  + " (a doubled period would be 2): the four values are a second loop of the same cycle, "
+                  "not a doubled period")
+    png = out_dir / "fig7_13_orbits_continuation.png"
+    fig_.suptitle("Stick-slip orbits continued in kc (blue; stable solid, unstable dashed) over brute-force "
+                  "Poincare points (grey)")
+    fig_.savefig(png, dpi=130)
+    both = [f for f in CASES if summary[f]["coexistence_kc"]]
+    if both:
+        print(f"Designer: in Fig(s). {', '.join(both)} the linear stability boundary does not bound the "
+              "chatter: a drive in the coexistence band passes the linear check yet sticks and slips after a "
+              "large enough disturbance (start-up, a load step); keep kc outside the whole stick-slip branch "
+              "(to the fold values above), not just outside the linearly unstable band.")
+    else:
+        print("Designer: in these families the linear stability boundary is also the end of stick-slip.")
+    summary["coexistence_families"] = both
+    summary["png"] = str(png)
+    return summary
+
+
+if __name__ == "__main__":
+    main(Path("out"))
