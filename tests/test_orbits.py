@@ -283,7 +283,8 @@ def test_stick_slip_coexists_with_stable_steady_sliding_beyond_the_fig_7_13_boun
     # no stick after the first half second, and the slip oscillation decays (steady sliding is stable)
     assert not [e for e in res.events if e.time > 0.5]
     late, early = (np.abs(res.y[(res.t > a) & (res.t <= a + 0.5), 0]).max() for a in (1.5, 1.0))
-    assert late < 0.5 * early
+    rate = float(np.max(model.linearize().eigenvalues.real))  # < 0: the slowest linear mode decays
+    assert late / early == pytest.approx(np.exp(0.5 * rate), rel=0.1)
     large = periodic_orbit(model, t_end=1.0, ic={"y1": -0.1})
     assert large.success and large.stable and large.residual < 1e-10
     assert large.multipliers[0] == pytest.approx(0.7486385, abs=1e-6)
