@@ -20,7 +20,7 @@ approaches +1 as the step shrinks).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -114,7 +114,6 @@ class ContinuationResult:
     message: str
     wall_s: float
     log: bool = False
-    extra: dict = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
         """The branch as plain data (``leadscrew continuation --json``).
