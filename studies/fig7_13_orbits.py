@@ -62,6 +62,8 @@ def _analyse(fig: str, fam: dict) -> dict:
     npo = np.array([len(p) for p in res.poincare])
     four = v[npo >= 4]
     flips = [b for b in res.bifurcations if b["type"] == "period-doubling"]
+    unstable = v[~res.stable]
+    turned = [b for b in res.bifurcations if b.get("turned")]
     real = np.concatenate([m[(np.abs(m.imag) < 1e-12) & (np.abs(m) > 1e-9)].real for m in res.multipliers])
     # the period where the number of section values changes (a doubled period would jump by 2)
     order = np.argsort(v)
@@ -73,6 +75,8 @@ def _analyse(fig: str, fam: dict) -> dict:
         "branch_kc": ends, "branch_ends": how, "points": int(v.size),
         "stable_kc": (float(stable.min()), float(stable.max())) if stable.size else None,
         "all_stable": bool(res.stable.all()),
+        "unstable_kc": (float(unstable.min()), float(unstable.max())) if unstable.size else None,
+        "turned_folds_kc": [float(b["value"]) for b in turned],
         "coexistence_kc": coexist,
         "four_poincare_values_kc": (float(four.min()), float(four.max())) if four.size else None,
         "period_doubling_bifurcations": [float(b["value"]) for b in flips],
@@ -109,8 +113,13 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
               f"{fam['chapter'][1]:.2g})")
         b0, b1 = entry["branch_kc"]
         print(f"  stick-slip branch from kc = {b0:.7g} ({entry['branch_ends']['lower']}) to kc = {b1:.7g} "
-              f"({entry['branch_ends']['upper']}); " + ("every orbit on it stable" if entry["all_stable"]
-                                                      else f"stable for {entry['stable_kc']}"))
+              f"({entry['branch_ends']['upper']}); stable orbits for kc {entry['stable_kc'][0]:.7g} .. "
+              f"{entry['stable_kc'][1]:.7g}")
+        if entry["unstable_kc"]:
+            u0, u1 = entry["unstable_kc"]
+            folds = ", ".join(f"{x:.7g}" for x in entry["turned_folds_kc"])
+            print(f"  turned at the fold(s) {folds}: an unstable cycle for kc {u0:.7g} .. {u1:.7g} (a real "
+                  "multiplier above 1), the threshold a disturbance must cross to reach the stable one")
         if entry["coexistence_kc"]:
             for a, b in entry["coexistence_kc"]:
                 print(f"  COEXISTENCE: stable stick-slip and stable steady sliding for kc {a:.7g} .. "

@@ -214,9 +214,23 @@ def test_the_fig_7_9_branch_folds_just_past_the_linear_stability_boundary(fig79_
     # stable stick-slip coexists with stable steady sliding in between
     assert abs(fold["multiplier"] - 1) < 0.02
     assert upper * 1.0003 < fold["value"] < upper * 1.002
-    assert res.stable.all() and not res.success and "664" in res.message
     # located to 1e-6: a converged orbit within 1e-6 relative of the fold value
     assert np.min(np.abs(res.values - fold["value"])) < 1e-6 * fold["value"]
+    # the fold is turned: the other branch is unstable (a real multiplier above 1) and runs back to the
+    # linear boundary, where its stick phase vanishes (it grazes y1' = -Omega at the Hopf point)
+    assert fold.get("turned") and set(res.branch) == {0, 1}
+    unstable = ~res.stable
+    assert np.all(unstable == (res.branch == 1))
+    lead = np.array([m[0] for m in res.multipliers])
+    assert np.all((lead.real[unstable] > 1) & (np.abs(lead.imag[unstable]) < 1e-12))
+    assert np.all((res.values[unstable] > upper) & (res.values[unstable] < fold["value"]))
+    graze = [b for b in res.bifurcations if b["type"] == "sequence-change"]
+    assert len(graze) == 1 and abs(graze[0]["value"] - upper) < 2e-6 * upper
+    assert graze[0]["shortest_piece"][0] == "stick" and graze[0]["shortest_piece"][1] < 1e-5
+    # between the boundary and the fold a stable and an unstable cycle coexist with stable sliding
+    amp = {b: np.interp(6.646e5, res.values[res.branch == b], res.amplitude_rad[res.branch == b])
+           for b in (0, 1)}
+    assert amp[0] > amp[1] > 0
 
 
 def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_model):

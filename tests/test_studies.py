@@ -140,3 +140,7 @@ def test_fig7_13_orbits_continuation(tmp_path):
     lo, hi = r13["four_poincare_values_kc"]
     assert lo == pytest.approx(2.07e5, rel=0.02) and hi == pytest.approx(5.365e5, rel=1e-3)
     assert r["coexistence_families"] == ["7.9", "7.13"]
+    # the folds are turned: unstable cycles between the linear boundary (7.9) and the fold
+    assert r9["turned_folds_kc"] == [pytest.approx(6.6483e5, rel=1e-4)]
+    u0, u1 = r9["unstable_kc"]
+    assert r9["linear_unstable_kc"][1] < u0 < u1 < r9["branch_kc"][1]

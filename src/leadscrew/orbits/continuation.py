@@ -50,6 +50,8 @@ LOCATE_RTOL = 1e-6
 FOLD_NEAR = 0.02
 #: a piece shorter than this fraction of the period where the correction fails: the sequence changes there
 GRAZE_FRACTION = 1e-3
+#: folds turned (the branch followed back) per direction at most
+MAX_TURNS = 2
 #: fewest branch points over the range (the largest step is the range over this)
 MIN_POINTS = 100
 
@@ -69,7 +71,10 @@ class ContinuationResult:
     unit : str
         Its unit.
     values : ndarray, [unit of param]
-        Parameter values of the branch points, in the order computed.
+        Parameter values of the points, increasing within each branch.
+    branch : ndarray of int
+        Branch of each point: a new one after a fold is turned (the other side, followed
+        back) and after a restart past a change of the mode sequence.
     period_s : ndarray, [s]
         Periods.
     amplitude_rad : ndarray, [rad]
@@ -102,6 +107,7 @@ class ContinuationResult:
     param: str
     unit: str
     values: NDArray
+    branch: NDArray
     period_s: NDArray
     amplitude_rad: NDArray
     poincare: tuple
@@ -164,8 +170,20 @@ class _Branch:
     def __init__(self, base: Drive, model_name: str, param: str, friction: str, mu_s: float | None) -> None:
         self.base, self.model_name, self.param = base, model_name, param
         self.friction, self.mu_s_opt = friction, mu_s
-        self.points: list[tuple[float, PeriodicOrbit, Chain]] = []
+        #: (value, orbit, chain, branch id): a new id after a turned fold or a restart
+        self.points: list[tuple[float, PeriodicOrbit, Chain, int]] = []
+        self.branch = self.last_id = 0
         self.bifurcations: list[dict] = []
+
+    def new_branch(self) -> None:
+        self.last_id += 1
+        self.branch = self.last_id
+
+    def add(self, value: float, orbit: PeriodicOrbit, chain: Chain) -> None:
+        self.points.append((float(value), orbit, chain, self.branch))
+
+    def current(self) -> list:
+        return [q for q in self.points if q[3] == self.branch]
 
     def model(self, p: float) -> LeadScrewModel:
         return get_model(self.model_name, self.base.replace(**{self.param: float(p)}))
@@ -317,28 +335,35 @@ def continuation(model: LeadScrewModel, param: str, lo: float, hi: float, *, log
         tried.append(orbit.message)
     if chain is None:
         return _result(br, model, False, f"no stick-slip orbit to start from: {tried[0]}", start_wall, log)
-    br.points.append((inv(s), orbit, chain))
+    br.add(inv(s), orbit, chain)
     budget = [max_points - 1]
     messages, done = [], []
     for direction, s_end in ((1.0, s_hi), (-1.0, s_lo)):
         if abs(s_end - s) <= 1e-12 * abs(span):
             done.append(True)
             continue
-        ok, msg = _walk(br, s, chain, orbit, direction, s_end, h_max, budget, t_end, inv, model)
+        br.branch = 0  # both directions continue the start's branch
+        ok, msg = _walk(br, s, chain, orbit, direction, (s_lo, s_hi), h_max, budget, t_end, (fwd, inv), model)
         done.append(ok)
         messages.append(msg)
     return _result(br, model, all(done), "; ".join(messages), start_wall, log)
 
 
-def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, s_end: float, h_max: float,
-          budget: list, t_end: float, inv, model: LeadScrewModel) -> tuple[bool, str]:
-    """Continue from ``s`` towards ``s_end`` (direction ``d``); whether it got there, and how it ended."""
+def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, bounds: tuple[float, float],
+          h_max: float, budget: list, t_end: float, axis, model: LeadScrewModel) -> tuple[bool, str]:
+    """Continue from ``s`` in direction ``d`` to the end of ``bounds``; whether it got there, and how.
+
+    At a fold the branch is turned (:func:`_turn`) and followed back, unstable, until it
+    ends; it is not restarted from a simulation after that (a run would leave it).
+    """
+    fwd, inv = axis
     param = br.param
     k = orbit.period_k
     h = h_max / 4
     history: list[tuple[float, Chain]] = [(s, chain)]
     last_orbit = orbit
-    restarts = 0
+    restarts, turns = 0, 0
+    s_end = bounds[1] if d > 0 else bounds[0]
     while budget[0] > 0:
         if d * (s_end - s) <= 1e-12 * h_max:
             return True, f"reached {param} = {inv(s_end):.6g}"
@@ -353,7 +378,7 @@ def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, s
                 continue
             # the sequence changes (or Newton fails) between s and s_new: locate, then restart past it
             s_a, s_b, last = _bisect_failure(br, history, s, s_new, k, inv)
-            prev = min(br.points, key=lambda q: abs(q[0] - inv(s_a)))[1]
+            prev = min(br.current(), key=lambda q: abs(q[0] - inv(s_a)))[1]
             j = int(np.argmin(prev.durations_s))
             lead = complex(prev.multipliers[0]) if prev.multipliers.size else 0j
             # a multiplier at +1 with every piece of finite length: the branch turns back (a fold)
@@ -363,6 +388,23 @@ def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, s
             br.bifurcations.append({"type": kind, "value": inv(s_a), "multiplier": lead,
                                     "from": list(prev.sequence), "reason": last.message,
                                     "shortest_piece": (prev.sequence[j], float(prev.durations_s[j]))})
+            if kind == "fold" and turns < MAX_TURNS:
+                turned = _turn(br, inv(s_a), d, k)
+                if turned is not None:
+                    v2, orbit_t, chain_t = turned
+                    br.bifurcations[-1]["turned"] = True
+                    br.new_branch()
+                    d, turns = -d, turns + 1
+                    s_end = bounds[1] if d > 0 else bounds[0]
+                    s, chain, last_orbit = fwd(v2), chain_t, orbit_t
+                    br.add(v2, orbit_t, chain_t)
+                    budget[0] -= 1
+                    history = [(s, chain)]
+                    h = min(h_max / 4, 4 * abs(s - s_a))  # the branch's scale: its distance from the fold
+                    continue
+            if turns:
+                return False, (f"the branch, turned at a fold, ends at {param} = {inv(s_a):.9g} (step "
+                               f"{h:.3g}): {last.message}")
             if restarts >= 20:
                 return False, f"too many sequence changes; last at {param} = {inv(s_a):.9g}: {last.message}"
             restarts += 1
@@ -375,8 +417,9 @@ def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, s
                 return False, (f"the branch ends at {param} = {inv(s_a):.9g} (step {h:.3g}): {last.message}; "
                                f"the start re-run at {inv(s_next):.9g} finds no orbit: {orbit_r.message}")
             br.bifurcations[-1]["to"] = list(orbit_r.sequence)
+            br.new_branch()
             s, chain, k, last_orbit = s_next, chain_r, orbit_r.period_k, orbit_r
-            br.points.append((inv(s), orbit_r, chain))
+            br.add(inv(s), orbit_r, chain)
             budget[0] -= 1
             history = [(s, chain)]
             h = h_max / 4
@@ -386,11 +429,43 @@ def _walk(br: _Branch, s: float, chain: Chain, orbit: PeriodicOrbit, d: float, s
             if b is not None:
                 br.bifurcations.append(b)
         s, chain, last_orbit = s_new, chain_new, orbit_new
-        br.points.append((inv(s), orbit_new, chain))
+        br.add(inv(s), orbit_new, chain)
         budget[0] -= 1
         history = (history + [(s, chain)])[-2:]
         h = min(h * 1.5, h_max)
     return False, f"max_points reached at {param} = {inv(s):.9g}"
+
+
+def _turn(br: _Branch, p_f: float, d: float, k: int) -> tuple[float, PeriodicOrbit, Chain] | None:
+    """The other branch at a fold reached in direction ``d``: a point on it, or None.
+
+    Near a fold the two branches are ``u_f +- c sqrt(|p_f - p|) v``; the chain at a point
+    of the approached branch reflected through the one at the fold is the guess on the
+    other branch at the same parameter value, where Newton converges (the Jacobian is
+    regular there). Tried at 3e-5, 3e-4 and 3e-3 relative from the fold.
+    """
+    v_f, o_f, c_f, _ = min(br.current(), key=lambda q: abs(q[0] - p_f))
+
+    def same(c: Chain) -> bool:
+        return len(c.modes) == len(c_f.modes) and all(a is b for a, b in zip(c.modes, c_f.modes, strict=True))
+
+    side = [q for q in br.current() if d * (q[0] - v_f) < 0 and same(q[2])]
+    scale = np.maximum(np.abs(c_f.x0), 1e-300)
+    for rel in (3e-5, 3e-4, 3e-3):
+        if not side:
+            return None
+        target = v_f - d * rel * abs(v_f)
+        v2, o2, c2, _ = min(side, key=lambda q: abs(q[0] - target))
+        if abs(v2 - v_f) < 0.3 * rel * abs(v_f):
+            continue
+        guess = Chain(c_f.modes, c_f.rows, 2 * c_f.x0 - c2.x0, 2 * c_f.tau - c2.tau)
+        if np.any(guess.tau <= 0):
+            continue
+        orbit, chain = br.correct(v2, guess, k)
+        if chain is None or np.max(np.abs(chain.x0 - c2.x0) / scale) < 1e-6:
+            continue  # no orbit, or back on the approached branch
+        return v2, orbit, chain
+    return None
 
 
 def _predict(history: list[tuple[float, Chain]], s_new: float) -> Chain:
@@ -418,7 +493,7 @@ def _bisect_failure(br: _Branch, history, s_ok: float, s_bad: float, k: int, inv
         else:
             hist = (hist + [(mid, chain)])[-2:]
             s_ok = mid
-            br.points.append((inv(mid), orbit, chain))
+            br.add(inv(mid), orbit, chain)
     if last is None:
         last, _ = br.correct(inv(s_bad), _predict(hist, s_bad), k)
     return s_ok, s_bad, last
@@ -451,11 +526,12 @@ def _locate(br: _Branch, history, s_a: float, s_b: float, k: int, inv, at_a: Per
 
 def _result(br: _Branch, model: LeadScrewModel, success: bool, message: str, start: float,
             log: bool) -> ContinuationResult:
-    pts = sorted(br.points, key=lambda q: q[0])
-    orbits = [o for _, o, _ in pts]
+    pts = sorted(br.points, key=lambda q: (q[3], q[0]))
+    orbits = [q[1] for q in pts]
     return ContinuationResult(
         model=model.name, drive=model.drive, param=br.param, unit=UNITS[br.param],
-        values=np.array([v for v, _, _ in pts]), period_s=np.array([o.period_s for o in orbits]),
+        values=np.array([q[0] for q in pts]), branch=np.array([q[3] for q in pts], dtype=int),
+        period_s=np.array([o.period_s for o in orbits]),
         amplitude_rad=np.array([o.amplitude_rad for o in orbits]),
         poincare=tuple(tuple(o.poincare) for o in orbits), multipliers=tuple(o.multipliers for o in orbits),
         stable=np.array([o.stable for o in orbits], dtype=bool), sequence=tuple(o.sequence for o in orbits),

@@ -123,14 +123,16 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
     if values.size:
         count = np.array([len(p) for p in result.poincare])
         stable = np.asarray(result.stable, dtype=bool)
+        branch = np.asarray(result.branch)
         labelled = set()
         # runs of equal section count (a line per sorted Poincare value) and equal stability; a run is
         # extended by the next point of the same count so that a stability change stays connected
         start = 0
         for i in range(1, values.size + 1):
-            if i < values.size and count[i] == count[start] and stable[i] == stable[start]:
+            same_branch = i < values.size and branch[i] == branch[start]
+            if same_branch and count[i] == count[start] and stable[i] == stable[start]:
                 continue
-            stop = i + 1 if i < values.size and count[i] == count[start] else i
+            stop = i + 1 if same_branch and count[i] == count[start] else i
             P = np.array([np.sort(result.poincare[q]) for q in range(start, stop)])
             flag = bool(stable[start])
             name = "stable orbit" if flag else "unstable orbit"
@@ -140,7 +142,10 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
                 labelled.add(name)
             start = i
         rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
-        lines += a1.plot(values, rho, "-", color="tab:blue", lw=1.2, label="largest |multiplier|")
+        for i, b in enumerate(np.unique(branch)):
+            sel = branch == b
+            lines += a1.plot(values[sel], rho[sel], "-" if stable[sel].all() else "--", color="tab:blue",
+                             lw=1.2, label="largest |multiplier|" if i == 0 else None)
         a1.axhline(1.0, color="k", lw=0.8)
     colors = {"period-doubling": "tab:red", "fold": "tab:green", "torus": "tab:purple",
               "sequence-change": "tab:orange", "end": "k"}
