@@ -256,12 +256,33 @@ def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_m
     assert np.all(np.diff(res.amplitude_rad[np.argsort(res.values)]) > 0)
 
 
+def test_a_torus_bifurcation_is_located_where_a_complex_pair_leaves_the_unit_circle():
+    # beyond the chapter: c = 2e-5, cc = 10 loses stability of its stick-slip cycle to a complex pair
+    from leadscrew.orbits import continuation
+
+    model = get_model("threads", Drive(m=1.0, c=2e-5, cc=10.0))
+    res = continuation(model, "kc", 1.6e5, 1.75e5, min_points=10)
+    tori = [b for b in res.bifurcations if b["type"] == "torus"]
+    assert len(tori) == 1
+    b = tori[0]
+    z = b["multiplier"]
+    # |multiplier| = 1 at the located value: d|m|/dkc ~ 1.6e-5 per N/m, so 1e-5 means ~1e-6 relative
+    assert abs(abs(z) - 1) < 1e-5 and abs(z.imag) > 0.5
+    assert b["value"] == pytest.approx(1.668209e5, rel=1e-6)
+    below, above = res.values < b["value"], res.values > b["value"]
+    assert res.stable[below].all() and not res.stable[above].any()
+    lead = np.array([m[0] for m in res.multipliers])
+    assert np.all(np.abs(lead[above].imag) > 0.01)  # a complex pair outside, not a real multiplier
+
+
 def test_bifurcation_types_from_the_multiplier_that_crossed():
     from leadscrew.orbits.continuation import _kind
 
     assert _kind(np.array([-1.02, 0.3]))[0] == "period-doubling"
     assert _kind(np.array([1.01, 0.3]))[0] == "fold"
     assert _kind(np.array([0.6 + 0.81j, 0.6 - 0.81j]))[0] == "torus"
+    # the one that crossed is the unstable multiplier nearest the circle, not the largest
+    assert _kind(np.array([1.8, -1.01, 0.2])) == ("period-doubling", -1.01 + 0j)
 
 
 def test_continuation_command_json_and_bad_input(cli, tmp_path):

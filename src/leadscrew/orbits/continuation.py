@@ -242,8 +242,14 @@ def _unstable_count(mult: NDArray) -> int:
 
 
 def _kind(mult: NDArray) -> tuple[str, complex]:
-    """The type of a stability change from the multipliers on the unstable side (the largest one)."""
-    z = complex(mult[0])
+    """The type of a stability change from the multipliers on its unstable side.
+
+    The multiplier that crossed is the one outside the unit circle closest to it (the
+    largest if none is outside): real negative, period doubling; real positive, fold; a
+    complex pair, torus.
+    """
+    out = mult[np.abs(mult) > 1.0]
+    z = complex(out[np.argmin(np.abs(out))] if out.size else mult[0])
     if abs(z.imag) > 1e-9 * max(abs(z), 1.0):
         return "torus", z
     return ("period-doubling" if z.real < 0 else "fold"), z
@@ -500,17 +506,21 @@ def _bisect_failure(br: _Branch, history, s_ok: float, s_bad: float, k: int, inv
 
 
 def _locate(br: _Branch, history, s_a: float, s_b: float, k: int, inv, at_a: PeriodicOrbit) -> dict | None:
-    """Bisection on the count of multipliers outside the unit circle; the bifurcation found."""
+    """Bisection on the count of multipliers outside the unit circle; the bifurcation found.
+
+    The multiplier reported is the one that crossed, on the unstable end of the final
+    bracket (1e-6 relative wide): there its modulus is 1 to about that accuracy.
+    """
     hist = list(history)
     n_a = _unstable_count(at_a.multipliers)
-    mult_b = None
+    mult_a, mult_b = at_a.multipliers, None
     while abs(inv(s_b) - inv(s_a)) > LOCATE_RTOL * abs(inv(s_a)):
         mid = 0.5 * (s_a + s_b)
         orbit, chain = br.correct(inv(mid), _predict(hist, mid), k)
         if chain is None:
             return None
         if _unstable_count(orbit.multipliers) == n_a:
-            s_a, hist = mid, (hist + [(mid, chain)])[-2:]
+            s_a, mult_a, hist = mid, orbit.multipliers, (hist + [(mid, chain)])[-2:]
         else:
             s_b, mult_b = mid, orbit.multipliers
     if mult_b is None:
@@ -518,8 +528,7 @@ def _locate(br: _Branch, history, s_a: float, s_b: float, k: int, inv, at_a: Per
         if chain is None:
             return None
         mult_b = orbit.multipliers
-    a_mult = at_a.multipliers
-    unstable_side = mult_b if _unstable_count(mult_b) > n_a else a_mult
+    unstable_side = mult_b if _unstable_count(mult_b) > n_a else mult_a
     kind, z = _kind(unstable_side)
     return {"type": kind, "value": 0.5 * (inv(s_a) + inv(s_b)), "multiplier": z}
 
