@@ -298,8 +298,8 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
     k, d = detect_period(shooter, x, idx, scale, k_req)
     if k is None:
         return fail(f"not enough returns to the section for period {k_req}{where}; run a longer start")
-    # the latest pair of crossings k returns apart in the same mode (a period-doubled run crosses the
-    # section in slip+ and in slip-: a requested period-1 orbit starts where the modes agree)
+    # the latest pair of crossings k returns apart in the same mode (a run with two loops per cycle
+    # crosses the section in slip+ and in slip-: a requested k = 1 starts where the modes agree)
     chain = None
     for j in range(idx.size - 1, k - 1, -1):
         i0, i1 = int(idx[j - k]), int(idx[j])
@@ -310,7 +310,7 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
             continue
     if chain is None:
         return fail(f"no two returns to the section {k} apart in the same mode in the start{where}; the run "
-                    f"does not look like a period-{k} orbit (leave period_k out to detect it)")
+                    f"does not look like an orbit of {k} returns (leave period_k out to detect it)")
     return finish(model, shooter, chain, k, scale, opts, where=where,
                   note=f" (start: return distance {d:.2g} after {k} crossings at t = {t[i1]:.6g} s)")
 
@@ -359,7 +359,8 @@ def validated(model: LeadScrewModel, shooter: Shooter, solved: Solved, k: int, o
     elif not residual < 1e-10:
         msg = f"periodicity residual {residual:.3g} > 1e-10 after the re-run{where}"
     else:
-        msg = (f"period-{k} orbit: Newton converged in {solved.iterations} steps (residual "
+        msg = (f"orbit with {k} return(s) to the section y1' = 0 (downwards) per period: Newton converged "
+               f"in {solved.iterations} steps (residual "
                f"{solved.newton_residual:.2g}), re-run residual {residual:.2g}{note}")
     return PeriodicOrbit(
         model=model.name, drive=model.drive, state_names=model.state_names, success=bool(ok), message=msg,

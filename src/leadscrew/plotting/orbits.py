@@ -77,12 +77,12 @@ def plot_orbit(orbit: Any, ax: Any = None) -> PlotHandle:
         lines += a0.plot(p, np.zeros_like(p), "ks", ms=5, label="Poincare points (y1' = 0)",
                          linestyle="none")
         a0.plot([orbit.x0[names.index("y1")]], [0.0], "r*", ms=11, label="start (y1' = 0, downwards)")
-        a0.legend(loc="best", fontsize="small")
+        a0.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize="small")
     a0.axhline(0, color="0.85", lw=0.8, zorder=0)
     a0.set_xlabel("y1 [rad]")
     a0.set_ylabel("y1' [rad/s]")
     state = "stable" if orbit.stable else "unstable"
-    title = (f"{orbit.model}: period-{orbit.period_k} orbit, T = {orbit.period_s * 1e3:.4g} ms, "
+    title = (f"{orbit.model}: orbit, T = {orbit.period_s * 1e3:.4g} ms, {orbit.period_k} return(s), "
              f"{'/'.join(orbit.sequence)}, {state}" if orbit.success else f"no orbit: {orbit.message[:60]}")
     a0.set_title(title, fontsize="medium")
     h = plot_multipliers(orbit.multipliers, ax=a1)
