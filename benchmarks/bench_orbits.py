@@ -12,7 +12,11 @@ Target: the orbit cheaper, with a periodicity residual below 1e-10.
 its unstable range 2.18e5 .. 6.64e5 N/m (at least 100 branch points) against the
 brute-force sweep of 100 values of the same range (4 s each, exact backend, 2
 workers). Each in a fresh Python process (imports not counted; the two workers'
-start-up is). Target: continuation at least 5 times faster.
+start-up is), best of three interleaved repeats. Target: continuation at least 5
+times faster. Per branch point about half the time is building the drive's affine maps
+(``simulation._dae.System``, CasADi), the rest Newton and the checking re-run; the ratio
+moves with the load of the shared machine (3.8 to 8.8 measured on 2 cores at a load
+average of 2 to 9).
 """
 
 from __future__ import annotations
@@ -91,7 +95,7 @@ def _fresh(name: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def continuation_vs_sweep(repeats: int = 2) -> dict:
+def continuation_vs_sweep(repeats: int = 3) -> dict:
     """Continuation of the Fig. 7.9 branch against the 100-point brute-force sweep (2 workers)."""
     cont, sweep = [], []
     for _ in range(repeats):
