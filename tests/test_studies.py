@@ -134,3 +134,27 @@ def test_fig_stribeck_map_negative_slope_beside_mode_coupling(tmp_path):
     assert r["mode_coupling_onset_kc_constant_mu"] == pytest.approx(5.506e5, rel=1e-3)
     assert r["mechanisms_drawn"] == [1, 8]  # mode coupling, negative slope: each drawn, each in the legend
     assert r["negative_slope_fraction"] > 0.2 and r["mode_coupling_fraction"] > 0.5
+
+
+@pytest.mark.slow
+def test_fig7_13_orbits_continuation(tmp_path):
+    r = run("fig7_13_orbits", tmp_path)
+    # the Fig. 7.9 branch: grazing at the lower linear boundary, a fold 0.07 % above the upper one
+    r9 = r["7.9"]
+    assert r9["branch_ends"] == {"lower": "sequence-change", "upper": "fold"}
+    assert r9["branch_kc"][0] == pytest.approx(r9["linear_unstable_kc"][0], rel=2e-6)
+    assert r9["branch_kc"][1] == pytest.approx(6.6483e5, rel=1e-4)
+    assert r["7.11"]["coexistence_kc"] == []
+    # Fig. 7.13: stick-slip beyond both linear boundaries; four Poincare values without a flip
+    r13 = r["7.13"]
+    assert r13["branch_ends"] == {"lower": "fold", "upper": "fold"}
+    assert r13["branch_kc"][0] == pytest.approx(1.63357e5, rel=1e-4)
+    assert r13["branch_kc"][1] == pytest.approx(8.90176e5, rel=1e-4)
+    assert r13["period_doubling_bifurcations"] == [] and r13["most_negative_real_multiplier"] > -1
+    lo, hi = r13["four_poincare_values_kc"]
+    assert lo == pytest.approx(2.07e5, rel=0.02) and hi == pytest.approx(5.365e5, rel=1e-3)
+    assert r["coexistence_families"] == ["7.9", "7.13"]
+    # the folds are turned: unstable cycles between the linear boundary (7.9) and the fold
+    assert r9["turned_folds_kc"] == [pytest.approx(6.6483e5, rel=1e-4)]
+    u0, u1 = r9["unstable_kc"]
+    assert r9["linear_unstable_kc"][1] < u0 < u1 < r9["branch_kc"][1]

@@ -1,0 +1,326 @@
+"""Periodic orbits: shooting, Floquet multipliers against simulations, the orbit command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from leadscrew import Drive, ParameterError, get_model
+from leadscrew.orbits import periodic_orbit
+from leadscrew.orbits._shooting import Shooter
+from leadscrew.simulation import run as run_module
+from leadscrew.simulation import simulate
+from leadscrew.simulation._dae import get_system
+from leadscrew.simulation._exact import mode_flow
+
+FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
+
+
+@pytest.fixture(scope="module")
+def fig710():
+    model = get_model("threads", Drive(**FIG_7_10))
+    return model, periodic_orbit(model, t_end=1.0)
+
+
+def _shooter(model):
+    return Shooter(get_system(model, "book", 1e-8, 1e-10), float(model.drive.mu))
+
+
+def _returns(shooter, x0, t_end):
+    """States at the downward crossings of y1' = 0 of an exact run from x0 (stacked order)."""
+    t, x, _, mode, _, _, status, message = shooter.simulate(x0, t_end)
+    assert status == 0, message
+    i = shooter.down_crossings(t, x, mode)
+    return x[i[t[i] > 1e-6]]  # not the start (on the section)
+
+
+def test_fig_7_10_orbit_matches_the_long_run(fig710):
+    model, orbit = fig710
+    assert orbit.success, orbit.message
+    assert orbit.residual < 1e-10
+    assert orbit.sequence == ("slip+", "stick", "slip+") and orbit.period_k == 1
+    # second method: the last switches and Poincare points of the 4 s brute-force run
+    res = simulate(model, t_end=4.0, backend="exact")
+    starts = [e.time for e in res.events if e.to_mode == "stick"]
+    assert orbit.period_s == pytest.approx(starts[-1] - starts[-2], rel=1e-9)
+    assert orbit.frequency_hz == pytest.approx(1 / orbit.period_s)
+    p = np.array(res.poincare(3.9))
+    np.testing.assert_allclose(sorted(orbit.poincare), [p.min(), p.max()], rtol=1e-9)
+    assert orbit.amplitude_rad == pytest.approx(np.abs(res.y[res.t > 3.9, 0]).max(), rel=1e-6)
+    # the trivial multiplier is 1 (the flow direction), set apart; one exact zero from the stick phase
+    assert abs(orbit.trivial_multiplier - 1) < 1e-9
+    assert orbit.stick_collapsed == 1 and abs(orbit.multipliers[-1]) < 1e-12
+    assert orbit.stable and abs(orbit.multipliers[0]) < 1
+    # the monodromy has the trivial multiplier too, with the flow direction as eigenvector
+    lam = np.linalg.eigvals(orbit.monodromy)
+    assert np.min(np.abs(lam - 1)) < 1e-9
+    np.testing.assert_allclose(np.sort_complex(lam[np.argsort(np.abs(lam - 1))[1:]]),
+                               np.sort_complex(orbit.multipliers), atol=1e-9)
+
+
+def test_multipliers_match_finite_differences_of_the_simulated_poincare_map(fig710):
+    # second method: central differences of the return map of runs of the hybrid driver (which
+    # locates the switches itself), in the section coordinates y1, y2, y2'
+    model, orbit = fig710
+    shooter = _shooter(model)
+    x0 = orbit.x0[np.argsort(model.state_order)]
+    keep = shooter.keep
+    scale = np.abs(orbit.y).max(axis=0)[np.argsort(model.state_order)]
+    J = np.zeros((len(keep), len(keep)))
+    for j, i in enumerate(keep):
+        h = 1e-6 * scale[i]
+        ends = []
+        for s in (1, -1):
+            x = x0.copy()
+            x[i] += s * h
+            ends.append(_returns(shooter, x, 1.5 * orbit.period_s)[0][keep])
+        J[:, j] = (ends[0] - ends[1]) / (2 * h)
+    fd = np.linalg.eigvals(J)
+    fd = fd[np.argsort(-np.abs(fd))]
+    np.testing.assert_allclose(fd, orbit.multipliers, atol=1e-6)
+
+
+def test_product_of_a_slip_segments_multipliers_is_the_exponential_of_its_trace(fig710):
+    # Liouville: over a pure-slip segment det(transition) = exp(trace(A) tau); the slip segment of the
+    # orbit is its last piece followed by its first (the section cuts it)
+    model, orbit = fig710
+    system = get_system(model, "book", 1e-8, 1e-10)
+    flow = mode_flow(system, "slip", 1.0)
+    tau = orbit.durations_s[-1] + orbit.durations_s[0]
+    Phi = flow.transition(orbit.durations_s[0]) @ flow.transition(orbit.durations_s[-1])
+    eig = np.linalg.eigvals(Phi)
+    assert np.prod(eig).real == pytest.approx(np.exp(np.trace(flow.A) * tau), rel=1e-9)
+    assert abs(np.prod(eig).imag) < 1e-12
+    # the whole orbit: a stick phase makes the product of the multipliers (and det M) zero
+    assert abs(np.prod(orbit.multipliers)) < 1e-12 and abs(np.linalg.det(orbit.monodromy)) < 1e-12
+
+
+def test_a_perturbed_run_is_attracted_at_the_rate_of_the_largest_multiplier(fig710):
+    model, orbit = fig710
+    shooter = _shooter(model)
+    inv = np.argsort(model.state_order)
+    x0 = orbit.x0[inv]
+    # the eigenvector of the largest multiplier of the Poincare map, on the section (y1' = 0)
+    lam1 = orbit.multipliers[0]
+    assert abs(lam1.imag) < 1e-12
+    n2 = x0.size
+    e = np.zeros(n2)
+    e[shooter.sec] = 1.0
+    f0 = shooter.rate(shooter.run.initial_mode(x0, 0.0), x0)
+    P = (np.eye(n2) - np.outer(f0, e) / (e @ f0)) @ orbit.monodromy
+    w, V = np.linalg.eig(P[np.ix_(shooter.keep, shooter.keep)])
+    v = np.zeros(n2)
+    v[shooter.keep] = np.real(V[:, np.argmin(np.abs(w - lam1))])
+    scale = np.abs(orbit.y).max(axis=0)[inv]
+    v *= 1e-5 / np.max(np.abs(v) / scale)
+    ret = _returns(shooter, x0 + v, 12.5 * orbit.period_s)
+    d = np.max(np.abs(ret - x0) / scale, axis=1)
+    rates = d[1:] / d[:-1]
+    np.testing.assert_allclose(rates[:8], abs(lam1), rtol=1e-3)
+    assert d[-1] < 2e-6 * abs(lam1) ** 6
+
+
+def test_period_two_orbit_of_the_fig_7_13_family():
+    # Fig. 7.13 (c = 5e-5, cc = 10): period doubling for kc inside 1.8e5 .. 5.7e5
+    model = get_model("threads", Drive(m=1.0, c=5e-5, cc=10.0, kc=3e5))
+    orbit = periodic_orbit(model, t_end=2.0)
+    assert orbit.success, orbit.message
+    assert orbit.period_k == 2 and orbit.residual < 1e-10
+    assert len(orbit.poincare) == 4 and len(set(np.round(orbit.poincare, 6))) == 4
+
+
+def test_a_start_that_decays_to_steady_sliding_is_reported(cli):
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e5))
+    orbit = periodic_orbit(model, t_end=1.0)
+    assert not orbit.success and "decays to steady sliding" in orbit.message
+    code, out, _ = cli("orbit", "--set", "m=1", "--set", "c=4e-4", "--set", "kc=1e5", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["success"] is False and "steady sliding" in data["message"] and data["period_s"] is None
+
+
+def test_orbit_command_prints_the_issue_keys(cli, tmp_path):
+    png = tmp_path / "orbit.png"
+    code, out, err = cli("orbit", "--set", "m=1", "--set", "c=4e-4", "--set", "cc=100", "--set", "kc=5e5",
+                         "--json", "--plot", str(png))
+    assert code == 0, err
+    data = json.loads(out)
+    assert list(data) == ["period_s", "frequency_hz", "sequence", "amplitude_rad", "poincare", "multipliers",
+                          "stable", "residual", "success", "message"]
+    assert data["success"] and data["stable"] and data["residual"] < 1e-10
+    assert data["sequence"] == ["slip+", "stick", "slip+"]
+    assert data["period_s"] == pytest.approx(9.3556692866e-3, rel=1e-9)
+    assert data["multipliers"][0][0] == pytest.approx(0.69004400914, rel=1e-8)
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["--period-k", "9"], "period_k"),
+    (["--period-k", "0"], "period_k"),
+    (["--set", "k1=1e6"], "k1"),
+    (["--set", "T0=0.01"], "T0"),
+    (["--set", "F0=1"], "F0"),
+    (["--ic", "y7=1"], "ic"),
+    (["--t-end", "-1"], "t_end"),
+])
+def test_bad_orbit_input_is_one_line_and_exit_2(cli, argv, name):
+    code, out, err = cli("orbit", "--set", "m=1", *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and name in err
+
+
+def test_non_affine_modes_are_refused(monkeypatch, cli):
+    # the velocity-dependent friction law (v_s, mu_v) makes the modes non-affine; stand in with m
+    monkeypatch.setattr(run_module, "NONLINEAR_FRICTION", ("m",))
+    with pytest.raises(ParameterError) as err:
+        periodic_orbit(get_model("threads", Drive(**FIG_7_10)))
+    assert err.value.name == "m" and "affine" in str(err.value)
+    code, _, err_text = cli("orbit", "--set", "m=1")
+    assert code == 2 and "m = 1" in err_text
+
+
+def test_plot_has_the_orbit_stick_segments_and_the_unit_circle(fig710):
+    _, orbit = fig710
+    h = orbit.plot()
+    labels = [t.get_text() for t in h.axes.flat[0].get_legend().get_texts()]
+    assert "slip" in labels and any(lab.startswith("stick") for lab in labels)
+    labels1 = [t.get_text() for t in h.axes.flat[1].get_legend().get_texts()]
+    assert "unit circle" in labels1
+    stick = h.lines[1].get_ydata()
+    assert np.nanmax(np.abs(np.asarray(stick) + 40.0)) < 1e-9  # stick is y1' = -Omega
+
+
+# ------------------------------------------------------------------ continuation
+FIG_7_9 = dict(m=1.0, c=4e-4, cc=1e2)
+
+
+@pytest.fixture(scope="module")
+def fig79_model():
+    return get_model("threads", Drive(**FIG_7_9))
+
+
+def test_the_fig_7_9_branch_folds_just_past_the_linear_stability_boundary(fig79_model):
+    from leadscrew.loci import unstable_intervals
+    from leadscrew.orbits import continuation
+
+    (_, upper), = unstable_intervals(fig79_model, "kc", 1e4, 1e6, log=True)
+    res = continuation(fig79_model, "kc", 6.5e5, 6.7e5, min_points=10)
+    folds = [b for b in res.bifurcations if b["type"] == "fold"]
+    assert len(folds) == 1, res.message
+    fold = folds[0]
+    # a multiplier at +1 where the stable branch turns back, beyond the linear boundary (6.6436e5):
+    # stable stick-slip coexists with stable steady sliding in between
+    assert abs(fold["multiplier"] - 1) < 0.02
+    assert upper * 1.0003 < fold["value"] < upper * 1.002
+    # located to 1e-6: a converged orbit within 1e-6 relative of the fold value
+    assert np.min(np.abs(res.values - fold["value"])) < 1e-6 * fold["value"]
+    # the fold is turned: the other branch is unstable (a real multiplier above 1) and runs back to the
+    # linear boundary, where its stick phase vanishes (it grazes y1' = -Omega at the Hopf point)
+    assert fold.get("turned") and set(res.branch) == {0, 1}
+    unstable = ~res.stable
+    assert np.all(unstable == (res.branch == 1))
+    lead = np.array([m[0] for m in res.multipliers])
+    assert np.all((lead.real[unstable] > 1) & (np.abs(lead.imag[unstable]) < 1e-12))
+    assert np.all((res.values[unstable] > upper) & (res.values[unstable] < fold["value"]))
+    graze = [b for b in res.bifurcations if b["type"] == "sequence-change"]
+    assert len(graze) == 1 and abs(graze[0]["value"] - upper) < 2e-6 * upper
+    assert graze[0]["shortest_piece"][0] == "stick" and graze[0]["shortest_piece"][1] < 1e-5
+    # between the boundary and the fold a stable and an unstable cycle coexist with stable sliding
+    amp = {b: np.interp(6.646e5, res.values[res.branch == b], res.amplitude_rad[res.branch == b])
+           for b in (0, 1)}
+    assert amp[0] > amp[1] > 0
+
+
+def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_model):
+    from leadscrew.loci import unstable_intervals
+    from leadscrew.orbits import continuation
+
+    (lower, _), = unstable_intervals(fig79_model, "kc", 1e4, 1e6, log=True)
+    res = continuation(fig79_model, "kc", 2.1e5, 2.3e5, min_points=10)
+    change = [b for b in res.bifurcations if b["type"] == "sequence-change"]
+    assert len(change) == 1
+    b = change[0]
+    # the stick phase shrinks to nothing: the cycle grazes y1' = -Omega where steady sliding loses
+    # stability (in slip the modes are linear, so the cycle needs stick: no stick-slip below it)
+    assert b["shortest_piece"][0] == "stick" and b["shortest_piece"][1] < 1e-5
+    assert abs(b["value"] - lower) < 2e-6 * lower
+    assert res.values.min() > lower and res.stable.all()
+    # along the branch the amplitude grows with kc (Fig. 7.9) and the period matches single orbits
+    i = int(np.argmax(res.values))
+    one = periodic_orbit(get_model("threads", Drive(**FIG_7_9, kc=float(res.values[i]))), t_end=2.0)
+    assert one.success, one.message
+    assert res.period_s[i] == pytest.approx(one.period_s, rel=1e-9)
+    np.testing.assert_allclose(res.multipliers[i], one.multipliers, atol=1e-8)
+    assert np.all(np.diff(res.amplitude_rad[np.argsort(res.values)]) > 0)
+
+
+def test_a_torus_bifurcation_is_located_where_a_complex_pair_leaves_the_unit_circle():
+    # beyond the chapter: c = 2e-5, cc = 10 loses stability of its stick-slip cycle to a complex pair
+    from leadscrew.orbits import continuation
+
+    model = get_model("threads", Drive(m=1.0, c=2e-5, cc=10.0))
+    res = continuation(model, "kc", 1.6e5, 1.75e5, min_points=10)
+    tori = [b for b in res.bifurcations if b["type"] == "torus"]
+    assert len(tori) == 1
+    b = tori[0]
+    z = b["multiplier"]
+    # |multiplier| = 1 at the located value: d|m|/dkc ~ 1.6e-5 per N/m, so 1e-5 means ~1e-6 relative
+    assert abs(abs(z) - 1) < 1e-5 and abs(z.imag) > 0.5
+    assert b["value"] == pytest.approx(1.668209e5, rel=1e-6)
+    below, above = res.values < b["value"], res.values > b["value"]
+    assert res.stable[below].all() and not res.stable[above].any()
+    lead = np.array([m[0] for m in res.multipliers])
+    assert np.all(np.abs(lead[above].imag) > 0.01)  # a complex pair outside, not a real multiplier
+
+
+def test_bifurcation_types_from_the_multiplier_that_crossed():
+    from leadscrew.orbits.continuation import _kind
+
+    assert _kind(np.array([-1.02, 0.3]))[0] == "period-doubling"
+    assert _kind(np.array([1.01, 0.3]))[0] == "fold"
+    assert _kind(np.array([0.6 + 0.81j, 0.6 - 0.81j]))[0] == "torus"
+    # the one that crossed is the unstable multiplier nearest the circle, not the largest
+    assert _kind(np.array([1.8, -1.01, 0.2])) == ("period-doubling", -1.01 + 0j)
+
+
+def test_continuation_command_json_and_bad_input(cli, tmp_path):
+    code, out, err = cli("continuation", "--set", "m=1", "--set", "c=4e-4", "--set", "cc=100",
+                         "--param", "kc", "--range", "4e5", "4.2e5", "--min-points", "5", "--json", "--plot",
+                         str(tmp_path / "b.png"))
+    assert code == 0, err
+    data = json.loads(out)
+    assert list(data) == ["param", "points", "bifurcations"] and data["param"] == "kc"
+    assert len(data["points"]) >= 5 and data["bifurcations"] == []
+    p = data["points"][0]
+    assert list(p) == ["kc", "period_s", "amplitude_rad", "poincare", "multipliers", "stable", "sequence"]
+    assert p["sequence"] == ["slip+", "stick", "slip+"] and p["stable"] is True
+    for argv, name in ((["--param", "k1", "--range", "1e6", "2e6"], "k1"),
+                       (["--param", "kc", "--range", "-1", "2e5"], "kc = -1"),
+                       (["--param", "kc", "--range", "3e5", "2e5"], "LO < HI"),
+                       (["--param", "kc", "--range", "2e5", "3e5", "--period-k", "9"], "period_k")):
+        code, out, err = cli("continuation", "--set", "m=1", *argv)
+        assert code == 2 and out == "" and err.count("\n") == 1 and name in err
+
+
+def test_stick_slip_coexists_with_stable_steady_sliding_beyond_the_fig_7_13_boundary():
+    # kc = 8.5e5 lies above the linear boundary 7.83e5 of Fig. 7.13's family but below the fold the
+    # continuation finds (8.90e5): the chapter's small start decays, a large one ends on a stable cycle
+    from leadscrew.loci import unstable_intervals
+
+    model = get_model("threads", Drive(m=1.0, c=5e-5, cc=10.0, kc=8.5e5))
+    (_, upper), = unstable_intervals(model, "kc", 1e4, 1e6, log=True)
+    assert upper < 8.5e5
+    small = periodic_orbit(model, t_end=1.0)
+    assert not small.success
+    res = simulate(model, t_end=2.0, backend="exact")
+    # no stick after the first half second, and the slip oscillation decays (steady sliding is stable)
+    assert not [e for e in res.events if e.time > 0.5]
+    late, early = (np.abs(res.y[(res.t > a) & (res.t <= a + 0.5), 0]).max() for a in (1.5, 1.0))
+    rate = float(np.max(model.linearize().eigenvalues.real))  # < 0: the slowest linear mode decays
+    assert late / early == pytest.approx(np.exp(0.5 * rate), rel=0.1)
+    large = periodic_orbit(model, t_end=1.0, ic={"y1": -0.1})
+    assert large.success and large.stable and large.residual < 1e-10
+    assert large.multipliers[0] == pytest.approx(0.7486385, abs=1e-6)
+    assert large.amplitude_rad == pytest.approx(0.0505904479, rel=1e-8)
