@@ -260,6 +260,18 @@ def test_contact_force_and_regularity_in_the_summary(report, summary):
     page = html.render_html(report, dict.fromkeys(("loci", "map", "simulation", "contact", "damping"), b"x"))
     assert "The contact force reverses." in page and "bilateral contact without backlash" in page
     assert "a subharmonic" in page and "The motion is not periodic" in page
+    # the irregular run has no periodic orbit of up to 8 returns: the report says so, never a period
+    assert summary["orbit"]["success"] is False and summary["orbit"]["period_s"] is None
+    assert "As a periodic orbit (shooting on y1&#x27; = 0, up to 8 returns per period): none found" in page
+
+
+def test_a_periodic_run_gets_its_orbit_and_multipliers():
+    # the support model's default run is period-1 in its orbit: shooting finds it, with multipliers
+    rep = design_report("supports", simulation=True)
+    orbit = rep.summary()["orbit"]
+    assert orbit["success"] and orbit["residual"] < 1e-10 and orbit["stable"]
+    assert orbit["frequency_hz"] == pytest.approx(1 / orbit["period_s"])
+    assert all(np.hypot(*m) < 1 for m in orbit["multipliers"])
 
 
 def test_html_is_self_contained(report, tmp_path):

@@ -50,6 +50,7 @@ from ..mechanisms import MECHANISMS
 from ..models import LeadScrewModel, get_model
 from ..params import DEFAULTS, UNITS, Drive
 from ..simulation import simulate
+from ..simulation.run import nonlinear_parameter
 from ._format import fmt
 from ._narrative import describe_box, explain_mechanism, note_on_damping, short_answer
 from .results import BoundaryDistance, DesignReport, Fix, Mechanism, mode_rows
@@ -230,6 +231,13 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         sim = simulate(model, t_end=t_end, backend=backend)
         sim_note = sim.message if sim.success else f"The simulation stopped early: {sim.message}"
         done("simulation")
+    orbit = None
+    if sim is not None and nonlinear_parameter(model) is None:
+        from ..orbits import periodic_orbit
+
+        stage("periodic orbit of the stick-slip vibration (shooting, Floquet multipliers)")
+        orbit = periodic_orbit(model, t_end=1.0)
+        done("orbit")
 
     answer = short_answer(d, an, mech, fixes, sim, sim_note, discard, damping, least, required_margin,
                           box_text)
@@ -239,7 +247,7 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         design_index=(iy, ix), boundaries=boundaries, simulation=sim, simulation_note=sim_note,
         discard=float(discard), damping=damping, least_damping=least, required_margin=float(required_margin),
         fixes=fixes, damping_note=damping_note, uncertain=box.as_dict(),
-        box_text=box_text,
+        box_text=box_text, orbit=orbit,
         answer=answer, timings=timings,
     )
 

@@ -155,6 +155,19 @@ def _intervals(sw: Any) -> str:
     return "unstable for " + "; ".join(parts)
 
 
+def _orbit_text(orbit: Any) -> str:
+    """The limit cycle as a periodic orbit, in one sentence (or why there is none)."""
+    if not orbit.success:
+        return ("As a periodic orbit (shooting on y1' = 0, up to 8 returns per period): none found, "
+                f"so the motion is not periodic to solver precision ({orbit.message}).")
+    mults = ", ".join(f"{abs(m):.3g}" for m in orbit.multipliers)
+    state = "stable: a disturbed cycle returns to it" if orbit.stable else "unstable"
+    return (f"As a periodic orbit: period {_f(1e3 * orbit.period_s, 4)} ms ({_f(orbit.frequency_hz, 4)} Hz), "
+            f"{len(orbit.sequence)} pieces ({', '.join(orbit.sequence)}), largest |y1| "
+            f"{_f(orbit.amplitude_rad, 4)} rad; Floquet multipliers of modulus {mults}: {state} "
+            f"(periodicity residual {orbit.residual:.1e}).")
+
+
 def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *,
                 command: str | None = None) -> str:
     """The complete HTML page of a report.
@@ -360,6 +373,8 @@ def render_html(report: DesignReport, pngs: Mapping[str, bytes] | None = None, *
             [_txt("mode switches"), _num(len(sim.events))],
         ]))
         w(f"<p>{_e(_regularity_text(reg, f_dom, mech.frequency_hz))}</p>")
+        if report.orbit is not None:
+            w(f"<p>{_e(_orbit_text(report.orbit))}</p>")
         if lo < 0:
             w(f'<p class="assumption"><strong>The contact force reverses.</strong> N swings from {_f(lo)} to '
               f"{_f(hi)} N about its steady {_f(float(d.N0))} N and is negative "

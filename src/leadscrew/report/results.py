@@ -259,6 +259,10 @@ class DesignReport:
         The stick-slip run (only when steady sliding is unstable and it was requested).
     simulation_note : str
         Why there is no run, or how it ended.
+    orbit : PeriodicOrbit or None
+        The limit cycle of the run found as a periodic orbit (:func:`leadscrew.orbits.periodic_orbit`):
+        period, amplitude, Floquet multipliers, stable or not; ``success`` is False where the motion is
+        not periodic (period above 8 returns, irregular). None without a run.
     discard : float, [s]
         Transient left out of the simulation's amplitude, frequency and stick fraction.
     damping : DampingDesign or None
@@ -307,6 +311,7 @@ class DesignReport:
     box_text: str
     answer: Answer
     timings: dict[str, float] = field(default_factory=dict)
+    orbit: Any = None
 
     @property
     def verdict(self) -> str:
@@ -383,6 +388,7 @@ class DesignReport:
             "boundaries": [vars(b) for b in self.boundaries],
             "simulation": sim,
             "simulation_note": self.simulation_note,
+            "orbit": None if self.orbit is None else self.orbit.summary(),
             "damping": damping,
             "damping_note": self.damping_note,
             "least_damping": least,
