@@ -333,9 +333,27 @@ def test_mechanism_plot_has_a_legend_entry_for_every_colour():
     assert labels == [MECHANISMS[f] for f in drawn]
 
 
-@pytest.mark.parametrize(("setting", "name"),
-                         [("mu_v=0.5", "mu_v"), ("v_s=1e-2", "v_s"), ("mu_s=0.3", "mu_s")])
-def test_simulation_commands_refuse_friction_they_do_not_integrate(cli, setting, name):
-    extra = ["--set", "mu_s=0.3"] if name == "v_s" else []
-    code, _, err = cli("simulate", "--set", setting, *extra, "--t-end", "0.01", "--discard", "0")
+@pytest.mark.parametrize(("setting", "name"), [("mu_v=0.5", "mu_v"), ("v_s=1e-2", "v_s")])
+def test_exact_backend_refuses_velocity_dependent_friction_in_one_line(cli, setting, name):
+    code, _, err = cli("simulate", "--set", setting, "--set", "mu_s=0.3", "--backend", "exact",
+                       "--t-end", "0.01", "--discard", "0")
     assert code == 2 and len(err.strip().splitlines()) == 1 and f"error: {name}" in err
+
+
+def test_simulate_integrates_velocity_dependent_friction_with_idas(cli):
+    code, out, err = cli("simulate", "--json", "--set", "v_s=1e-2", "--set", "mu_s=0.3",
+                         "--t-end", "0.01", "--discard", "0")
+    assert code == 0, err
+    assert json.loads(out)["backend"] == "idas"
+
+
+def test_deprecated_mu_s_option_sets_the_drives(cli):
+    args = ("simulate", "--json", "--set", "kc=5e5", "--set", "m=1", "--set", "c=4e-4",
+            "--t-end", "0.2", "--discard", "0.1")
+    code, old, err = cli(*args, "--mu-s", "0.3")
+    assert code == 0 and "--mu-s is deprecated" in err and "--set mu_s=" in err
+    code, new, _ = cli(*args, "--set", "mu_s=0.3")
+    assert code == 0
+    drop = ("wall_s",)
+    assert ({k: v for k, v in json.loads(old).items() if k not in drop}
+            == {k: v for k, v in json.loads(new).items() if k not in drop})

@@ -210,7 +210,7 @@ def test_other_models_stick_and_slip(name):
 def test_zeno_accumulation_is_reported(fig710):
     # the detector itself: a window of 1 s and 3 switches flags the Fig. 7.10 run
     system = get_system(fig710, "book", 1e-8, 1e-10)
-    run = HybridRun(system, mu_s=0.218, max_events=100, h_out=7.6e-5, zeno_count=3, zeno_window=1.0)
+    run = HybridRun(system, max_events=100, h_out=7.6e-5, zeno_count=3, zeno_window=1.0)
     trace = _Trace([], [], [], [])
     status, message = run.run(np.array([0, 0, -20.0, 0]), 0.2, trace)
     assert status == Status.ZENO and "accumulation of events" in message
@@ -224,9 +224,15 @@ def test_max_events_returns_the_part_computed(fig710):
 
 
 def test_static_friction_lengthens_stick(fig710):
+    # the holding limit is the drive's mu_s (v_s = 0: the slip friction stays the constant mu)
     base = simulate(fig710, t_end=0.3)
-    static = simulate(fig710, t_end=0.3, mu_s=0.3)
+    static = simulate(fig710.with_drive(fig710.drive.replace(mu_s=0.3)), t_end=0.3)
+    assert static.stats["mu_s"] == 0.3 and static.backend == "exact"
     assert static.success and static.stick_fraction(0.1) > base.stick_fraction(0.1) + 0.02
+    # the deprecated argument sets the drive's mu_s: the same run
+    with pytest.warns(DeprecationWarning, match="drive's mu_s"):
+        old = simulate(fig710, t_end=0.3, mu_s=0.3)
+    assert old.drive.mu_s == 0.3 and np.array_equal(old.y, static.y)
 
 
 def test_exact_sliding_velocity_is_close_to_the_books(fig710, short_run):

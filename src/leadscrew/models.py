@@ -171,6 +171,17 @@ class LeadScrewModel(ABC):
     def _velocity_row(self) -> list:
         """L with the sliding velocity ``v = L . q'`` [m/s] (physical rates), for :attr:`friction`."""
 
+    def sliding_row(self) -> NDArray:
+        """L with the sliding speed of the friction law, ``v = L . q'`` [m/s] from the physical rates.
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+            For :attr:`friction` (the physics page, :ref:`physics-friction`); the batch
+            dimensions ``...`` are the drive's :attr:`~Drive.shape`.
+        """
+        return _matrix([self._velocity_row()])[..., 0, :]
+
     def _slope(self) -> Any:
         """|N_ss| mu'_ss [N s/m], the gain of the friction slope term."""
         return np.abs(self.drive.N0) * self.drive.dmu_ss

@@ -204,20 +204,7 @@ def model_from_args(args: argparse.Namespace) -> LeadScrewModel:
         Parsed options of a parser set up by :func:`add_drive_options`.
     """
     drive = drive_from_args(args)
-    if getattr(args, "constant_friction_only", False):
-        _check_simulated_friction(drive)
     return get_model(args.model, drive, friction=getattr(args, "friction", "book"))
-
-
-def _check_simulated_friction(drive: Drive) -> None:
-    """Refuse friction parameters that the simulation commands do not integrate yet."""
-    if drive.velocity_dependent:
-        name = "mu_v" if np.any(np.asarray(drive.mu_v) > 0) else "v_s"
-        raise ParameterError(name, "the simulation commands integrate a constant friction coefficient so "
-                                   "far; mu(v) enters the linear commands (info, eig, map, loci, ...): set "
-                                   "v_s = 0 and mu_v = 0 here")
-    if np.any(np.asarray(drive.mu_s) != np.asarray(drive.mu)):
-        raise ParameterError("mu_s", "is not used by the simulation commands yet (simulate takes --mu-s)")
 
 
 def print_json(data: Any) -> None:
@@ -388,7 +375,6 @@ def add_simulation_options(parser: argparse.ArgumentParser, *, discard: float = 
                              "y1..y6 for 3dof) [rad, rad/s; m, m/s], repeatable; default the chapter's "
                              "y1dot = -Omega/2")
     add_friction_option(parser)
-    parser.set_defaults(constant_friction_only=True)
     parser.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance (default: 1e-8)")
     parser.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance (default: 1e-10)")
     add_backend_option(parser)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from ._common import (
     add_drive_options,
@@ -30,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="nonlinear stick-slip simulation: frequency, amplitude, Poincare points")
     add_drive_options(p)
     add_simulation_options(p)
-    p.add_argument("--mu-s", type=float, default=None, help="static friction coefficient (default mu)")
+    p.add_argument("--mu-s", type=float, default=None,
+                   help="deprecated: the drive's breakaway coefficient, use --set mu_s=VALUE")
     p.add_argument("--max-wall", type=float, default=600.0, metavar="S",
                    help="stop the run after this wall time [s] (default 600)")
     p.add_argument("--plot", choices=["phase", "time", "spectrum"], default="phase",
@@ -45,6 +47,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..simulation import check_options, default_ic, simulate
 
     model = model_from_args(args)
+    if args.mu_s is not None:
+        print("leadscrew: warning: --mu-s is deprecated and will be removed in the next release; it sets "
+              "the drive's mu_s: use --set mu_s=VALUE", file=sys.stderr)
     ic = dict(default_ic(model))
     for text in args.ic:
         name, value = parse_assignment(text, "--ic")
@@ -52,7 +57,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
                              rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
                              max_wall_s=args.max_wall)
-    res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
+    if args.mu_s is not None:
+        model = model.with_drive(model.drive.replace(mu_s=args.mu_s))
+    res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, rtol=args.rtol,
                    atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)
     s = res.summary(args.discard)
     if args.output:

@@ -8,12 +8,14 @@ chapter's coordinates. The algebraic unknowns ``z`` are the accelerations ``a`` 
 the normal force ``N`` [N] and, when stuck, the stick friction ``F_f`` [N]:
 
 * slip: ``z = (a, N)``, residual ``res(t, q, v, a, N, 0, sigma) = 0`` with the slip
-  mode ``sigma = +1`` or ``-1`` a parameter (friction ``mu * sigma * N``);
+  mode ``sigma = +1`` or ``-1`` a parameter (friction ``mu(v) * sigma * N``, the drive's
+  law of the physics page, :ref:`physics-friction`);
 * stick: ``z = (a, N, F_f)``, the residual with the friction force ``F_f`` as an
   unknown plus the constraint that the sliding velocity stays zero (its rate is zero);
-* regularized: ``z = (a, N)`` with the smooth ``sigma = tanh(N w / (eps |N_0|))``.
+* regularized: ``z = (a, N)`` with the smooth ``sigma = tanh(N w / (eps |N_0|))``
+  (friction ``mu(v) tanh(...) N``).
 
-With T0 = F0 = 0 the residual is affine in ``(x, t, a, N)`` and bilinear in
+With T0 = F0 = 0 and constant friction the residual is affine in ``(x, t, a, N)`` and bilinear in
 ``(sigma, N)``; in deviation coordinates it does not depend on ``t`` (steady sliding
 is a solution at every time; checked to rounding when a :class:`System` is built).
 IDAS therefore gets the model's residual at ``t = 0``, on ``q = q_ss(0) + T y_q``:
@@ -23,6 +25,15 @@ a decayed, steady motion. The NumPy side (guards, rates, consistent ``z``) uses 
 residual's exact coefficients, taken once, relative to steady sliding (``a = 0``,
 ``N = N_ss``): ``r = Rx x + Rz (z - z_ss) + g (F_f - mu sigma_ss N_ss)``, so a state
 at steady sliding is exactly an equilibrium there.
+
+With a velocity-dependent friction coefficient (``Drive.velocity_dependent``) the slip
+residual is not affine in ``x``: IDAS integrates the model's residual with mu(v) inside,
+and the NumPy side takes the coefficients of the frictionless part and of ``g`` from
+the same model at the constant ``mu_ss`` (steady sliding is the same) and puts the
+state's ``mu(v)`` into the friction column: for a given ``x`` the slip unknowns still
+follow from one linear solve (:meth:`System.consistent_z`, :class:`VelocitySlip`). At
+zero sliding speed ``mu(0)`` is a constant, so the stick law's tests stay affine; the
+stick mode (``F_f`` an unknown) is affine as before.
 
 Time is scaled, ``t = t0 + H tau`` with ``tau`` in [0, 1], so one integrator object
 per output count serves every segment (horizon ``H`` [s] a parameter). The DAEs are index 1: ``z``
@@ -83,7 +94,8 @@ class System:
     Parameters
     ----------
     model : LeadScrewModel
-        A single (not batched) drive's model with T0 = F0 = 0.
+        A single (not batched) drive's model with T0 = F0 = 0; the speed in its
+        friction law ``mu(v)`` is that of its own :attr:`~LeadScrewModel.friction`.
     friction : {"book", "exact"}
         Sliding direction of the friction law.
     rtol, atol : float
@@ -97,12 +109,23 @@ class System:
         d = model.drive
         self.n = model.dof
         self.model, self.friction, self.rtol, self.atol = model, friction, rtol, atol
-        self.mu = float(d.mu)
+        #: friction coefficient at steady sliding mu_ss [-] (the chapter's mu for constant friction)
+        self.mu = float(d.mu_ss)
+        #: holding limit of the stick law, the drive's breakaway coefficient mu_s [-]
+        self.mu_s = float(d.mu_s)
+        #: whether the slip friction mu(v) depends on the state (then the slip modes are not affine)
+        self.velocity_dependent = bool(d.velocity_dependent)
+        #: friction coefficient at zero sliding speed mu(0) [-] (mu_s with a Stribeck term, else mu)
+        self.mu_rest = float(d.mu_at(0.0)) if self.velocity_dependent else self.mu
         self.T = np.asarray(model.deviation_scale(), dtype=float)
         q0, self.v_ss = (np.asarray(a, dtype=float) for a in model.steady_sliding(0.0))
         self.q0 = q0
         self.L = _velocity_map(model, friction)
-        self._coefficients(model)
+        #: the friction law's sliding speed on the deviation rates, v = Lm_x @ x + v0 [m/s]
+        Lm = np.asarray(model.sliding_row(), dtype=float)
+        self.Lm_x, self.v0 = np.concatenate([np.zeros(self.n), Lm * self.T]), float(Lm @ self.v_ss)
+        # mu(v) enters only the friction column: the other coefficients are those at mu_ss
+        self._coefficients(model.with_drive(d.without_slope()) if self.velocity_dependent else model)
         lam = self.lam_max = float(np.max(np.abs(model.linearize().eigenvalues)))
         #: output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s
         self.h_out = min(0.05 / lam, 1e-4)
@@ -111,7 +134,7 @@ class System:
         self.h0 = 0.1 * np.sqrt(2 * rtol) / lam
         #: (kind, par) -> (Mx, c) with consistent z = Mx x + c
         self._affine: dict[tuple[str, float], tuple[NDArray, NDArray]] = {}
-        self._det: dict[float, float] = {}
+        self._det: dict[tuple[float, float], float] = {}
         self._segments: dict[tuple[str, int], _Segment] = {}
 
     def _coefficients(self, model: LeadScrewModel) -> None:
@@ -165,6 +188,8 @@ class System:
         """``(Mx, c)`` with the consistent algebraic unknowns ``z = Mx x + c`` in mode (kind, par).
 
         ``kind`` "slip" (``par`` = sigma = +1 or -1; z = (a, N)) or "stick" (z = (a, N, F_f)).
+        A slip mode of a velocity-dependent drive is affine only at zero sliding speed,
+        where ``mu = mu(0)``: its map there (the stick law's tests use it).
         """
         key = (kind, float(par))
         aff = self._affine.get(key)
@@ -172,9 +197,7 @@ class System:
             n, mu, g, Rx, Rz = self.n, self.mu, self.g, self.Rx, self.Rz
             s_ss, N_ss = self.sigma_ss, self.N_ss
             if kind == "slip":
-                Jz = Rz + mu * par * np.outer(g, _unit(n + 1, n))
-                Mx = -np.linalg.solve(Jz, Rx)
-                c = self.z_ss - np.linalg.solve(Jz, g * mu * (par - s_ss) * N_ss)
+                Mx, c = self._slip_affine(self.mu_rest, par)
             else:
                 Jz = np.zeros((n + 2, n + 2))
                 Jz[: n + 1, : n + 1], Jz[: n + 1, n + 1], Jz[n + 1, :n] = Rz, g, self.L
@@ -183,9 +206,45 @@ class System:
             aff = self._affine[key] = (Mx, c)
         return aff
 
+    def _slip_affine(self, mu: float, sigma: float) -> tuple[NDArray, NDArray]:
+        """``(Mx, c)`` of slip mode ``sigma`` with the friction coefficient held at ``mu`` [-].
+
+        From ``Rx x + Rz (z - z_ss) + g (mu sigma N - mu_ss sigma_ss N_ss) = 0``.
+        """
+        n, g = self.n, self.g
+        Jz = self.Rz + mu * sigma * np.outer(g, _unit(n + 1, n))
+        Mx = -np.linalg.solve(Jz, self.Rx)
+        c = self.z_ss - np.linalg.solve(Jz, g * (mu * sigma - self.mu * self.sigma_ss) * self.N_ss)
+        return Mx, c
+
+    def friction_coefficient(self, x: NDArray) -> tuple[NDArray, NDArray]:
+        """The slip friction coefficient mu(|v|) [-] of states ``x`` (2n,) or (2n, K), and its gradient.
+
+        Returns
+        -------
+        mu : ndarray (K,)
+            ``mu(|v|)`` with ``v`` the friction law's sliding speed [m/s] (:attr:`Lm_x`).
+        grad : ndarray (K, 2n)
+            ``d mu / d x`` (zero for constant friction).
+        """
+        X = np.reshape(x, (2 * self.n, -1))
+        if not self.velocity_dependent:
+            return np.full(X.shape[1], self.mu), np.zeros((X.shape[1], 2 * self.n))
+        v = self.Lm_x @ X + self.v0
+        d = self.model.drive
+        speed = np.abs(v)
+        return d.mu_at(speed), (d.dmu_at(speed) * np.sign(v))[:, None] * self.Lm_x[None, :]
+
     def consistent_z(self, kind: str, x: NDArray, par: float) -> NDArray:
-        """Algebraic unknowns consistent with the state ``x`` (2n,) in mode (kind, par)."""
-        Mx, c = self.affine_z(kind, par)
+        """Algebraic unknowns consistent with the state ``x`` (2n,) in mode (kind, par).
+
+        A slip mode of a velocity-dependent drive solves its equations with the
+        friction coefficient ``mu(v)`` of ``x`` (:meth:`friction_coefficient`).
+        """
+        if kind == "slip" and self.velocity_dependent:
+            Mx, c = self._slip_affine(float(self.friction_coefficient(x)[0][0]), par)
+        else:
+            Mx, c = self.affine_z(kind, par)
         return Mx @ x + c
 
     def rate_map(self, kind: str, par: float) -> tuple[NDArray, NDArray]:
@@ -201,17 +260,24 @@ class System:
         """``(Lw, w0)`` with the sliding velocity ``w = Lw @ x + w0``."""
         return np.concatenate([np.zeros(self.n), self.L * self.T]), float(self.L @ self.v_ss)
 
-    def determinant_ratio(self, sigma: float) -> float:
-        """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one (a constant).
+    def determinant_ratio(self, sigma: float, x: NDArray | None = None) -> float:
+        """det d res/d(a, N) in slip mode ``sigma`` over the frictionless one.
 
-        Not positive: the accelerations are not determined by the state in that mode
-        (the kinematic constraint (7.38), (7.48) of the support model).
+        A constant with constant friction; with ``mu(v)`` it is taken at the friction
+        coefficient of the state ``x`` (2n,) (at mu_ss when ``x`` is None). Not
+        positive: the accelerations are not determined by the state in that mode (the
+        kinematic constraint (7.38), (7.48) of the support model).
         """
-        ratio = self._det.get(sigma)
+        mu = (float(self.friction_coefficient(x)[0][0]) if self.velocity_dependent and x is not None
+              else self.mu)
+        key = (sigma, mu)
+        ratio = self._det.get(key)
         if ratio is None:
             n = self.n
-            Jz = self.Rz + self.mu * sigma * np.outer(self.g, _unit(n + 1, n))
-            ratio = self._det[sigma] = float(np.linalg.det(Jz) / np.linalg.det(self.Rz))
+            Jz = self.Rz + mu * sigma * np.outer(self.g, _unit(n + 1, n))
+            ratio = float(np.linalg.det(Jz) / np.linalg.det(self.Rz))
+            if not self.velocity_dependent:
+                self._det[key] = ratio
         return ratio
 
     def sliding_velocity(self, x: NDArray) -> NDArray:
@@ -276,6 +342,85 @@ class System:
         seg = self._segment(kind, n_out)
         U, Z, steps = seg.run(H, par, x, f, z)
         return U + (H * seg.tau)[None, :] * f[:, None], Z, steps
+
+
+class AffineMode:
+    """The affine maps of a mode as the IDAS propagator evaluates them.
+
+    Parameters
+    ----------
+    A, b : ndarray
+        State rate ``f = A x + b`` [per s].
+    Mz, cz : ndarray
+        Consistent algebraic unknowns ``z = Mz x + cz``.
+    G, g0 : ndarray
+        Guards ``g = G x + g0`` (2 rows).
+    """
+
+    def __init__(self, A: NDArray, b: NDArray, Mz: NDArray, cz: NDArray, G: NDArray, g0: NDArray) -> None:
+        self.A, self.b, self.Mz, self.cz, self.G, self.g0 = A, b, Mz, cz, G, g0
+
+    def rate(self, x: NDArray) -> NDArray:
+        """State rate at ``x`` (2n,)."""
+        return self.A @ x + self.b
+
+    def z(self, x: NDArray) -> NDArray:
+        """Consistent algebraic unknowns at ``x`` (2n,)."""
+        return self.Mz @ x + self.cz
+
+    def guards(self, X: NDArray, Z: NDArray) -> NDArray:
+        """Guard values (2, K) of states ``X`` (2n, K) (``Z`` is not needed)."""
+        G = self.G @ X
+        G += self.g0[:, None]
+        return G
+
+    def guard_gradient(self, x: NDArray) -> NDArray:
+        """``d g / d x`` (2, 2n)."""
+        return self.G
+
+
+class VelocitySlip:
+    """A slip mode whose friction coefficient mu(v) depends on the state (not affine).
+
+    The same quantities as :class:`AffineMode`: the consistent ``z = (a, N)`` from the
+    slip equations with ``mu(v)`` of the state (:meth:`System.consistent_z`), the rate
+    from it, and the unchanged slip guards ``coef @ (w, N)``: the sliding velocity
+    (affine) and the normal force (on the integrator's grid, its algebraic output).
+
+    Parameters
+    ----------
+    system : System
+        The model's DAEs.
+    sigma : float
+        Slip mode, +1 or -1.
+    coef : ndarray (2, 2)
+        Guard rows on ``(w, N)``: ``sgn(w0) w`` and ``sgn(N0) N``.
+    """
+
+    def __init__(self, system: System, sigma: float, coef: NDArray) -> None:
+        self.sys, self.sigma, self.coef = system, float(sigma), coef
+        self.Lw, self.w0 = system.sliding_map()
+
+    def z(self, x: NDArray) -> NDArray:
+        """Consistent algebraic unknowns ``(a, N)`` at ``x`` (2n,)."""
+        return self.sys.consistent_z("slip", x, self.sigma)
+
+    def rate(self, x: NDArray) -> NDArray:
+        """State rate at ``x`` (2n,) [per s]."""
+        return self.sys.rates(x[:, None], self.z(x)[:, None])[:, 0]
+
+    def guards(self, X: NDArray, Z: NDArray) -> NDArray:
+        """Guard values (2, K) from states ``X`` (2n, K) and algebraic unknowns ``Z`` (n + 1, K)."""
+        return self.coef @ np.vstack([self.Lw @ X + self.w0, Z[self.sys.n]])
+
+    def guard_gradient(self, x: NDArray) -> NDArray:
+        """``d g / d x`` (2, 2n) at ``x``: from ``Jz dz = -(Rx + sigma N g dmu/dx) dx``."""
+        sys, n = self.sys, self.sys.n
+        mu, dmu = sys.friction_coefficient(x)
+        z = self.z(x)
+        Jz = sys.Rz + float(mu[0]) * self.sigma * np.outer(sys.g, _unit(n + 1, n))
+        dz = -np.linalg.solve(Jz, sys.Rx + self.sigma * z[n] * np.outer(sys.g, dmu[0]))
+        return self.coef @ np.vstack([self.Lw, dz[n]])
 
 
 def _unit(size: int, i: int) -> NDArray:

@@ -12,7 +12,9 @@ doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per cal
 with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
 coordinates every mode of the chapter's models is affine, so the consistent algebraic
 unknowns, the state rate and the guards are exact affine maps of ``x`` taken once
-from the DAE (``System.affine_z``) and evaluated in NumPy. On IDAS, the first sign change of a
+from the DAE (``System.affine_z``) and evaluated in NumPy; a slip mode with a
+velocity-dependent friction coefficient mu(v) is not, and is evaluated at each state
+(``_dae.VelocitySlip``, IDAS only). On IDAS, the first sign change of a
 guard on the grid is located by safeguarded Newton iteration on the cubic Hermite
 interpolant of the states (values and rates at the grid points); an affine guard
 along that interpolant is the Hermite interpolant of its own values and rates. The
@@ -22,7 +24,8 @@ CasADi's own integrator events are not used.
 
 Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) N``
 (the contact force changes sign, which flips sigma); in stick
-``mu_s |N| - F_f`` and ``mu_s |N| + F_f``. At ``w = 0`` the next mode follows the
+``mu_s |N| - F_f`` and ``mu_s |N| + F_f``, with the drive's breakaway coefficient
+``mu_s`` (the physics page, :ref:`physics-friction`). At ``w = 0`` the next mode follows the
 stick law (stick while ``|F_f*| <= mu_s |N|``, else slip in the direction in which
 the state accelerates); a switch with no consistent mode or with two consistent slip
 modes (the kinematic-constraint paradox) stops the run, as does a slip mode whose
@@ -41,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _hermite as hermite
-from ._dae import System
+from ._dae import AffineMode, System, VelocitySlip
 from ._exact import ExactPropagator
 from .result import MODE_NAMES, Status
 
@@ -125,16 +128,20 @@ class _Trace:
 
 
 class HybridRun:
-    """One hybrid run (state of the segment loop); see :func:`integrate_hybrid`."""
+    """One hybrid run (state of the segment loop); see :func:`integrate_hybrid`.
 
-    def __init__(self, system: System, *, mu_s: float, max_events: int, h_out: float,
+    The stick law's holding limit is the drive's ``mu_s`` (``system.mu_s``); ``mu_s``
+    overrides it for callers of the flow's derivatives (``_exact.flow_jacobian``).
+    """
+
+    def __init__(self, system: System, *, max_events: int, h_out: float, mu_s: float | None = None,
                  zeno_count: int = 20, zeno_window: float = 1e-7, max_steps: int = 10**7,
                  max_wall_s: float = np.inf,
                  propagator: IdasPropagator | ExactPropagator | None = None) -> None:
         self.sys = system
         self.n = system.n
         self.propagator = IdasPropagator(system) if propagator is None else propagator
-        self.mu_s = mu_s
+        self.mu_s = system.mu_s if mu_s is None else mu_s
         self.max_events = max_events
         self.h_out = h_out
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
@@ -154,7 +161,7 @@ class HybridRun:
         return _mode("slip", sigma, -1.0 if N < 0 else 1.0)
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
-        ratio = self.sys.determinant_ratio(mode.sigma)
+        ratio = self.sys.determinant_ratio(mode.sigma, x)
         if not ratio > 1e-9:
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint: in mode {mode.name} the accelerations are not determined "
@@ -230,9 +237,10 @@ class HybridRun:
                        f"state {_state_text(self.sys, x)}")
         return self._check_slip(fit[0], x, t)
 
-    def _maps(self, mode: Mode) -> tuple[NDArray, ...]:
+    def _maps(self, mode: Mode) -> tuple[NDArray, ...] | VelocitySlip:
         """Affine maps of a mode: ``(A, b, Mz, cz, G, g0)`` with the state rate ``f = A x + b``,
-        the consistent ``z = Mz x + cz`` and the guards ``g = G x + g0``.
+        the consistent ``z = Mz x + cz`` and the guards ``g = G x + g0``; for a slip mode
+        with mu(v) a :class:`._dae.VelocitySlip` instead.
 
         The guards are combinations of (w, N, F_f): in slip ``sgn(w0) w`` and ``sgn(N0) N``,
         in stick ``mu_s |N| -+ F_f``.
@@ -244,6 +252,9 @@ class HybridRun:
             Lw, w0 = sys.sliding_map()
             if mode.kind == "slip":
                 coef = np.array([[mode.sigma * mode.sN, 0.0, 0.0], [0.0, mode.sN, 0.0]])
+                if sys.velocity_dependent:
+                    maps = self._mode_maps[mode] = VelocitySlip(sys, mode.sigma, coef[:, :2])
+                    return maps
                 Ff = (np.zeros(2 * n), 0.0)
             else:
                 m = self.mu_s * mode.sN
@@ -286,7 +297,7 @@ class HybridRun:
         try:
             mode = self.start_mode = self.initial_mode(x, t)
             maps = self._maps(mode)
-            z = maps[2] @ x + maps[3]
+            z = _consistent(maps, x)
             trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
             seg_start = t
             H = H_pred[mode.kind]
@@ -323,7 +334,7 @@ class HybridRun:
                                    f"in mode {new.name}; raise max_events to continue")
                     mode = new
                     maps = self._maps(mode)
-                    z = maps[2] @ x + maps[3]
+                    z = _consistent(maps, x)
                     trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
                     H = H_pred[mode.kind]
                 else:
@@ -361,8 +372,8 @@ class IdasPropagator:
         located by safeguarded Newton iteration on the cubic Hermite interpolant of the
         states.
         """
-        A, b, Mz, cz, G, g0 = maps
-        f = A @ x + b
+        flow = maps if isinstance(maps, VelocitySlip) else AffineMode(*maps)
+        f = flow.rate(x)
         try:
             X, Z, steps = self.sys.solve(mode.kind, K, x, z, H, mode.sigma, f)
         except RuntimeError as exc:
@@ -374,37 +385,44 @@ class IdasPropagator:
         stats["steps"] += steps
         h = H / K
         tg = t + h * np.arange(1, K + 1)
-        Gv = G @ X
-        Gv += g0[:, None]
+        Gv = flow.guards(X, Z)
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
         if bad.size == 0:
             return tg, X.T, Z.T, None
         k = int(bad[0])
         # bracket [k-1, k] (k = 0: the segment start)
         if k == 0:
-            xa, ta, fa, ga = x, t, f, G @ x + g0
+            xa, ta, fa, ga = x, t, f, flow.guards(x[:, None], z[:, None])[:, 0]
         else:
             xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
-            fa = A @ xa + b
+            fa = flow.rate(xa)
         xb, gb = X[:, k], Gv[:, k]
-        fb = A @ xb + b
+        fb = flow.rate(xb)
         # the guard that crosses first (linear estimate)
         rows = [r for r in (0, 1) if gb[r] < 0]
         row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
         # the affine guard along the cubic Hermite interpolant of the state is the Hermite
-        # interpolant of its values and rates: locate its root there
-        Gr = G[row]
-        s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], (Gr @ fa) * h, (Gr @ fb) * h, 1e-14 / h)
+        # interpolant of its values and rates: locate its root there (for N with mu(v), the
+        # Hermite interpolant of its values and rates, within the interpolation error)
+        ra, rb = flow.guard_gradient(xa)[row] @ fa, flow.guard_gradient(xb)[row] @ fb
+        s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], ra * h, rb * h, 1e-14 / h)
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
-        ze = Mz @ xe + cz
+        ze = flow.z(xe)
         return (np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), row)
 
 
-def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
+def _consistent(maps: tuple[NDArray, ...] | VelocitySlip, x: NDArray) -> NDArray:
+    """Consistent algebraic unknowns at ``x`` from a mode's maps (:meth:`HybridRun._maps`)."""
+    return maps.z(x) if isinstance(maps, VelocitySlip) else maps[2] @ x + maps[3]
+
+
+def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, max_events: int,
                      h_out: float, max_steps: int = 10**7, max_wall_s: float = np.inf,
                      backend: str = "idas") -> dict:
     """Run the hybrid simulation from deviation state ``x0`` (stacked order) to ``t_end`` [s].
+
+    The stick law holds up to the drive's ``mu_s`` (``system.mu_s``).
 
     ``backend`` picks the segment propagator: "idas" (:class:`IdasPropagator`) or
     "exact" (:class:`._exact.ExactPropagator`, affine modes in closed form).
@@ -414,7 +432,7 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, 
     """
     start = time.perf_counter()
     propagator = ExactPropagator(system) if backend == "exact" else IdasPropagator(system)
-    run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out, max_steps=max_steps,
+    run = HybridRun(system, max_events=max_events, h_out=h_out, max_steps=max_steps,
                     max_wall_s=max_wall_s, propagator=propagator)
     trace = _Trace([], [], [], [])
     status, message = run.run(x0, t_end, trace)

@@ -1,5 +1,8 @@
 """Smooth-friction backend: sgn(N w) replaced by tanh(N w / (eps |N_0|)), one IDAS call, no events.
 
+The friction force is ``mu(|v|) tanh(N w / (eps |N_0|)) N``: the model's residual with
+its friction law mu(v) (constant with the chapter's defaults) and the smooth sign.
+
 The cross-check of the hybrid simulator: as the regularization width ``eps`` (in
 units of the sliding velocity, rad/s for the book's law) shrinks, its solution
 approaches the hybrid one (stick becomes a very slow creep, |w| of order eps).
@@ -77,7 +80,7 @@ def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: flo
     sigma = np.tanh(N * w / (eps * system.N0))
     zz = np.zeros((t.size, n + 2))
     zz[:, : n + 1] = z
-    zz[:, n + 1] = system.mu * sigma * N
+    zz[:, n + 1] = system.friction_coefficient(x.T)[0] * sigma * N
     mode = np.where(np.abs(w) <= eps, 0, np.sign(N * w)).astype(np.int8)
     return {"t": t, "x": x, "z": zz, "mode": mode, "events": [],
             "stats": {"integrator_calls": calls, "steps": int(steps)},

@@ -126,8 +126,13 @@ def simulate(
     friction : {"book", "exact"}
         Sliding direction: the screw rotation sgn(theta') (the chapter's choice) or
         the relative sliding velocity of the thread (docs/physics.rst, 'Sliding direction').
+        The speed in the friction coefficient mu(v) follows the same law (the model
+        is taken with it).
     mu_s : float, [-], optional
-        Static friction coefficient, ``mu_s >= mu``; default ``mu``.
+        Deprecated (a DeprecationWarning; removed in the next release): sets the
+        drive's breakaway coefficient ``mu_s >= mu``, the stick law's holding limit,
+        as ``model.with_drive(model.drive.replace(mu_s=...))`` does. The drive's
+        ``mu_s`` is the one place for it (it also enters mu(v) when ``v_s > 0``).
     rtol, atol : float
         IDAS relative and absolute tolerances (absolute on the deviation coordinates);
         the exact backend has no truncation error (atol still sets the floor of
@@ -139,7 +144,9 @@ def simulate(
         located by a search that proves there is none earlier (every mode must be
         affine, as with constant friction); "idas": the same mode logic on IDAS (the
         general engine); "regularized": the smooth friction law (cross-check);
-        "auto" (default): "exact" where every mode is affine, "idas" otherwise.
+        "auto" (default): "exact" where every mode is affine, "idas" otherwise (a
+        drive with ``v_s > 0`` or ``mu_v > 0``, whose slip friction mu(v) depends on
+        the state; the physics page, :ref:`physics-friction`).
         ``"hybrid"``, the former name of "idas", is deprecated.
     regularization : float
         Width eps of the smooth law tanh(N w / (eps |N_0|)) [units of the sliding
@@ -170,9 +177,14 @@ def simulate(
     check_options(model, t_end=t_end, ic=ic, friction=friction, rtol=rtol, atol=atol, mu_s=mu_s,
                   backend=backend, regularization=regularization, max_events=max_events,
                   max_steps=max_steps, max_wall_s=max_wall_s)
-    d = model.drive
+    if mu_s is not None:
+        warnings.warn("simulate(mu_s=...) is deprecated: the breakaway coefficient is the drive's mu_s "
+                      "(model.with_drive(drive.replace(mu_s=...)), --set mu_s= on the command line); "
+                      "the argument will be removed in the next release", DeprecationWarning, stacklevel=2)
+        model = model.with_drive(model.drive.replace(mu_s=float(mu_s)))
+    if model.friction != friction:  # the speed of mu(v) follows the simulated sliding law
+        model = type(model)(model.drive, friction=friction)
     backend = resolve_backend(model, backend)
-    mu_s = float(d.mu) if mu_s is None else float(mu_s)
     ic = default_ic(model) if ic is None else ic
     n = model.dof
     order = model.state_order
@@ -183,14 +195,15 @@ def simulate(
     system = get_system(model, friction, rtol, atol)
     h_out = system.h_out
     if backend != "regularized":
-        raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out,
+        raw = integrate_hybrid(system, x0, float(t_end), max_events=int(max_events), h_out=h_out,
                                max_steps=int(max_steps),
                                max_wall_s=np.inf if max_wall_s is None else float(max_wall_s),
                                backend=backend)
     else:
         raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out,
                                     max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
-    return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
+    options = dict(friction=friction, mu_s=system.mu_s, rtol=rtol, atol=atol)
+    return _result(model, system, raw, backend, options)
 
 
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
@@ -202,7 +215,7 @@ def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options
     v = system.v_ss + T * x[:, n:]
     N = z[:, n]
     stuck_or_regularized = (mode == 0) | (backend == "regularized")
-    friction = np.where(stuck_or_regularized, z[:, n + 1], system.mu * mode * N)
+    friction = np.where(stuck_or_regularized, z[:, n + 1], system.friction_coefficient(x.T)[0] * mode * N)
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
         t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n], N=N, friction=friction,
