@@ -13,8 +13,9 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from leadscrew import Drive, ParameterError, get_model
+from leadscrew.maps import NEGATIVE_SLOPE, mechanism
 from leadscrew.simulation import SimulationResult, Status, simulate
-from leadscrew.simulation._dae import get_system
+from leadscrew.simulation._dae import VelocitySlip, get_system
 from leadscrew.simulation._hybrid import HybridRun, _Trace
 
 #: Fig. 7.10 of the chapter (m = 1, c = 4e-4, cc = 1e2, kc = 5e5): stick-slip limit cycle
@@ -426,3 +427,104 @@ def test_solver_messages_are_held_and_the_stream_restored_on_an_exception(capsys
     with _held_solver_messages():
         print("a note", file=sys.stderr)
     assert sys.stderr is stream and capsys.readouterr().err == "a note\n"
+
+
+# ------------------------------------------------------------ velocity-dependent friction
+#: The Table 7.1 drive with kc = 1e5 (below the mode-coupling band: stable with mu'_ss = 0) and a
+#: Stribeck law mu_s = 1.3 mu, v_s = 1e-2 m/s at Omega = 4.4 rad/s (v_ss = 2.29e-2 m/s, mu'_ss = -0.158
+#: s/m): unstable by negative slope, lambda = 40.71 + 555.5j /s (docs/physics.rst, physics-friction)
+STRIBECK = dict(mu_s=1.3 * 0.218, v_s=1e-2, kc=1e5, Omega=4.4)
+
+
+def _mode_ic(model, pick):
+    """The real part of the eigenvector of the eigenvalue ``pick`` selects, y1dot = 1: a pure mode."""
+    w, V = np.linalg.eig(model.linearize().A)
+    i = pick(w)
+    v = V[:, i] / V[model.state_names.index("y1dot"), i]
+    return w[i], {name: float(np.real(v[j])) for j, name in enumerate(model.state_names)}
+
+
+def _envelope_rate(res, t0, t1):
+    """Least-squares slope [1/s] of log |y1dot| at its peaks in [t0, t1] s."""
+    y = np.abs(res.y[:, res.state_names.index("y1dot")])
+    k = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    k = k[(res.t[k] >= t0) & (res.t[k] <= t1)]
+    assert k.size >= 8
+    return np.polyfit(res.t[k], np.log(y[k]), 1)[0]
+
+
+@pytest.mark.parametrize("name, friction", [("threads", "book"), ("supports", "exact"), ("3dof", "exact")])
+def test_velocity_dependent_slip_maps_satisfy_the_models_equations(name, friction):
+    # the slip unknowns solved with mu(v) of the state against the model's own explicit equations (which
+    # contain mu(v)), and the guard gradient against central differences
+    model = get_model(name, Drive(c=5e-5, cc=10.0, c1=10.0, mu_s=0.3, v_s=0.05, mu_v=0.2), friction=friction)
+    system = get_system(model, friction, 1e-8, 1e-10)
+    assert system.velocity_dependent and system.mu_s == 0.3 and system.mu == pytest.approx(model.drive.mu_ss)
+    n, T = system.n, system.T
+    eom = model.equations_of_motion()
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x, t = rng.normal(size=2 * n), float(rng.uniform(0, 4))
+        q_ss, v_ss = model.steady_sliding(t)
+        q, v = q_ss + T * x[:n], v_ss + T * x[n:]
+        for sigma in (1.0, -1.0):
+            a, N = (np.asarray(c).ravel() for c in eom(t, q, v, np.zeros(3), sigma))
+            flow = VelocitySlip(system, sigma, np.eye(2))
+            scale = np.abs(np.concatenate([a, N])).max()
+            np.testing.assert_allclose(flow.z(x), np.concatenate([a, N]), rtol=1e-9, atol=1e-9 * scale)
+            grad, h = flow.guard_gradient(x), 1e-6
+            fd = np.array([flow.z(x + h * e)[n] - flow.z(x - h * e)[n] for e in np.eye(2 * n)]) / (2 * h)
+            np.testing.assert_allclose(grad[1], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+    # steady sliding is exactly an equilibrium of the slip mode it is in
+    flow = VelocitySlip(system, system.sigma_ss, np.eye(2))
+    assert np.array_equal(flow.z(np.zeros(2 * n)), system.z_ss)
+
+
+def test_negative_slope_grows_at_the_linear_rate_into_stick_slip():
+    model = get_model("threads", Drive(**STRIBECK))
+    assert mechanism(model) == NEGATIVE_SLOPE  # stable by the chapter's rules at mu'_ss = 0
+    assert get_model("threads", model.drive.without_slope()).linearize().eigenvalues.real.max() < -10
+    lam, mode = _mode_ic(model, lambda w: np.argmax(w.real))
+    assert lam.real == pytest.approx(40.71, abs=0.01) and lam.imag == pytest.approx(555.48, abs=0.01)
+    res = simulate(model, t_end=0.5, ic={k: 1e-4 * v for k, v in mode.items()})
+    assert res.success and res.backend == "idas"
+    # linear phase (|y1dot| from 1e-4 to ~1e-2 rad/s of Omega = 4.4): the envelope grows at Re(lambda)
+    assert _envelope_rate(res, 0.0, 0.1) == pytest.approx(lam.real, rel=0.02)
+    # then stick-slip: stuck over half the time, the screw at rest (y1dot = -Omega) while stuck
+    late = res.t >= 0.3
+    assert res.stick_fraction(0.3) > 0.5 and len(res.events) > 20
+    rate = res.y[:, res.state_names.index("y1dot")]
+    assert np.allclose(rate[late & (res.mode == 0)], -model.drive.Omega, atol=1e-9)
+
+
+def test_viscous_slope_damps_at_the_linear_rate():
+    # exact sliding law: the slope adds |N_ss| mu_v g g^T, a positive damping; on the fast mode it
+    # raises the decay rate from 25.8 /s (same drive, mu held at mu_ss) to 235.7 /s
+    drive = Drive(kc=1e5, Omega=5.0, mu_v=0.5)
+    rates = []
+    for d in (drive, drive.without_slope()):
+        model = get_model("threads", d, friction="exact")
+        lam, mode = _mode_ic(model, lambda w: np.argmax(np.abs(w.imag) * (w.imag > 0)))
+        res = simulate(model, t_end=0.06, ic={k: 1e-2 * v for k, v in mode.items()}, friction="exact")
+        assert res.success and len(res.events) == 0
+        assert res.backend == ("idas" if d.velocity_dependent else "exact")
+        rates.append((lam.real, _envelope_rate(res, 0.0, 0.05 if d.velocity_dependent else 0.06)))
+    (lam, fit), (lam0, fit0) = rates
+    assert lam == pytest.approx(-235.66, abs=0.01) and lam0 == pytest.approx(-25.78, abs=0.01)
+    assert fit == pytest.approx(lam, rel=0.02) and fit0 == pytest.approx(lam0, rel=0.02)
+
+
+def test_hybrid_with_mu_v_is_the_limit_of_the_regularized_law():
+    # the Stribeck stick-slip cycle: amplitude and frequency of the smooth law approach the hybrid
+    # run's as the width eps [rad/s] shrinks, with errors below 0.6 eps and 0.25 eps (relative)
+    model = get_model("threads", Drive(**STRIBECK))
+    ref = simulate(model, t_end=0.5, ic={"y1dot": -2.2}).summary(0.3)
+    errors = []
+    for eps in (1e-1, 1e-2, 1e-3):
+        s = simulate(model, t_end=0.5, ic={"y1dot": -2.2}, backend="regularized",
+                     regularization=eps).summary(0.3)
+        errors.append((abs(s["amplitude_rad"] / ref["amplitude_rad"] - 1),
+                       abs(s["dominant_frequency_hz"] / ref["dominant_frequency_hz"] - 1)))
+        assert errors[-1][0] < 0.6 * eps and errors[-1][1] < 0.25 * eps
+    amp, freq = np.array(errors).T
+    assert np.all(np.diff(amp) < 0) and np.all(np.diff(freq) < 0)
