@@ -134,3 +134,19 @@ def test_fig_stribeck_map_negative_slope_beside_mode_coupling(tmp_path):
     assert r["mode_coupling_onset_kc_constant_mu"] == pytest.approx(5.506e5, rel=1e-3)
     assert r["mechanisms_drawn"] == [1, 8]  # mode coupling, negative slope: each drawn, each in the legend
     assert r["negative_slope_fraction"] > 0.2 and r["mode_coupling_fraction"] > 0.5
+
+
+def test_fig_stribeck_stick_slip_grows_from_the_negative_slope_into_stick_slip(tmp_path):
+    r = run("fig_stribeck_stick_slip", tmp_path)
+    # Omega = 4 rad/s lies in the negative-slope region of fig_stribeck_map (below 4.556 rad/s at kc = 1e5)
+    assert r["v_ss"] == pytest.approx(2.082e-2, rel=1e-3) and r["dmu_ss"] == pytest.approx(-0.3071, rel=1e-3)
+    assert r["max_real_eigenvalue"] == pytest.approx(103.98, rel=1e-3)
+    assert r["max_real_eigenvalue_without_slope"] == pytest.approx(-10.78, rel=1e-3)
+    # a stick-slip cycle on IDAS: stuck about two thirds of the time, two Poincare values (one per side)
+    assert r["success"] and r["backend"] == "idas"
+    assert r["stick_fraction"] == pytest.approx(0.685, abs=0.01)
+    assert r["dominant_frequency_hz"] == pytest.approx(43.13, rel=1e-2)
+    assert r["amplitude_rad"] == pytest.approx(0.03779, rel=1e-3)
+    assert r["poincare_values"] == pytest.approx([-0.03779, 0.03039], abs=2e-5)
+    # slip runs down the falling branch from mu_s and past v_ss up the viscous one
+    assert 4 * r["v_ss"] < r["max_slip_speed"] < 8 * r["v_ss"]
