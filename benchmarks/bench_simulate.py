@@ -26,7 +26,7 @@ from scipy.integrate import solve_ivp
 
 from leadscrew import Drive, get_model
 from leadscrew.simulation import simulate
-from leadscrew.simulation._dae import get_system
+from leadscrew.simulation._dae import VelocitySlip, get_system
 
 CASE = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
 T_END, DISCARD = 4.0, 2.0
@@ -39,25 +39,38 @@ TOLERANCES = ((1e-3, 1e-5), (3e-4, 3e-6), (1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-
 class Dop853Run:
     """Stick-slip run of the threads model (book friction) with DOP853, restarted at events.
 
-    The mode matrices are built once (``__init__``, not timed); :meth:`run` integrates.
+    The mode maps are built once (``__init__``, not timed); :meth:`run` integrates. The
+    slip right-hand sides are the affine ``A x + b`` with constant friction, and with a
+    velocity-dependent mu(v) the simulator's own NumPy slip rate (``_dae.VelocitySlip``);
+    the stick law holds up to the drive's ``mu_s``.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The threads model of a single drive.
+    t_end, discard : float, [s]
+        End of the run and start of the window of Poincare points.
     """
 
-    def __init__(self, model) -> None:
+    def __init__(self, model, t_end: float = T_END, discard: float = DISCARD) -> None:
         system = get_system(model, "book", 1e-8, 1e-10)
         n = self.n = system.n
-        self.mu = system.mu
-        self.slip = {s: system.rate_map("slip", s) for s in (1.0, -1.0)}
-        self.stick = system.rate_map("stick", 0.0)
+        self.t_end, self.discard = t_end, discard
+        self.mu_s = system.mu_s
+        self.slip = {s: _slip_rate(system, s) for s in (1.0, -1.0)}
+        A, b = system.rate_map("stick", 0.0)
+        self.stick = lambda t, y: A @ y + b
         Mz, cz = system.affine_z("stick", 0.0)
         self.cN, self.cF, self.N0, self.F0 = Mz[n], Mz[n + 1], float(cz[n]), float(cz[n + 1])
         self.Omega = float(model.drive.Omega)
 
     def run(self, rtol: float, atol: float) -> tuple[np.ndarray, int]:
         """Poincare points y1 at y1' = 0 (t >= DISCARD) and the number of mode switches."""
-        n, mu, Omega, cN, cF, N0, F0 = self.n, self.mu, self.Omega, self.cN, self.cF, self.N0, self.F0
+        n, mu, Omega, cN, cF, N0, F0 = self.n, self.mu_s, self.Omega, self.cN, self.cF, self.N0, self.F0
         x0 = np.zeros(2 * n)
         x0[n] = -Omega / 2
         t, mode, n_events, points = 0.0, 1.0, 0, []
+        t_end, discard = self.t_end, self.discard
 
         def omega(t, y):
             return Omega + y[n]
@@ -73,16 +86,14 @@ class Dop853Run:
 
         for f in (omega, stick_hi, stick_lo):
             f.terminal, f.direction = True, -1
-        while t < T_END:
+        while t < t_end:
             if mode == 0:
-                (A, b), events = self.stick, (stick_hi, stick_lo)
+                rhs, events = self.stick, (stick_hi, stick_lo)
             else:
-                A, b = self.slip[mode]
-                events = (omega, section)
-            sol = solve_ivp(lambda t, y, A=A, b=b: A @ y + b, (t, T_END), x0, method="DOP853", rtol=rtol,
-                            atol=atol, events=events)
+                rhs, events = self.slip[mode], (omega, section)
+            sol = solve_ivp(rhs, (t, t_end), x0, method="DOP853", rtol=rtol, atol=atol, events=events)
             if mode != 0:
-                keep = sol.t_events[1] >= DISCARD
+                keep = sol.t_events[1] >= discard
                 points.append(np.reshape(sol.y_events[1], (-1, 2 * n))[keep, 0])
             if sol.status != 1:
                 break
@@ -99,6 +110,15 @@ class Dop853Run:
         return np.concatenate(points), n_events
 
 
+def _slip_rate(system, sigma: float):
+    """``f(t, y)``, the state rate of slip mode ``sigma`` for solve_ivp."""
+    if system.velocity_dependent:
+        rate = VelocitySlip(system, sigma, np.eye(2)).rate
+        return lambda t, y: rate(y)
+    A, b = system.rate_map("slip", sigma)
+    return lambda t, y: A @ y + b
+
+
 def _error(p, ref) -> float:
     return float(np.max(np.abs(p - ref))) if p.size == ref.size else float("inf")
 
@@ -110,10 +130,11 @@ def _timed(fn, *args):
     return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def _hybrid(model, rtol: float, atol: float, backend: str = "idas"):
+def _hybrid(model, rtol: float, atol: float, backend: str = "idas", t_end: float = T_END,
+            discard: float = DISCARD):
     """A stick-slip run and its Poincare points (both timed: DOP853 locates its points while running)."""
-    res = simulate(model, t_end=T_END, rtol=rtol, atol=atol, backend=backend)
-    return res, res.poincare(DISCARD)
+    res = simulate(model, t_end=t_end, rtol=rtol, atol=atol, backend=backend)
+    return res, res.poincare(discard)
 
 
 def _exact_targets(model, dop: Dop853Run, ref: np.ndarray, repeats: int) -> dict:
@@ -148,12 +169,37 @@ def run(repeats: int = 3) -> dict:
            "reference": "idas, rtol 1e-11, atol 1e-13", "reference_poincare_points": int(ref.size),
            "poincare_tolerance_rad": POINCARE_TOL}
     out["exact"] = _exact_targets(model, dop, ref, repeats)
-    rows = {}
+    out.update(idas_against_dop853(model, dop, ref, repeats))
+    return out
+
+
+def idas_against_dop853(model, dop: Dop853Run, ref: np.ndarray, repeats: int) -> dict:
+    """The IDAS backend against DOP853 at each pair of :data:`TOLERANCES` (best of ``repeats``).
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model run by both.
+    dop : Dop853Run
+        The DOP853 run of the same model (its ``t_end`` and ``discard`` are used for both).
+    ref : ndarray
+        Reference Poincare points [rad].
+    repeats : int
+        Alternating rounds; the best wall and CPU times [s] are kept.
+
+    Returns
+    -------
+    dict
+        ``runs`` (per tolerance pair: times, ratios, Poincare errors, whether both meet
+        :data:`POINCARE_TOL`) and, at the loosest pair where both do, ``comparison_at``,
+        ``hybrid_s``, ``dop853_s`` and ``speedup`` (DOP853 time over IDAS time).
+    """
+    rows, out = {}, {}
     for rtol, atol in TOLERANCES:
         simulate(model, t_end=0.1, rtol=rtol, atol=atol)  # build and cache the integrators (not timed)
         hyb_wall = hyb_cpu = dop_wall = dop_cpu = float("inf")
         for _ in range(repeats):  # alternate the two methods so that both see the same machine load
-            (res, p_hyb), w, c = _timed(_hybrid, model, rtol, atol)
+            (res, p_hyb), w, c = _timed(_hybrid, model, rtol, atol, "idas", dop.t_end, dop.discard)
             hyb_wall, hyb_cpu = min(hyb_wall, w), min(hyb_cpu, c)
             (p_dop, n_dop), w, c = _timed(dop.run, rtol, atol)
             dop_wall, dop_cpu = min(dop_wall, w), min(dop_cpu, c)
