@@ -286,18 +286,22 @@ def test_backend_names():
         simulate(model, t_end=0.01, backend="rk4")
 
 
-def test_exact_is_refused_on_nonlinear_modes(monkeypatch, capsys):
-    # the friction law's velocity dependence is what makes modes nonlinear; stand in for it with m
+def test_exact_is_refused_on_nonlinear_modes(capsys):
+    # mu(v) makes the slip modes nonlinear: the Stribeck term (v_s with mu_s > mu) or the viscous slope
     from leadscrew.cli import main
 
-    monkeypatch.setattr(run_module, "NONLINEAR_FRICTION", ("m",))
-    model = get_model("threads", Drive(**FIG_7_10))
-    with pytest.raises(ParameterError) as err:
-        simulate(model, t_end=0.01, backend="exact")
-    assert err.value.name == "m" and "nonlinear" in str(err.value)
-    assert run_module.resolve_backend(model, "auto") == "idas"
-    assert main(["simulate", "--backend", "exact", "--t-end", "0.01", "--discard", "0"]) == 2
-    assert "m = 5" in capsys.readouterr().err
+    for extra, name in ((dict(v_s=1e-2, mu_s=0.3), "v_s"), (dict(mu_v=0.5), "mu_v"),
+                        (dict(v_s=1e-2, mu_v=0.5), "mu_v")):
+        model = get_model("threads", Drive(**FIG_7_10, **extra))
+        with pytest.raises(ParameterError) as err:
+            simulate(model, t_end=0.01, backend="exact")
+        assert err.value.name == name and "not affine" in str(err.value)
+        assert run_module.resolve_backend(model, "auto") == "idas"
+    # v_s without a breakaway excess leaves mu constant: the modes stay affine
+    assert run_module.resolve_backend(get_model("threads", Drive(**FIG_7_10, v_s=1e-2)), "auto") == "exact"
+    args = ["simulate", "--backend", "exact", "--set", "mu_v=0.5", "--t-end", "0.01", "--discard", "0"]
+    assert main(args) == 2
+    assert "mu_v = 0.5" in capsys.readouterr().err
 
 
 def test_cli_backend_option_and_json(capsys):

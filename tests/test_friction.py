@@ -357,3 +357,21 @@ def test_deprecated_mu_s_option_sets_the_drives(cli):
     drop = ("wall_s",)
     assert ({k: v for k, v in json.loads(old).items() if k not in drop}
             == {k: v for k, v in json.loads(new).items() if k not in drop})
+
+
+@pytest.mark.parametrize("command", [["bifurcation", "--param", "Omega:3.5:4.4:2"],
+                                     ["amplitude-map", "--x", "Omega:3.5:4.4:2", "--y", "kc:1e5:2e5:2"]])
+def test_sweeps_integrate_stribeck_friction_and_refuse_exact_up_front(cli, tmp_path, command):
+    stribeck = ["--set", "v_s=1e-2", "--set", "mu_s=0.2834", "--set", "kc=1e5", "--t-end", "0.4",
+                "--discard", "0.2", "--workers", "1", "--no-progress"]
+    code, _, err = cli(*command, *stribeck, "--backend", "exact", "--out", str(tmp_path / "exact"))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "error: v_s" in err
+    assert not (tmp_path / "exact").exists()  # refused before the store is created
+    code, out, err = cli(*command, *stribeck, "--json", "--out", str(tmp_path / "idas"))
+    assert code == 0, err
+    data = json.loads(out)
+    if command[0] == "bifurcation":  # a stick-slip cycle of ~0.037 rad at both speeds
+        assert all(p and 0.03 < max(np.abs(p)) < 0.045 for p in data["poincare"])
+    else:  # at kc = 1e5: 0.0374 rad at Omega = 3.5, 0.0390 rad at 4.4 (the study's cycle)
+        assert not data["failed"]
+        np.testing.assert_allclose(data["amplitude_rad"][0], [0.03743, 0.03905], rtol=2e-3)

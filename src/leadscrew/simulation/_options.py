@@ -32,6 +32,54 @@ ATOL_MAX = 1e-4
 BACKENDS = ("auto", "exact", "idas", "regularized")
 
 
+def nonlinear_parameter(model: LeadScrewModel) -> str | None:
+    """The friction parameter that makes the slip modes non-affine, or None when every mode is affine.
+
+    The slip friction mu(v) depends on the state when the drive is
+    ``velocity_dependent`` (the physics page, :ref:`physics-friction`): through the
+    Stribeck term (``v_s > 0`` with ``mu_s > mu``) or the viscous slope ``mu_v > 0``.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model with a single drive.
+
+    Returns
+    -------
+    str or None
+        "v_s" when the Stribeck term acts, else "mu_v" when that is nonzero, else None.
+    """
+    d = model.drive
+    if not d.velocity_dependent:
+        return None
+    return "v_s" if d.v_s > 0 and d.mu_s > d.mu else "mu_v"
+
+
+def check_backend(model: LeadScrewModel, backend: str) -> None:
+    """Refuse an unknown backend, and "exact" on a drive whose slip modes are not affine.
+
+    Parameters
+    ----------
+    model : LeadScrewModel
+        The model with a single drive.
+    backend : str
+        One of :data:`BACKENDS` or "hybrid" (the deprecated name of "idas").
+
+    Raises
+    ------
+    ParameterError
+        Naming the backend (the valid ones listed), or the parameter that makes the
+        modes nonlinear (:func:`nonlinear_parameter`).
+    """
+    if backend not in (*BACKENDS, "hybrid"):
+        raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    name = nonlinear_parameter(model) if backend == "exact" else None
+    if name is not None:
+        raise ParameterError(name, f"{name} = {getattr(model.drive, name):g} makes the slip friction mu(v) "
+                             "depend on the state, so the friction modes are not affine: the exact backend "
+                             "needs affine modes (use --backend idas or auto)")
+
+
 def _number(name: str, value: Any) -> float:
     if isinstance(value, bool):
         raise ParameterError(name, f"must be a number, got {value!r}")
@@ -128,8 +176,8 @@ def check_options(model: LeadScrewModel, *, t_end: float, discard: float | None 
         if not (math.isfinite(mu_s) and mu_s >= d.mu):
             raise ParameterError("mu_s", f"must be finite and >= mu = {d.mu:g}, got {mu_s!r}")
         opts["mu_s"] = mu_s
-    if "backend" in opts and opts["backend"] not in (*BACKENDS, "hybrid"):
-        raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}, got {opts['backend']!r}")
+    if "backend" in opts:
+        check_backend(model, opts["backend"])
     if "regularization" in opts:
         eps = _number("regularization", opts["regularization"])
         if not (math.isfinite(eps) and eps > 0):

@@ -7,39 +7,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ._dae import get_system
 from ._hybrid import integrate_hybrid
-from ._options import BACKENDS, check_options
+from ._options import BACKENDS, check_backend, check_options, nonlinear_parameter
 from ._regularized import integrate_regularized
 from .result import Event, SimulationResult
 
 __all__ = ["simulate", "BACKENDS", "default_ic", "resolve_backend"]
-
-#: Parameters of a friction law that make the modes nonlinear in the state (none of the chapter's
-#: constant-friction drives has them): the exact backend refuses a drive where one is nonzero.
-NONLINEAR_FRICTION = ("v_s", "mu_v")
-
-
-def nonlinear_parameter(model: LeadScrewModel) -> str | None:
-    """The drive parameter that makes the modes non-affine, or None when every mode is affine.
-
-    Parameters
-    ----------
-    model : LeadScrewModel
-        The model with a single drive.
-
-    Returns
-    -------
-    str or None
-        The first of :data:`NONLINEAR_FRICTION` the drive has with a nonzero value.
-    """
-    for name in NONLINEAR_FRICTION:
-        if getattr(model.drive, name, 0) != 0:
-            return name
-    return None
-
 
 def resolve_backend(model: LeadScrewModel, backend: str) -> str:
     """The backend that runs: "auto" resolved, the deprecated "hybrid" mapped to "idas".
@@ -67,16 +42,9 @@ def resolve_backend(model: LeadScrewModel, backend: str) -> str:
                       'simulator on IDAS); "hybrid" will be removed in the next release',
                       DeprecationWarning, stacklevel=3)
         backend = "idas"
-    if backend not in BACKENDS:
-        raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    nonlinear = nonlinear_parameter(model)
-    if backend == "exact" and nonlinear is not None:
-        value = getattr(model.drive, nonlinear)
-        raise ParameterError(nonlinear, f"{nonlinear} = {value:g} makes the friction modes nonlinear in the "
-                             "state: the exact backend needs affine modes "
-                             "(use --backend idas or auto)")
+    check_backend(model, backend)
     if backend == "auto":
-        return "idas" if nonlinear is not None else "exact"
+        return "idas" if nonlinear_parameter(model) is not None else "exact"
     return backend
 
 
