@@ -47,9 +47,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..simulation import check_options, default_ic, simulate
 
     model = model_from_args(args)
-    if args.mu_s is not None:
-        print("leadscrew: warning: --mu-s is deprecated and will be removed in the next release; it sets "
-              "the drive's mu_s: use --set mu_s=VALUE", file=sys.stderr)
     ic = dict(default_ic(model))
     for text in args.ic:
         name, value = parse_assignment(text, "--ic")
@@ -57,7 +54,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
                              rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
                              max_wall_s=args.max_wall)
-    if args.mu_s is not None:
+    if args.mu_s is not None:  # after the checks: a refused value stays one line
+        print("leadscrew: warning: --mu-s is deprecated and will be removed in the next release; it sets "
+              "the drive's mu_s: use --set mu_s=VALUE", file=sys.stderr)
         model = model.with_drive(model.drive.replace(mu_s=args.mu_s))
     res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, rtol=args.rtol,
                    atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)

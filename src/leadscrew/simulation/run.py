@@ -69,7 +69,7 @@ def simulate(
     *,
     t_end: float = 4.0,
     ic: dict[str, float] | None = None,
-    friction: str = "book",
+    friction: str | None = None,
     mu_s: float | None = None,
     rtol: float = 1e-8,
     atol: float = 1e-10,
@@ -91,11 +91,12 @@ def simulate(
         Initial deviations from steady sliding by state name (``model.state_names``,
         rad and rad/s, or m and m/s for the 3-DOF nut and support); missing ones are
         zero. Default: the chapter's ``{"y1dot": -Omega/2}``.
-    friction : {"book", "exact"}
+    friction : {"book", "exact"}, optional
         Sliding direction: the screw rotation sgn(theta') (the chapter's choice) or
         the relative sliding velocity of the thread (docs/physics.rst, 'Sliding direction').
-        The speed in the friction coefficient mu(v) follows the same law (the model
-        is taken with it).
+        Default the model's own law (:attr:`LeadScrewModel.friction`, "book" unless
+        built otherwise); the speed in the friction coefficient mu(v) follows the
+        same law (the model is taken with it).
     mu_s : float, [-], optional
         Deprecated (a DeprecationWarning; removed in the next release): sets the
         drive's breakaway coefficient ``mu_s >= mu``, the stick law's holding limit,
@@ -142,6 +143,7 @@ def simulate(
         name is suggested), a drive with T0 or F0 nonzero, or ``backend="exact"`` on
         a drive whose modes are not affine.
     """
+    friction = model.friction if friction is None else friction
     check_options(model, t_end=t_end, ic=ic, friction=friction, rtol=rtol, atol=atol, mu_s=mu_s,
                   backend=backend, regularization=regularization, max_events=max_events,
                   max_steps=max_steps, max_wall_s=max_wall_s)
