@@ -10,7 +10,6 @@ import pytest
 from leadscrew import Drive, ParameterError, get_model
 from leadscrew.orbits import periodic_orbit
 from leadscrew.orbits._shooting import Shooter
-from leadscrew.simulation import run as run_module
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
 from leadscrew.simulation._exact import mode_flow
@@ -171,14 +170,13 @@ def test_bad_orbit_input_is_one_line_and_exit_2(cli, argv, name):
     assert err.count("\n") == 1 and name in err
 
 
-def test_non_affine_modes_are_refused(monkeypatch, cli):
-    # the velocity-dependent friction law (v_s, mu_v) makes the modes non-affine; stand in with m
-    monkeypatch.setattr(run_module, "NONLINEAR_FRICTION", ("m",))
+def test_non_affine_modes_are_refused(cli):
+    # the velocity-dependent friction law (v_s, mu_v) makes the slip modes non-affine
     with pytest.raises(ParameterError) as err:
-        periodic_orbit(get_model("threads", Drive(**FIG_7_10)))
-    assert err.value.name == "m" and "affine" in str(err.value)
-    code, _, err_text = cli("orbit", "--set", "m=1")
-    assert code == 2 and "m = 1" in err_text
+        periodic_orbit(get_model("threads", Drive(**FIG_7_10, v_s=1e-2, mu_s=0.28)))
+    assert err.value.name == "v_s" and "affine" in str(err.value)
+    code, _, err_text = cli("orbit", "--set", "mu_v=0.1")
+    assert code == 2 and len(err_text.strip().splitlines()) == 1 and "mu_v" in err_text
 
 
 def test_plot_has_the_orbit_stick_segments_and_the_unit_circle(fig710):

@@ -11,9 +11,9 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ..params import Drive
+from ..simulation import default_ic, nonlinear_parameter
 from ..simulation._dae import get_system
 from ..simulation._options import check_options
-from ..simulation.run import default_ic, nonlinear_parameter
 from ._shooting import ZERO_MULTIPLIER, Chain, Shooter, Solved
 
 __all__ = ["PeriodicOrbit", "periodic_orbit", "MAX_PERIOD_K", "check_orbit_model"]

@@ -49,8 +49,7 @@ from ..maps import stability_map
 from ..mechanisms import MECHANISMS
 from ..models import LeadScrewModel, get_model
 from ..params import DEFAULTS, UNITS, Drive
-from ..simulation import simulate
-from ..simulation.run import nonlinear_parameter
+from ..simulation import nonlinear_parameter, simulate
 from ._format import fmt
 from ._narrative import describe_box, explain_mechanism, note_on_damping, short_answer
 from .results import BoundaryDistance, DesignReport, Fix, Mechanism, mode_rows

@@ -7,39 +7,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ._dae import get_system
 from ._hybrid import integrate_hybrid
-from ._options import BACKENDS, check_options
+from ._options import BACKENDS, check_backend, check_options, nonlinear_parameter
 from ._regularized import integrate_regularized
 from .result import Event, SimulationResult
 
 __all__ = ["simulate", "BACKENDS", "default_ic", "resolve_backend"]
-
-#: Parameters of a friction law that make the modes nonlinear in the state (none of the chapter's
-#: constant-friction drives has them): the exact backend refuses a drive where one is nonzero.
-NONLINEAR_FRICTION = ("v_s", "mu_v")
-
-
-def nonlinear_parameter(model: LeadScrewModel) -> str | None:
-    """The drive parameter that makes the modes non-affine, or None when every mode is affine.
-
-    Parameters
-    ----------
-    model : LeadScrewModel
-        The model with a single drive.
-
-    Returns
-    -------
-    str or None
-        The first of :data:`NONLINEAR_FRICTION` the drive has with a nonzero value.
-    """
-    for name in NONLINEAR_FRICTION:
-        if getattr(model.drive, name, 0) != 0:
-            return name
-    return None
-
 
 def resolve_backend(model: LeadScrewModel, backend: str) -> str:
     """The backend that runs: "auto" resolved, the deprecated "hybrid" mapped to "idas".
@@ -67,16 +42,9 @@ def resolve_backend(model: LeadScrewModel, backend: str) -> str:
                       'simulator on IDAS); "hybrid" will be removed in the next release',
                       DeprecationWarning, stacklevel=3)
         backend = "idas"
-    if backend not in BACKENDS:
-        raise ParameterError("backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    nonlinear = nonlinear_parameter(model)
-    if backend == "exact" and nonlinear is not None:
-        value = getattr(model.drive, nonlinear)
-        raise ParameterError(nonlinear, f"{nonlinear} = {value:g} makes the friction modes nonlinear in the "
-                             "state: the exact backend needs affine modes "
-                             "(use --backend idas or auto)")
+    check_backend(model, backend)
     if backend == "auto":
-        return "idas" if nonlinear is not None else "exact"
+        return "idas" if nonlinear_parameter(model) is not None else "exact"
     return backend
 
 
@@ -101,7 +69,7 @@ def simulate(
     *,
     t_end: float = 4.0,
     ic: dict[str, float] | None = None,
-    friction: str = "book",
+    friction: str | None = None,
     mu_s: float | None = None,
     rtol: float = 1e-8,
     atol: float = 1e-10,
@@ -123,11 +91,17 @@ def simulate(
         Initial deviations from steady sliding by state name (``model.state_names``,
         rad and rad/s, or m and m/s for the 3-DOF nut and support); missing ones are
         zero. Default: the chapter's ``{"y1dot": -Omega/2}``.
-    friction : {"book", "exact"}
+    friction : {"book", "exact"}, optional
         Sliding direction: the screw rotation sgn(theta') (the chapter's choice) or
         the relative sliding velocity of the thread (docs/physics.rst, 'Sliding direction').
+        Default the model's own law (:attr:`LeadScrewModel.friction`, "book" unless
+        built otherwise); the speed in the friction coefficient mu(v) follows the
+        same law (the model is taken with it).
     mu_s : float, [-], optional
-        Static friction coefficient, ``mu_s >= mu``; default ``mu``.
+        Deprecated (a DeprecationWarning; removed in the next release): sets the
+        drive's breakaway coefficient ``mu_s >= mu``, the stick law's holding limit,
+        as ``model.with_drive(model.drive.replace(mu_s=...))`` does. The drive's
+        ``mu_s`` is the one place for it (it also enters mu(v) when ``v_s > 0``).
     rtol, atol : float
         IDAS relative and absolute tolerances (absolute on the deviation coordinates);
         the exact backend has no truncation error (atol still sets the floor of
@@ -139,7 +113,9 @@ def simulate(
         located by a search that proves there is none earlier (every mode must be
         affine, as with constant friction); "idas": the same mode logic on IDAS (the
         general engine); "regularized": the smooth friction law (cross-check);
-        "auto" (default): "exact" where every mode is affine, "idas" otherwise.
+        "auto" (default): "exact" where every mode is affine, "idas" otherwise (a
+        drive with ``v_s > 0`` or ``mu_v > 0``, whose slip friction mu(v) depends on
+        the state; the physics page, :ref:`physics-friction`).
         ``"hybrid"``, the former name of "idas", is deprecated.
     regularization : float
         Width eps of the smooth law tanh(N w / (eps |N_0|)) [units of the sliding
@@ -167,12 +143,18 @@ def simulate(
         name is suggested), a drive with T0 or F0 nonzero, or ``backend="exact"`` on
         a drive whose modes are not affine.
     """
+    friction = model.friction if friction is None else friction
     check_options(model, t_end=t_end, ic=ic, friction=friction, rtol=rtol, atol=atol, mu_s=mu_s,
                   backend=backend, regularization=regularization, max_events=max_events,
                   max_steps=max_steps, max_wall_s=max_wall_s)
-    d = model.drive
+    if mu_s is not None:
+        warnings.warn("simulate(mu_s=...) is deprecated: the breakaway coefficient is the drive's mu_s "
+                      "(model.with_drive(drive.replace(mu_s=...)), --set mu_s= on the command line); "
+                      "the argument will be removed in the next release", DeprecationWarning, stacklevel=2)
+        model = model.with_drive(model.drive.replace(mu_s=float(mu_s)))
+    if model.friction != friction:  # the speed of mu(v) follows the simulated sliding law
+        model = type(model)(model.drive, friction=friction)
     backend = resolve_backend(model, backend)
-    mu_s = float(d.mu) if mu_s is None else float(mu_s)
     ic = default_ic(model) if ic is None else ic
     n = model.dof
     order = model.state_order
@@ -183,14 +165,15 @@ def simulate(
     system = get_system(model, friction, rtol, atol)
     h_out = system.h_out
     if backend != "regularized":
-        raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out,
+        raw = integrate_hybrid(system, x0, float(t_end), max_events=int(max_events), h_out=h_out,
                                max_steps=int(max_steps),
                                max_wall_s=np.inf if max_wall_s is None else float(max_wall_s),
                                backend=backend)
     else:
         raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out,
                                     max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
-    return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
+    options = dict(friction=friction, mu_s=system.mu_s, rtol=rtol, atol=atol)
+    return _result(model, system, raw, backend, options)
 
 
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
@@ -202,7 +185,7 @@ def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options
     v = system.v_ss + T * x[:, n:]
     N = z[:, n]
     stuck_or_regularized = (mode == 0) | (backend == "regularized")
-    friction = np.where(stuck_or_regularized, z[:, n + 1], system.mu * mode * N)
+    friction = np.where(stuck_or_regularized, z[:, n + 1], system.friction_coefficient(x.T)[0] * mode * N)
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
         t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n], N=N, friction=friction,
