@@ -211,7 +211,7 @@ def test_zeno_accumulation_is_reported(fig710):
     # the detector itself: a window of 1 s and 3 switches flags the Fig. 7.10 run
     system = get_system(fig710, "book", 1e-8, 1e-10)
     run = HybridRun(system, mu_s=0.218, max_events=100, h_out=7.6e-5, zeno_count=3, zeno_window=1.0)
-    trace = _Trace([], [], [], [])
+    trace = _Trace(system.n)
     status, message = run.run(np.array([0, 0, -20.0, 0]), 0.2, trace)
     assert status == Status.ZENO and "accumulation of events" in message
     assert len(run.events) == 3

@@ -211,7 +211,7 @@ def flow_jacobian(system: System, x0: NDArray, t_end: float, *, mu_s: float,
 
     run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=system.h_out,
                     propagator=ExactPropagator(system))
-    trace = _Trace([], [], [], [])
+    trace = _Trace(system.n)
     status, message = run.run(np.asarray(x0, dtype=float), float(t_end), trace)
     if status != 0:
         raise RuntimeError(message)
@@ -223,7 +223,7 @@ def flow_jacobian(system: System, x0: NDArray, t_end: float, *, mu_s: float,
         D = S @ before.transition(te - t) @ D
         t, mode = te, new
     D = mode_flow(system, mode.kind, mode.sigma).transition(t_end - t) @ D
-    return D, trace.x[-1][-1], run.switches
+    return D, trace.last()[1].copy(), run.switches
 
 
 @dataclass
@@ -231,10 +231,9 @@ class _ModeData:
     """A mode's closed form with its guard, section and state coefficient rows, taken once."""
 
     flow: ModeFlow
-    Eg: NDArray  # (3, K, 2n + 1): guard 0, guard 1 and the Poincare section variable, times E_k
-    Es: NDArray  # (K, 2n, 2n + 1): the states' rows of E_k
-    MzT: NDArray  # consistent algebraic unknowns z = x @ MzT + cz
-    cz: NDArray
+    Ec: NDArray  # (K, 3 + 2n, 2n + 1): guard 0, guard 1, the Poincare section variable and the states
+    Mza: NDArray  # consistent algebraic unknowns z = (x, 1) @ Mza
+    code: float  # the mode code stored per sample
 
 
 class ExactPropagator:
@@ -256,7 +255,6 @@ class ExactPropagator:
         self.section = n + system.model.coordinates.index("theta")
         self._data: dict = {}
         self._cross = np.empty(MAX_CROSSINGS)
-        self._tau, self._X, self._Z = np.empty(0), np.empty((0, 2 * n)), np.empty((0, n + 2))
 
     def _mode_data(self, mode, maps) -> _ModeData:
         data = self._data.get(mode)  # per run: the stick guards depend on mu_s
@@ -264,35 +262,30 @@ class ExactPropagator:
             A, b, Mz, cz, G, g0 = maps
             flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
             nx = flow.nx
-            rows = np.zeros((3, nx + 1))
+            rows = np.zeros((3 + nx, nx + 1))
             rows[:2, :nx], rows[:2, nx] = G, g0
             rows[2, self.section] = 1.0
-            data = self._data[mode] = _ModeData(flow, np.einsum("ij,kjl->ikl", rows, flow.E),
-                                                np.ascontiguousarray(flow.E[:, :nx]), Mz.T.copy(), cz)
+            rows[3:, :nx] = np.eye(nx)
+            Ec = np.ascontiguousarray(np.einsum("ij,kjl->kil", rows, flow.E))
+            data = self._data[mode] = _ModeData(flow, Ec, np.vstack([Mz.T, cz]), float(mode.code))
         return data
 
-    def advance(self, mode, maps, t: float, x: NDArray, z: NDArray, H: float, K: int, stats: dict):
+    def advance(self, mode, maps, t: float, x: NDArray, z: NDArray, H: float, K: int, stats: dict,
+                trace) -> int | None:
         """Propagate ``x`` at ``t`` [s] in ``mode`` over at most ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, row)``: sample times (k,), states (k, 2n) and algebraic
-        unknowns (k, nz) after ``t`` up to the first guard zero, which is the last
-        sample, and the guard's row (None when there is none in ``(t, t + H]``: then
-        the samples end at ``t + H``). The section crossings before it are samples
-        (the section variable exactly zero there), so that the Poincare points are
-        values of the closed form.
+        Appends the samples after ``t`` to ``trace`` (a :class:`._hybrid._Trace`) up to the
+        first guard zero, which is the last sample, and returns the guard's row (None
+        when there is none in ``(t, t + H]``: then the samples end at ``t + H``). The
+        section crossings before it are samples (the section variable exactly zero
+        there), so that the Poincare points are values of the closed form.
         """
-        data = self._mode_data(mode, maps)
+        data = self._data.get(mode) or self._mode_data(mode, maps)
         flow = data.flow
-        xa = np.empty(flow.nx + 1)
-        xa[:-1], xa[-1] = x, 1.0
-        size = K + MAX_CROSSINGS + 1
-        if self._tau.size < size:
-            self._tau, self._X, self._Z = (np.empty(size), np.empty((size, flow.nx)),
-                                           np.empty((size, self._Z.shape[1])))
-        nz = data.cz.size  # n + 1 in slip, n + 2 in stick
-        count, row = guards.segment(xa, data.Eg, data.Es, data.MzT, data.cz, flow.mu, flow.pw, H, K,
-                                    TIME_RTOL * max(t + H, H / K), self.section, self._cross, self._tau,
-                                    self._X, self._Z[:, :nz])
+        trace.reserve(K + MAX_CROSSINGS + 1)
+        count, row = guards.segment(x, data.Ec, data.Mza, flow.mu, flow.pw, t, H, K,
+                                    TIME_RTOL * max(t + H, H / K), self.section, self._cross, trace.buf,
+                                    trace.size, data.code)
+        trace.size += count
         stats["steps"] += K
-        return (t + self._tau[:count], self._X[:count].copy(), self._Z[:count, :nz].copy(),
-                None if row < 0 else row)
+        return None if row < 0 else row

@@ -297,32 +297,37 @@ def evaluate(U, mu, pw, tau, out):
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def segment(xa, Eg, Es, MzT, cz, mu, pw, H, K, tol, section, cross, tau, X, Z):
+def segment(x, Ec, Mza, mu, pw, t0, H, K, tol, section, cross, buf, start, code):
     """One segment call of the exact backend: guard zeros, section crossings and the samples.
 
     Parameters
     ----------
-    xa : float ndarray (N + 1,)
-        The start state with a trailing 1 (the augmented state).
-    Eg : complex ndarray (3, T, N + 1)
-        Guard 0, guard 1 and the Poincare section variable times the term matrices ``E_k``:
-        their term coefficients are ``Eg @ xa``.
-    Es : complex ndarray (T, N, N + 1)
-        The states' rows of ``E_k`` (term coefficients ``Es @ xa``).
-    MzT, cz : float ndarray (N, nz), (nz,)
-        Consistent algebraic unknowns ``z = x @ MzT + cz``.
+    x : float ndarray (N,)
+        The start state.
+    Ec : complex ndarray (T, 3 + N, N + 1)
+        Per term ``E_k`` on the augmented state ``(x, 1)``: rows 0 and 1 the two guards,
+        row 2 the Poincare section variable, rows ``3 + j`` the states (their term
+        coefficients are ``Ec @ (x, 1)``).
+    Mza : float ndarray (N + 1, nz)
+        Consistent algebraic unknowns ``z = (x, 1) @ Mza``.
     mu, pw : ndarray (T,)
         Exponents [1/s] and powers of the terms.
-    H : float, [s]
-        Horizon; the output grid is ``H k / K``, k = 1..K.
+    t0, H : float, [s]
+        Start time and horizon; the output grid is ``t0 + H k / K``, k = 1..K.
     tol : float, [s]
         Time resolution of the zeros.
     section : int
         Index of the section variable in the state (set to exactly 0 at its crossings).
-    cross, tau : float ndarray
-        Work space (at least ``K + cross.size + 1`` for ``tau``).
-    X, Z : float ndarray (len(tau), N), (len(tau), nz)
-        Filled with the states and the algebraic unknowns at ``tau[:count]``.
+    cross : float ndarray
+        Work space for the section crossings (at most ``cross.size`` are kept).
+    buf : float ndarray (rows, 1 + N + nzmax + 1)
+        The run's trace; rows ``start`` on (at least ``K + cross.size + 1`` of them) are
+        filled per sample with the time, the state, the algebraic unknowns (padded with
+        zeros to ``nzmax``) and the mode ``code``.
+    start : int
+        First row written.
+    code : float
+        The mode code stored in the last column.
 
     Returns
     -------
@@ -331,15 +336,20 @@ def segment(xa, Eg, Es, MzT, cz, mu, pw, H, K, tol, section, cross, tau, X, Z):
     row : int
         The guard whose zero ends the segment (first in time), -1 if none in ``(0, H]``.
     """
-    T, N = Es.shape[0], Es.shape[1]
+    T, N = Ec.shape[0], Ec.shape[2] - 1
+    nz = Mza.shape[1]
+    nzmax = buf.shape[1] - N - 2
     C = np.zeros((3, T), dtype=np.complex128)
     U = np.zeros((T, N), dtype=np.complex128)
     for k in range(T):
-        for q in range(xa.size):
-            for r in range(3):
-                C[r, k] += Eg[r, k, q] * xa[q]
-            for j in range(N):
-                U[k, j] += Es[k, j, q] * xa[q]
+        for r in range(3 + N):
+            acc = Ec[k, r, N]
+            for q in range(N):
+                acc += Ec[k, r, q] * x[q]
+            if r < 3:
+                C[r, k] = acc
+            else:
+                U[k, r - 3] = acc
     h = H / K
     row = -1
     end = H
@@ -348,27 +358,30 @@ def segment(xa, Eg, Es, MzT, cz, mu, pw, H, K, tol, section, cross, tau, X, Z):
         if kind:
             row, end = r, t
     m = crossings(C[2], mu, pw, 0.0, end, h, tol, cross)
+    # the sample times after t0: the grid, the section crossings (flag 1) and the guard zero (flag 2)
+    tau = np.empty(K + m + 1)
+    flag = np.zeros(K + m + 1, dtype=np.int8)
     n = 0
     j = 0
-    is_cross = np.zeros(tau.size, dtype=np.bool_)
     for k in range(1, K + 1):
         g = h * k
         if row >= 0 and g >= end:
             break
         while j < m and cross[j] < g and (row < 0 or cross[j] < end):
             tau[n] = cross[j]
-            is_cross[n] = True
+            flag[n] = 1
             n += 1
             j += 1
         tau[n] = g
         n += 1
     while j < m and (row < 0 or cross[j] < end):
         tau[n] = cross[j]
-        is_cross[n] = True
+        flag[n] = 1
         n += 1
         j += 1
     if row >= 0:
         tau[n] = end
+        flag[n] = 2
         n += 1
     # the states: on the grid with the exponentials advanced by their step factors (re-anchored
     # every 32 steps: the rounding of the products stays below 1e-14 relative), elsewhere directly
@@ -380,25 +393,30 @@ def segment(xa, Eg, Es, MzT, cz, mu, pw, H, K, tol, section, cross, tau, X, Z):
     g = 0
     for i in range(n):
         t = tau[i]
-        direct = is_cross[i] or (row >= 0 and i == n - 1)
+        direct = flag[i] != 0
         if not direct:
             g += 1
             for k in range(T):
                 cur[k] = np.exp(mu[k] * (g * h)) if g % 32 == 0 else cur[k] * step[k]
+        out = buf[start + i]
+        out[0] = t0 + t
         for j in range(N):
-            X[i, j] = 0.0
+            out[1 + j] = 0.0
         for k in range(T):
             e = np.exp(mu[k] * t) if direct else cur[k]
             if pw[k] > 0:
                 e *= t ** pw[k]
             er, ei = e.real, e.imag
             for j in range(N):
-                X[i, j] += U[k, j].real * er - U[k, j].imag * ei
-        if is_cross[i]:
-            X[i, section] = 0.0
-        for j in range(cz.size):
-            acc = cz[j]
+                out[1 + j] += U[k, j].real * er - U[k, j].imag * ei
+        if flag[i] == 1:
+            out[1 + section] = 0.0
+        for j in range(nz):
+            acc = Mza[N, j]
             for q in range(N):
-                acc += X[i, q] * MzT[q, j]
-            Z[i, j] = acc
+                acc += out[1 + q] * Mza[q, j]
+            out[1 + N + j] = acc
+        for j in range(nz, nzmax):
+            out[1 + N + j] = 0.0
+        out[N + 1 + nzmax] = code
     return n, row

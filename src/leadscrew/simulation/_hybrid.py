@@ -93,35 +93,59 @@ def _state_text(system: System, x: NDArray) -> str:
     return ", ".join(f"{names[i]}={x[order[i]]:.6g}" for i in range(len(names)))
 
 
-@dataclass
 class _Trace:
-    """Samples collected so far: per-chunk times (K,), states (K, 2n), algebraic unknowns
-    (K, nz) and the chunk's mode code."""
+    """Samples collected so far, in one row-major buffer grown when full.
 
-    t: list
-    x: list
-    z: list
-    mode: list
+    Row ``i < size``: the time [s], the state (2n), the algebraic unknowns (n + 2: a, N,
+    F_f; F_f = 0 in slip) and the mode code. The exact backend writes its samples
+    into the buffer in place.
 
-    def add(self, t, x, z, code):
-        self.t.append(t)
-        self.x.append(x)
-        self.z.append(z)
-        self.mode.append(code)
+    Parameters
+    ----------
+    n : int
+        Degrees of freedom.
+    capacity : int
+        Rows allocated at first.
+    """
 
-    def arrays(self, n: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f) padded with 0, ``mode`` (M,)."""
-        if not self.t:
-            return np.zeros(0), np.zeros((0, 2 * n)), np.zeros((0, n + 2)), np.zeros(0, np.int8)
-        counts = [c.shape[0] for c in self.x]
-        mode = np.repeat(np.array(self.mode, dtype=np.int8), counts)
-        z = np.zeros((mode.size, n + 2))
-        for stuck in (False, True):  # chunks of one kind have the same width, in time order
-            chunks = [c for c, m in zip(self.z, self.mode, strict=True) if (m == 0) == stuck]
-            if chunks:
-                zk = np.concatenate(chunks)
-                z[mode == 0 if stuck else mode != 0, : zk.shape[1]] = zk
-        return np.concatenate(self.t), np.concatenate(self.x), z, mode
+    def __init__(self, n: int, capacity: int = 1024) -> None:
+        self.n = n
+        self.buf = np.empty((capacity, 3 * n + 4))
+        self.size = 0
+
+    def reserve(self, k: int) -> None:
+        """Room for ``k`` more rows (the buffer grows by half, or to fit)."""
+        need = self.size + k
+        if need > self.buf.shape[0]:
+            buf = np.empty((max(need, self.buf.shape[0] * 3 // 2), self.buf.shape[1]))
+            buf[: self.size] = self.buf[: self.size]
+            self.buf = buf
+
+    def add(self, t: NDArray, x: NDArray, z: NDArray, code: int) -> None:
+        """Append samples: times (k,), states (k, 2n), algebraic unknowns (k, nz <= n + 2) of one mode."""
+        k, n, nz = t.size, self.n, z.shape[1]
+        self.reserve(k)
+        rows = self.buf[self.size: self.size + k]
+        rows[:, 0] = t
+        rows[:, 1: 2 * n + 1] = x
+        rows[:, 2 * n + 1: 2 * n + 1 + nz] = z
+        rows[:, 2 * n + 1 + nz:] = 0.0
+        rows[:, -1] = code
+        self.size += k
+
+    def last(self) -> tuple[float, NDArray, NDArray]:
+        """The last sample: time, state (2n,) and algebraic unknowns (n + 2,) (views)."""
+        row, n = self.buf[self.size - 1], self.n
+        return float(row[0]), row[1: 2 * n + 1], row[2 * n + 1: 3 * n + 3]
+
+    def arrays(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f) padded with 0, ``mode`` (M,).
+
+        ``x`` and ``z`` are views of the buffer.
+        """
+        rows, n = self.buf[: self.size], self.n
+        return (rows[:, 0].copy(), rows[:, 1: 2 * n + 1], rows[:, 2 * n + 1: 3 * n + 3],
+                rows[:, -1].astype(np.int8))
 
 
 class HybridRun:
@@ -283,6 +307,8 @@ class HybridRun:
         recent: deque[float] = deque(maxlen=self.zeno_count)
         H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
         H_max = MAX_OUTPUTS * h_out
+        # the grid (spacing between h_out / 2 and h_out) and the switches; grown if needed
+        trace.reserve(int(min(1.5 * t_end / h_out, 1e7)) + 4096)
         try:
             mode = self.start_mode = self.initial_mode(x, t)
             maps = self._maps(mode)
@@ -295,40 +321,40 @@ class HybridRun:
                 K = 8
                 while H > K * h_out:
                     K *= 2
-                tg, X, Z, row = advance(mode, maps, t, x, z, H, K, stats)
-                trace.add(tg, X, Z, mode.code)
+                row = advance(mode, maps, t, x, z, H, K, stats, trace)
+                t_prev = t
+                t, x, z = trace.last()
+                z = z[: maps[3].size]
                 if row is None:
-                    t, x, z = float(tg[-1]), X[-1], Z[-1]
                     H = 2 * H
                     self._budget(mode, t, x, start)
                     continue
-                te, xe, ze = float(tg[-1]), X[-1], Z[-1]
-                new = self._after(mode, row, xe, te)
-                t_prev, t, x = t, te, xe
+                new = self._after(mode, row, x, t)
                 if new != mode:
-                    self.events.append((te, mode.name, new.name))
-                    self.switches.append((te, mode, new, row, xe))
+                    self.events.append((t, mode.name, new.name))
+                    self.switches.append((t, mode, new, row, x.copy()))
                     stats["segments"] += 1
-                    H_pred[mode.kind] = max(HORIZON * (te - seg_start), 8 * h_out)
-                    seg_start = te
-                    recent.append(te)
-                    if len(recent) == self.zeno_count and te - recent[0] < self.zeno_window:
+                    H_pred[mode.kind] = max(HORIZON * (t - seg_start), 8 * h_out)
+                    seg_start = t
+                    recent.append(t)
+                    if len(recent) == self.zeno_count and t - recent[0] < self.zeno_window:
                         raise Stop(Status.ZENO,
                                    f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
-                                   f"switches within {te - recent[0]:.3g} s, last {mode.name} -> {new.name} "
-                                   f"at t = {te:.9g} s, state {_state_text(self.sys, x)}")
+                                   f"switches within {t - recent[0]:.3g} s, last {mode.name} -> {new.name} "
+                                   f"at t = {t:.9g} s, state {_state_text(self.sys, x)}")
                     if len(self.events) >= self.max_events:
                         raise Stop(Status.MAX_EVENTS,
-                                   f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
+                                   f"max_events = {self.max_events} mode switches reached at t = {t:.9g} s "
                                    f"in mode {new.name}; raise max_events to continue")
                     mode = new
                     maps = self._maps(mode)
                     z = maps[2] @ x + maps[3]
                     trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
+                    t, x, z = trace.last()
+                    z = z[: maps[3].size]
                     H = H_pred[mode.kind]
                 else:
-                    z = ze
-                    H = max(H - (te - t_prev), 8 * h_out)
+                    H = max(H - (t - t_prev), 8 * h_out)
                 self._budget(mode, t, x, start)
         except Stop as stop:
             return stop.status, stop.message
@@ -351,15 +377,14 @@ class IdasPropagator:
         self.sys = system
 
     def advance(self, mode: Mode, maps: tuple[NDArray, ...], t: float, x: NDArray, z: NDArray, H: float,
-                K: int, stats: dict) -> tuple[NDArray, NDArray, NDArray, tuple | None]:
+                K: int, stats: dict, trace: _Trace) -> int | None:
         """Integrate ``mode`` from ``(x, z)`` at ``t`` [s] over ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, row)``: sample times (k,), states (k, 2n) and algebraic
-        unknowns (k, nz) after ``t`` up to the first guard crossing, which is the last
-        sample, and the guard's row (None when no guard crosses: then the samples end
-        at ``t + H``). The crossing is the first sign change of a guard on the grid,
-        located by safeguarded Newton iteration on the cubic Hermite interpolant of the
-        states.
+        Appends the samples after ``t`` to ``trace`` up to the first guard crossing,
+        which is the last sample, and returns the guard's row (None when no guard
+        crosses: then the samples end at ``t + H``). The crossing is the first sign
+        change of a guard on the grid, located by safeguarded Newton iteration on the
+        cubic Hermite interpolant of the states.
         """
         A, b, Mz, cz, G, g0 = maps
         f = A @ x + b
@@ -378,7 +403,8 @@ class IdasPropagator:
         Gv += g0[:, None]
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
         if bad.size == 0:
-            return tg, X.T, Z.T, None
+            trace.add(tg, X.T, Z.T, mode.code)
+            return None
         k = int(bad[0])
         # bracket [k-1, k] (k = 0: the segment start)
         if k == 0:
@@ -398,7 +424,8 @@ class IdasPropagator:
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
         ze = Mz @ xe + cz
-        return (np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), row)
+        trace.add(np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), mode.code)
+        return row
 
 
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
@@ -416,8 +443,8 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, 
     propagator = ExactPropagator(system) if backend == "exact" else IdasPropagator(system)
     run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out, max_steps=max_steps,
                     max_wall_s=max_wall_s, propagator=propagator)
-    trace = _Trace([], [], [], [])
+    trace = _Trace(system.n)
     status, message = run.run(x0, t_end, trace)
-    t, x, z, mode = trace.arrays(system.n)
+    t, x, z, mode = trace.arrays()
     return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
             "status": status, "message": message, "wall_s": time.perf_counter() - start}

@@ -200,12 +200,12 @@ def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options
     T = system.T
     q = system.q0 + t[:, None] * system.v_ss + T * x[:, :n]
     v = system.v_ss + T * x[:, n:]
-    N = z[:, n]
+    N = z[:, n].copy()  # z may be a view of the run's trace: the result keeps copies only
     stuck_or_regularized = (mode == 0) | (backend == "regularized")
     friction = np.where(stuck_or_regularized, z[:, n + 1], system.mu * mode * N)
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
-        t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n], N=N, friction=friction,
+        t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n].copy(), N=N, friction=friction,
         mode=mode.astype(np.int8), events=tuple(Event(*e) for e in raw["events"]),
         stats={**raw["stats"], "backend": backend, **options, "samples": int(t.size)},
         success=raw["status"] == 0, status=int(raw["status"]), message=raw["message"],
