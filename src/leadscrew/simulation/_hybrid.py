@@ -133,6 +133,18 @@ class _Trace:
         rows[:, -1] = code
         self.size += k
 
+    def add_row(self, t: float, x: NDArray, z: NDArray, code: int) -> None:
+        """Append one sample: time, state (2n,), algebraic unknowns (nz <= n + 2,)."""
+        if self.size == self.buf.shape[0]:
+            self.reserve(1)
+        row, n, nz = self.buf[self.size], self.n, z.size
+        row[0] = t
+        row[1: 2 * n + 1] = x
+        row[2 * n + 1: 2 * n + 1 + nz] = z
+        row[2 * n + 1 + nz:] = 0.0
+        row[-1] = code
+        self.size += 1
+
     def last(self) -> tuple[float, NDArray, NDArray]:
         """The last sample: time, state (2n,) and algebraic unknowns (n + 2,) (views)."""
         row, n = self.buf[self.size - 1], self.n
@@ -206,39 +218,37 @@ class HybridRun:
         ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
         """
         Np, wdp, Nm, wdm, N, Ff = self._rest_values(x)
-        # per slip mode sigma: (sliding direction sigma sgn N, its acceleration w', N)
+        # per slip mode sigma: the sliding direction sigma sgn N and the acceleration away from rest
         dp, dm = (1.0 if Np >= 0 else -1.0), (-1.0 if Nm >= 0 else 1.0)
-        cand = {1.0: (dp, Np), -1.0: (dm, Nm)}
+        ap, am = dp * wdp, dm * wdm
         tol = 1e-9 * (max(abs(wdp), abs(wdm)) + 1e-300)
-        ap, am = dp * wdp, dm * wdm  # acceleration away from rest in each slip mode
-        consistent = [s for s, a in ((1.0, ap), (-1.0, am)) if a > -tol]
-        strict = [s for s, a in ((1.0, ap), (-1.0, am)) if a > tol]
-
-        def where() -> str:
-            return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
-
+        consistent = (ap > -tol, am > -tol)  # (slip+, slip-)
+        strict = (ap > tol, am > tol)
         if exit_dir == 0.0:
-            if len(strict) == 2:
+            if strict[0] and strict[1]:
                 raise Stop(Status.INCONSISTENT,
                            "kinematic constraint: both slip directions are consistent at zero sliding "
-                           f"velocity (Painleve paradox) {where()}")
+                           f"velocity (Painleve paradox) {self._where(x, t)}")
             if abs(Ff) <= self.mu_s * abs(N):
                 return _mode("stick", 0.0, -1.0 if N < 0 else 1.0)
-            if not consistent:
+            if not (consistent[0] or consistent[1]):
                 raise Stop(Status.INCONSISTENT,
                            f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
                            f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
-                           f"accelerates away) {where()}")
-            sigma = consistent[0] if len(consistent) == 1 else strict[0]
-            return self._check_slip(self._slip(sigma, cand[sigma][1]), x, t)
-        chosen = [s for s in consistent if cand[s][0] == exit_dir]
-        other = [s for s in strict if cand[s][0] != exit_dir]
-        if not chosen or other:
-            what = "no slip mode in the direction of F_f*" if not chosen else "both slip directions"
+                           f"accelerates away) {self._where(x, t)}")
+            plus = consistent[0] if consistent[0] != consistent[1] else strict[0]
+            return self._check_slip(self._slip(1.0, Np) if plus else self._slip(-1.0, Nm), x, t)
+        chosen_p, chosen_m = consistent[0] and dp == exit_dir, consistent[1] and dm == exit_dir
+        other = (strict[0] and dp != exit_dir) or (strict[1] and dm != exit_dir)
+        if not (chosen_p or chosen_m) or other:
+            what = "both slip directions" if chosen_p or chosen_m else "no slip mode in the direction of F_f*"
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint at the end of stick: {what} consistent "
-                       f"{where()}")
-        return self._check_slip(self._slip(chosen[0], cand[chosen[0]][1]), x, t)
+                       f"{self._where(x, t)}")
+        return self._check_slip(self._slip(1.0, Np) if chosen_p else self._slip(-1.0, Nm), x, t)
+
+    def _where(self, x: NDArray, t: float) -> str:
+        return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
         """The mode at the start: from the sign of the sliding velocity, or the stick law at w = 0."""
@@ -313,7 +323,7 @@ class HybridRun:
             mode = self.start_mode = self.initial_mode(x, t)
             maps = self._maps(mode)
             z = maps[2] @ x + maps[3]
-            trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
+            trace.add_row(t, x, z, mode.code)
             seg_start = t
             H = H_pred[mode.kind]
             while t < t_end * (1 - 1e-15):
@@ -349,9 +359,7 @@ class HybridRun:
                     mode = new
                     maps = self._maps(mode)
                     z = maps[2] @ x + maps[3]
-                    trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
-                    t, x, z = trace.last()
-                    z = z[: maps[3].size]
+                    trace.add_row(t, x, z, mode.code)
                     H = H_pred[mode.kind]
                 else:
                     H = max(H - (t - t_prev), 8 * h_out)
