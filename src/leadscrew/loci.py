@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linear_sum_assignment
 
 from . import polynomials
 from ._grid import (
@@ -245,6 +244,8 @@ class EigenvalueLoci:
 
 def _track(ev: NDArray) -> NDArray:
     """Reorder each row of ``ev`` (n, m) so that the columns are continuous branches."""
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs ~0.5 s to import
+
     out = np.empty_like(ev)
     out[0] = ev[0][np.lexsort((-ev[0].imag, np.abs(ev[0])))]
     for t in range(1, ev.shape[0]):
