@@ -210,7 +210,14 @@ class LocalExecutor(Executor):
                 fut.cancel()
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        """Cancel what has not started and let the workers exit without waiting for them.
+
+        A worker's exit (the interpreter's teardown of CasADi and Numba) takes ~0.5 s;
+        the caller goes on meanwhile (a diagram computes its linear loci). The
+        processes end by themselves once their queue is closed, and the interpreter
+        joins them at exit.
+        """
+        self._pool.shutdown(wait=False, cancel_futures=True)
 
 
 class DaskExecutor(Executor):
