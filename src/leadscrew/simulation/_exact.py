@@ -24,7 +24,6 @@ of the variations at a switch) and :func:`flow_jacobian` (their product along a 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 from math import factorial
 
@@ -226,18 +225,13 @@ def flow_jacobian(system: System, x0: NDArray, t_end: float, *, mu_s: float,
     return D, trace.last()[1].copy(), run.switches
 
 
-@dataclass
-class _ModeData:
-    """A mode's closed form with its guard, section and state coefficient rows, taken once."""
-
-    flow: ModeFlow
-    Ec: NDArray  # (K, 3 + 2n, 2n + 1): guard 0, guard 1, the Poincare section variable and the states
-    Mza: NDArray  # consistent algebraic unknowns z = (x, 1) @ Mza
-    code: float  # the mode code stored per sample
-
-
 class ExactPropagator:
     """Segment propagator of the hybrid driver from the closed form of each mode.
+
+    Its :meth:`chain` runs segment after segment in compiled code
+    (:func:`._guards.chain`), taking the driver's decisions through the same compiled
+    functions as the driver (:mod:`._law`), and hands every mode switch back to the
+    driver's bookkeeping.
 
     Parameters
     ----------
@@ -247,45 +241,82 @@ class ExactPropagator:
 
     name = "exact"
     step_name = "closed-form output intervals"
+    #: segment calls per :meth:`chain` at most (the driver checks the wall-time budget in between)
+    CALLS = 64
 
     def __init__(self, system: System) -> None:
         self.sys = system
         n = system.n
+        N = 2 * n
+        T = N + 1  # terms of a mode's closed form at most
         #: the Poincare section of SimulationResult.poincare: the screw rate deviation y_theta' = 0
         self.section = n + system.model.coordinates.index("theta")
-        self._data: dict = {}
         self._cross = np.empty(MAX_CROSSINGS)
+        # per mode number (_law.MODE_INDEX), filled when the mode is first entered (per run: the stick
+        # guards depend on mu_s); zero terms pad a closed form with fewer (they add exact zeros)
+        self._Ec = np.zeros((6, T, 3 + N, N + 1), dtype=complex)
+        self._Mza = np.zeros((6, N + 1, n + 2))
+        self._nz = np.zeros(6, dtype=np.int64)
+        self._mu = np.zeros((6, T), dtype=complex)
+        self._pw = np.zeros((6, T), dtype=np.int64)
+        self._ready = np.zeros(6, dtype=np.bool_)
+        self._switches = np.empty((self.CALLS, 5))
 
-    def _mode_data(self, mode, maps) -> _ModeData:
-        data = self._data.get(mode)  # per run: the stick guards depend on mu_s
-        if data is None:
-            A, b, Mz, cz, G, g0 = maps
-            flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
-            nx = flow.nx
-            rows = np.zeros((3 + nx, nx + 1))
-            rows[:2, :nx], rows[:2, nx] = G, g0
-            rows[2, self.section] = 1.0
-            rows[3:, :nx] = np.eye(nx)
-            Ec = np.ascontiguousarray(np.einsum("ij,kjl->kil", rows, flow.E))
-            data = self._data[mode] = _ModeData(flow, Ec, np.vstack([Mz.T, cz]), float(mode.code))
-        return data
+    def _prepare(self, mode, maps) -> None:
+        """The tables of ``mode``: guard 0, guard 1, the section variable and the states times ``E_k``."""
+        i = mode.index
+        if self._ready[i]:
+            return
+        A, b, Mz, cz, G, g0 = maps
+        flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
+        nx, k = flow.nx, flow.mu.size
+        rows = np.zeros((3 + nx, nx + 1))
+        rows[:2, :nx], rows[:2, nx] = G, g0
+        rows[2, self.section] = 1.0
+        rows[3:, :nx] = np.eye(nx)
+        self._Ec[i, :k] = np.einsum("ij,kjl->kil", rows, flow.E)
+        self._mu[i, :k], self._pw[i, :k] = flow.mu, flow.pw
+        self._Mza[i, :, : cz.size] = np.vstack([Mz.T, cz])
+        self._nz[i] = cz.size
+        self._ready[i] = True
 
-    def advance(self, mode, maps, t: float, x: NDArray, z: NDArray, H: float, K: int, stats: dict,
-                trace) -> int | None:
-        """Propagate ``x`` at ``t`` [s] in ``mode`` over at most ``H`` [s] with ``K`` output intervals.
+    def chain(self, run, mode, t: float, H: float, seg_start: float, t_end: float, H_pred: NDArray,
+              trace) -> tuple:
+        """Segments from the last sample of ``trace`` (in ``mode`` at ``t`` [s]) until the driver is needed.
 
-        Appends the samples after ``t`` to ``trace`` (a :class:`._hybrid._Trace`) up to the
-        first guard zero, which is the last sample, and returns the guard's row (None
-        when there is none in ``(t, t + H]``: then the samples end at ``t + H``). The
-        section crossings before it are samples (the section variable exactly zero
-        there), so that the Poincare points are values of the closed form.
+        ``run`` (the :class:`._hybrid.HybridRun`) gives the maps, the stick law's
+        inputs and the budgets, and records each mode switch
+        (``run.record_switch``, which may stop the run: then the trace ends at that
+        switch). ``H_pred`` (2,) [s]: the predicted horizons of slip and stick,
+        updated in place.
+
+        Returns
+        -------
+        tuple
+            ``(row, mode, t_prev, t, H, seg_start)``: the guard whose zero ends the
+            trace and that the driver must decide (None if none), the mode and
+            time [s] there, the start of the last call, the next horizon and the
+            start of the current segment [s].
         """
-        data = self._data.get(mode) or self._mode_data(mode, maps)
-        flow = data.flow
-        trace.reserve(K + MAX_CROSSINGS + 1)
-        count, row = guards.segment(x, data.Ec, data.Mza, flow.mu, flow.pw, t, H, K,
-                                    TIME_RTOL * max(t + H, H / K), self.section, self._cross, trace.buf,
-                                    trace.size, data.code)
-        trace.size += count
-        stats["steps"] += K
-        return None if row < 0 else row
+        from ._hybrid import MAX_OUTPUTS, MODES, Stop
+
+        self._prepare(mode, run._maps(mode))
+        trace.reserve(MAX_OUTPUTS + MAX_CROSSINGS + 2)  # a call fits (else the chain returns for room)
+        R, r0 = run.rest_map()
+        left = max(run.max_events - len(run.events) - 1, 0)  # the last switch allowed is the driver's
+        status, m, t, H, seg_start, size, n_sw, steps, row, t_prev = guards.chain(
+            mode.index, t, H, seg_start, t_end, run.h_out, MAX_OUTPUTS * run.h_out, H_pred, self._ready,
+            self._Ec, self._Mza, self._nz, self._mu, self._pw, R, r0, run.slip_ok, run.mu_s,
+            TIME_RTOL, self.section, self._cross, trace.buf, trace.size, self.CALLS, min(left, self.CALLS),
+            run.max_steps - run.stats["steps"], self._switches)
+        trace.size = size
+        run.stats["steps"] += steps
+        n = self.sys.n
+        for te, old, new, r, at in self._switches[:n_sw]:
+            try:
+                run.record_switch(float(te), MODES[int(old)], MODES[int(new)], int(r),
+                                  trace.buf[int(at), 1: 2 * n + 1].copy())
+            except Stop:
+                trace.size = int(at) + 1
+                raise
+        return (row if status == guards.PENDING else None), MODES[m], t_prev, t, H, seg_start

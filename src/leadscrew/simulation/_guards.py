@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _law as law
+
 __all__: list[str] = []
 
 #: rounding error of an evaluated exponential polynomial, relative to the sum of its terms' magnitudes
@@ -297,7 +299,7 @@ def evaluate(U, mu, pw, tau, out):
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def segment(x, Ec, Mza, mu, pw, t0, H, K, tol, section, cross, buf, start, code):
+def segment(x, Ec, Mza, mu, pw, t0, H, K, rtol, section, cross, buf, start, code):
     """One segment call of the exact backend: guard zeros, section crossings and the samples.
 
     Parameters
@@ -314,8 +316,8 @@ def segment(x, Ec, Mza, mu, pw, t0, H, K, tol, section, cross, buf, start, code)
         Exponents [1/s] and powers of the terms.
     t0, H : float, [s]
         Start time and horizon; the output grid is ``t0 + H k / K``, k = 1..K.
-    tol : float, [s]
-        Time resolution of the zeros.
+    rtol : float
+        Resolution of the zeros relative to the time, ``t0 + H`` (at least ``rtol H / K``).
     section : int
         Index of the section variable in the state (set to exactly 0 at its crossings).
     cross : float ndarray
@@ -351,6 +353,7 @@ def segment(x, Ec, Mza, mu, pw, t0, H, K, tol, section, cross, buf, start, code)
             else:
                 U[k, r - 3] = acc
     h = H / K
+    tol = rtol * max(t0 + H, h)
     row = -1
     end = H
     for r in range(2):  # the second guard is searched only up to the first one's zero
@@ -420,3 +423,139 @@ def segment(x, Ec, Mza, mu, pw, t0, H, K, tol, section, cross, buf, start, code)
             out[1 + N + j] = 0.0
         out[N + 1 + nzmax] = code
     return n, row
+
+
+#: outcomes of :func:`chain`
+DONE, PENDING, CALLS, ROOM, BUDGET = 0, 1, 2, 3, 4
+
+
+@njit(nogil=True, cache=True, error_model="numpy")
+def chain(m, t, H, seg_start, t_end, h_out, H_max, H_pred, ready, Ec, Mza, nz, mu, pw, R, r0,
+          det_ok, mu_s, rtol, section, cross, buf, size, max_calls, max_switches, max_steps, switches):
+    """Segments of the exact backend one after the other, with the driver's decisions (:mod:`._law`).
+
+    From the last sample of ``buf`` (row ``size - 1``, in mode ``m``), calls
+    :func:`segment` over the horizons of :func:`._law.grid`, enters at each guard zero
+    the mode of :func:`._law.next_mode` (writing its first sample: the same state with
+    that mode's algebraic unknowns) and updates the horizons by
+    :func:`._law.horizon_after`, as :class:`._hybrid.HybridRun` does. It returns to the
+    driver, which decides there itself, at a guard zero whose next mode is not
+    consistent, fails the determinant condition (``det_ok``), has no table yet
+    (``ready``) or would exceed ``max_switches``.
+
+    Parameters
+    ----------
+    m : int
+        Current mode number (:data:`._law.MODE_INDEX`, codes :data:`._law.MODE_CODE`).
+    t, H, seg_start : float, [s]
+        Current time, horizon of the next call and start of the current segment.
+    t_end, h_out, H_max : float, [s]
+        End time, output spacing and the longest call.
+    H_pred : float ndarray (2,), [s]
+        Predicted first horizon of a slip and of a stick segment (updated in place).
+    ready : bool ndarray (6,)
+        Modes whose tables are filled.
+    Ec, Mza, mu, pw : ndarray
+        Per mode the arguments of :func:`segment`, ``Ec[m]``, ``Mza[m]``, ``mu[m]``,
+        ``pw[m]``, padded with zeros (terms with coefficient 0, a column of zero
+        algebraic unknowns: F_f in slip).
+    nz : int ndarray (6,)
+        The algebraic unknowns of each mode (n + 1 in slip, n + 2 in stick).
+    R, r0 : float ndarray (6, N), (6,)
+        The values of :func:`._law.stick_law` at zero sliding velocity, ``R x + r0``.
+    det_ok : bool ndarray (2,)
+        Slip+ and slip- have accelerations determined by the state.
+    mu_s, rtol : float
+        Static friction coefficient; time resolution of the zeros (see :func:`segment`).
+    section : int
+        Index of the Poincare section variable in the state.
+    cross : float ndarray
+        Work space of :func:`segment`.
+    buf : float ndarray
+        The run's trace (see :func:`segment`); rows ``size`` on are written.
+    size : int
+        Rows of ``buf`` in use.
+    max_calls, max_switches, max_steps : int
+        Segment calls, mode switches and output intervals allowed in this call.
+    switches : float ndarray (max_switches, 5)
+        Filled per mode switch: time [s], mode left, mode entered, guard row and the
+        row of ``buf`` of the guard zero.
+
+    Returns
+    -------
+    status : int
+        :data:`DONE` (``t_end`` reached), :data:`PENDING` (a guard zero at the last
+        sample for the driver to decide), :data:`CALLS` (``max_calls`` made),
+        :data:`ROOM` (``buf`` too short for the next call) or :data:`BUDGET` (more
+        than ``max_steps`` output intervals).
+    m, t, H, seg_start, size : as the arguments, at the return
+    n_switches, steps : int
+        Mode switches recorded, output intervals searched.
+    row : int
+        The pending guard (-1 unless ``PENDING``).
+    t_prev : float, [s]
+        Start of the last call.
+    """
+    N = Ec.shape[3] - 1
+    nzmax = buf.shape[1] - N - 2
+    n_sw = 0
+    steps = 0
+    t_prev = t
+    v = np.empty(6)
+    for _ in range(max_calls):
+        if not t < t_end * (1 - 1e-15):
+            return DONE, m, t, H, seg_start, size, n_sw, steps, -1, t_prev
+        H, K = law.grid(H, t, t_end, H_max, h_out)
+        if size + K + cross.size + 2 > buf.shape[0]:
+            return ROOM, m, t, H, seg_start, size, n_sw, steps, -1, t_prev
+        count, row = segment(buf[size - 1, 1:N + 1], Ec[m], Mza[m], mu[m], pw[m], t, H, K, rtol, section,
+                             cross, buf, size, law.MODE_CODE[m])
+        size += count
+        steps += K
+        t_prev = t
+        t = buf[size - 1, 0]
+        if row < 0:
+            H = 2 * H
+        else:
+            x = buf[size - 1, 1:N + 1]
+            for i in range(6):
+                acc = r0[i]
+                for j in range(N):
+                    acc += R[i, j] * x[j]
+                v[i] = acc
+            new = law.next_mode(m, row, v, mu_s)
+            if new < 0 or not ready[new] or (new < 4 and not det_ok[new // 2]):
+                return PENDING, m, t, H, seg_start, size, n_sw, steps, row, t_prev
+            switched = new != m
+            H_new = law.horizon_after(H, t, t_prev, seg_start, switched, h_out)
+            if switched:
+                if n_sw == max_switches:
+                    return PENDING, m, t, H, seg_start, size, n_sw, steps, row, t_prev
+                switches[n_sw, 0] = t
+                switches[n_sw, 1] = m
+                switches[n_sw, 2] = new
+                switches[n_sw, 3] = row
+                switches[n_sw, 4] = size - 1
+                n_sw += 1
+                H_pred[1 if m >= 4 else 0] = H_new
+                seg_start = t
+                m = new
+                out = buf[size]
+                out[0] = t
+                for j in range(N):
+                    out[1 + j] = x[j]
+                for j in range(nz[m]):
+                    acc = Mza[m, N, j]
+                    for q in range(N):
+                        acc += x[q] * Mza[m, q, j]
+                    out[1 + N + j] = acc
+                for j in range(nz[m], nzmax):
+                    out[1 + N + j] = 0.0
+                out[N + 1 + nzmax] = law.MODE_CODE[m]
+                size += 1
+                H = H_pred[1 if m >= 4 else 0]
+            else:
+                H = H_new
+        if steps > max_steps:
+            return BUDGET, m, t, H, seg_start, size, n_sw, steps, -1, t_prev
+    return CALLS, m, t, H, seg_start, size, n_sw, steps, -1, t_prev

@@ -7,9 +7,14 @@ locates the first guard zero: :class:`IdasPropagator` (below) or
 sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1`` (friction
 ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick (``w = 0`` held
 by the friction force ``F_f`` [N], an algebraic unknown). A segment is advanced by
-propagator calls over predicted horizons (``HORIZON`` times the last segment of that mode,
-doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
-with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
+propagator calls over predicted horizons (``_law.HORIZON`` times the last segment of that
+mode, doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
+with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). The decisions (the
+stick law, the mode entered at a guard zero, the grid and the horizons) are compiled
+functions (:mod:`._law`): the exact propagator chains its segments in compiled code
+(``ExactPropagator.chain``) with the same functions, and hands each switch to the
+driver's bookkeeping (:meth:`HybridRun.record_switch`: events, chattering,
+``max_events``). In deviation
 coordinates every mode of the chapter's models is affine, so the consistent algebraic
 unknowns, the state rate and the guards are exact affine maps of ``x`` taken once
 from the DAE (``System.affine_z``) and evaluated in NumPy. On IDAS, the first sign change of a
@@ -41,14 +46,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _hermite as hermite
+from . import _law as law
 from ._dae import System
 from ._exact import ExactPropagator
 from .result import MODE_NAMES, Status
 
 __all__: list[str] = []
 
-#: horizon of a segment's first IDAS call as a multiple of the duration of the last segment in that mode
-HORIZON = 1.1
 #: output intervals per IDAS call at most (2048 h_out = 102 / |lambda|_max, ~16 periods of the fastest
 #: mode): a long segment (a decaying motion without switches) continues over several calls
 MAX_OUTPUTS = 2048
@@ -80,11 +84,21 @@ class Mode:
         """"slip+", "slip-" or "stick"."""
         return MODE_NAMES[self.code]
 
+    @property
+    def index(self) -> int:
+        """The mode number of the compiled decisions (:data:`._law.MODE_INDEX`)."""
+        return MODE_NUMBERS[self]
+
 
 @cache
 def _mode(kind: str, sigma: float, sN: float) -> Mode:
     """The (one) Mode object of (kind, sigma, sN): the driver compares and hashes modes per switch."""
     return Mode(kind, sigma, sN)
+
+
+#: the modes by number (:data:`._law.MODE_INDEX`), and the numbers by mode
+MODES = tuple(_mode(*m) for m in law.MODE_INDEX)
+MODE_NUMBERS = {m: i for i, m in enumerate(MODES)}
 
 
 def _state_text(system: System, x: NDArray) -> str:
@@ -183,6 +197,9 @@ class HybridRun:
         self.stats = {"backend": self.propagator.name, "integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
         self._rest_map: tuple[NDArray, NDArray] | None = None
+        self._recent: deque[float] = deque(maxlen=zeno_count)
+        #: slip+ and slip- have accelerations determined by the state (:meth:`_check_slip`)
+        self.slip_ok = np.array([system.determinant_ratio(s) > 1e-9 for s in (1.0, -1.0)])
 
     # ----------------------------------------------------------- mode logic
     def _slip(self, sigma: float, N: float) -> Mode:
@@ -190,16 +207,17 @@ class HybridRun:
         return _mode("slip", sigma, -1.0 if N < 0 else 1.0)
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
-        ratio = self.sys.determinant_ratio(mode.sigma)
-        if not ratio > 1e-9:
+        if not self.slip_ok[0 if mode.sigma > 0 else 1]:
+            ratio = self.sys.determinant_ratio(mode.sigma)
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint: in mode {mode.name} the accelerations are not determined "
                        f"by the state (det d res/d(a, N) relative to the frictionless one = {ratio:.3g} "
                        f"<= 0, (7.38), (7.48)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
         return mode
 
-    def _rest_values(self, x: NDArray) -> list[float]:
-        """At zero sliding velocity: N and w' of slip+, of slip-, and N, F_f* of stick (one affine map)."""
+    def rest_map(self) -> tuple[NDArray, NDArray]:
+        """``(R, r0)``: at zero sliding velocity ``R @ x + r0`` = N and w' of slip+, of slip-, and N,
+        F_f* of stick, the inputs of :func:`._law.stick_law` (one affine map)."""
         if self._rest_map is None:
             sys, n = self.sys, self.n
             rows, consts = [], []
@@ -209,46 +227,39 @@ class HybridRun:
                 consts += [c[n], sys.L @ c[:n]]
             Mx, c = sys.affine_z("stick", 0.0)
             self._rest_map = (np.vstack(rows + [Mx[n], Mx[n + 1]]), np.array(consts + [c[n], c[n + 1]]))
-        R, r0 = self._rest_map
-        return (R @ x + r0).tolist()
+        return self._rest_map
 
     def decide_at_rest(self, x: NDArray, t: float, *, exit_dir: float = 0.0) -> Mode:
-        """Next mode where the sliding velocity is zero (the stick law).
+        """Next mode where the sliding velocity is zero (the stick law, :func:`._law.stick_law`).
 
         ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
         """
-        Np, wdp, Nm, wdm, N, Ff = self._rest_values(x)
-        # per slip mode sigma: the sliding direction sigma sgn N and the acceleration away from rest
-        dp, dm = (1.0 if Np >= 0 else -1.0), (-1.0 if Nm >= 0 else 1.0)
-        ap, am = dp * wdp, dm * wdm
-        tol = 1e-9 * (max(abs(wdp), abs(wdm)) + 1e-300)
-        consistent = (ap > -tol, am > -tol)  # (slip+, slip-)
-        strict = (ap > tol, am > tol)
         if exit_dir == 0.0:
-            if strict[0] and strict[1]:
-                raise Stop(Status.INCONSISTENT,
-                           "kinematic constraint: both slip directions are consistent at zero sliding "
-                           f"velocity (Painleve paradox) {self._where(x, t)}")
-            if abs(Ff) <= self.mu_s * abs(N):
-                return _mode("stick", 0.0, -1.0 if N < 0 else 1.0)
-            if not (consistent[0] or consistent[1]):
-                raise Stop(Status.INCONSISTENT,
-                           f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
-                           f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
-                           f"accelerates away) {self._where(x, t)}")
-            plus = consistent[0] if consistent[0] != consistent[1] else strict[0]
-            return self._check_slip(self._slip(1.0, Np) if plus else self._slip(-1.0, Nm), x, t)
-        chosen_p, chosen_m = consistent[0] and dp == exit_dir, consistent[1] and dm == exit_dir
-        other = (strict[0] and dp != exit_dir) or (strict[1] and dm != exit_dir)
-        if not (chosen_p or chosen_m) or other:
-            what = "both slip directions" if chosen_p or chosen_m else "no slip mode in the direction of F_f*"
-            raise Stop(Status.INCONSISTENT,
-                       f"kinematic constraint at the end of stick: {what} consistent "
-                       f"{self._where(x, t)}")
-        return self._check_slip(self._slip(1.0, Np) if chosen_p else self._slip(-1.0, Nm), x, t)
+            return self._after(MODES[0], 0, x, t)  # as where the sliding velocity of slip reaches zero
+        return self._after(MODES[4], 0 if exit_dir > 0 else 1, x, t)
 
-    def _where(self, x: NDArray, t: float) -> str:
-        return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+    def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
+        """The mode entered where guard ``row`` of ``mode`` fires at ``(t, x)`` (:func:`._law.next_mode`)."""
+        R, r0 = self.rest_map()
+        v = R @ x + r0
+        m = law.next_mode(mode.index, row, v, self.mu_s)
+        if m >= 0:
+            new = MODES[m]
+            return self._check_slip(new, x, t) if new.kind == "slip" else new
+        where = f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+        if m == law.PARADOX:
+            raise Stop(Status.INCONSISTENT, "kinematic constraint: both slip directions are consistent at "
+                       f"zero sliding velocity (Painleve paradox) {where}")
+        if m == law.NO_MODE:
+            N, Ff = v[4], v[5]
+            raise Stop(Status.INCONSISTENT,
+                       f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
+                       f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
+                       f"accelerates away) {where}")
+        what = ("no slip mode in the direction of F_f*" if m == law.NO_SLIP_IN_DIRECTION
+                else "both slip directions")
+        raise Stop(Status.INCONSISTENT,
+                   f"kinematic constraint at the end of stick: {what} consistent {where}")
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
         """The mode at the start: from the sign of the sliding velocity, or the stick law at w = 0."""
@@ -288,12 +299,22 @@ class HybridRun:
             maps = self._mode_maps[mode] = (A, b, Mx, c, coef @ P, coef @ np.array([w0, c[n], Ff[1]]))
         return maps
 
-    def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
-        if mode.kind == "slip":
-            if row == 0:
-                return self.decide_at_rest(x, t)
-            return self._check_slip(_mode("slip", -mode.sigma, -mode.sN), x, t)
-        return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
+    def record_switch(self, t: float, old: Mode, new: Mode, row: int, x: NDArray) -> None:
+        """Book a mode switch at ``(t, x)`` by guard ``row``; stop on chattering or at ``max_events``."""
+        self.events.append((t, old.name, new.name))
+        self.switches.append((t, old, new, row, x))
+        self.stats["segments"] += 1
+        recent = self._recent
+        recent.append(t)
+        if len(recent) == self.zeno_count and t - recent[0] < self.zeno_window:
+            raise Stop(Status.ZENO,
+                       f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
+                       f"switches within {t - recent[0]:.3g} s, last {old.name} -> {new.name} "
+                       f"at t = {t:.9g} s, state {_state_text(self.sys, x)}")
+        if len(self.events) >= self.max_events:
+            raise Stop(Status.MAX_EVENTS,
+                       f"max_events = {self.max_events} mode switches reached at t = {t:.9g} s "
+                       f"in mode {new.name}; raise max_events to continue")
 
     def _budget(self, mode: Mode, t: float, x: NDArray, start: float) -> None:
         """Stop when the step or wall-time budget is spent."""
@@ -312,10 +333,10 @@ class HybridRun:
         Returns the status code and the message.
         """
         start = time.perf_counter()
-        h_out, stats, advance = self.h_out, self.stats, self.propagator.advance
+        h_out, stats = self.h_out, self.stats
+        chain = getattr(self.propagator, "chain", None)
         t, x = 0.0, np.asarray(x0, dtype=float)
-        recent: deque[float] = deque(maxlen=self.zeno_count)
-        H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
+        H_pred = np.full(2, 64 * h_out)  # first horizons of slip and stick, then HORIZON x the last one
         H_max = MAX_OUTPUTS * h_out
         # the grid (spacing between h_out / 2 and h_out) and the switches; grown if needed
         trace.reserve(int(min(1.5 * t_end / h_out, 1e7)) + 4096)
@@ -325,44 +346,40 @@ class HybridRun:
             z = maps[2] @ x + maps[3]
             trace.add_row(t, x, z, mode.code)
             seg_start = t
-            H = H_pred[mode.kind]
+            H = H_pred[int(mode.kind == "stick")]
             while t < t_end * (1 - 1e-15):
-                H = min(H, t_end - t, H_max)
-                K = 8
-                while H > K * h_out:
-                    K *= 2
-                row = advance(mode, maps, t, x, z, H, K, stats, trace)
-                t_prev = t
-                t, x, z = trace.last()
-                z = z[: maps[3].size]
-                if row is None:
-                    H = 2 * H
-                    self._budget(mode, t, x, start)
-                    continue
+                if chain is not None:  # segments in compiled code, with the same decisions (._law)
+                    row, mode, t_prev, t, H, seg_start = chain(self, mode, t, H, seg_start, t_end, H_pred,
+                                                               trace)
+                    maps = self._maps(mode)
+                    _, x, z = trace.last()
+                    z = z[: maps[3].size]
+                    if row is None:
+                        self._budget(mode, t, x, start)
+                        continue
+                else:
+                    H, K = law.grid(H, t, t_end, H_max, h_out)
+                    row = self.propagator.advance(mode, maps, t, x, z, H, K, stats, trace)
+                    t_prev = t
+                    t, x, z = trace.last()
+                    z = z[: maps[3].size]
+                    if row is None:
+                        H = 2 * H
+                        self._budget(mode, t, x, start)
+                        continue
                 new = self._after(mode, row, x, t)
+                H_new = law.horizon_after(H, t, t_prev, seg_start, new != mode, h_out)
                 if new != mode:
-                    self.events.append((t, mode.name, new.name))
-                    self.switches.append((t, mode, new, row, x.copy()))
-                    stats["segments"] += 1
-                    H_pred[mode.kind] = max(HORIZON * (t - seg_start), 8 * h_out)
+                    self.record_switch(t, mode, new, row, x.copy())
+                    H_pred[int(mode.kind == "stick")] = H_new
                     seg_start = t
-                    recent.append(t)
-                    if len(recent) == self.zeno_count and t - recent[0] < self.zeno_window:
-                        raise Stop(Status.ZENO,
-                                   f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
-                                   f"switches within {t - recent[0]:.3g} s, last {mode.name} -> {new.name} "
-                                   f"at t = {t:.9g} s, state {_state_text(self.sys, x)}")
-                    if len(self.events) >= self.max_events:
-                        raise Stop(Status.MAX_EVENTS,
-                                   f"max_events = {self.max_events} mode switches reached at t = {t:.9g} s "
-                                   f"in mode {new.name}; raise max_events to continue")
                     mode = new
                     maps = self._maps(mode)
                     z = maps[2] @ x + maps[3]
                     trace.add_row(t, x, z, mode.code)
-                    H = H_pred[mode.kind]
+                    H = H_pred[int(mode.kind == "stick")]
                 else:
-                    H = max(H - (t - t_prev), 8 * h_out)
+                    H = H_new
                 self._budget(mode, t, x, start)
         except Stop as stop:
             return stop.status, stop.message

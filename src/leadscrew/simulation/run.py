@@ -150,8 +150,9 @@ def simulate(
         is spent the run stops (status 2, :attr:`Status.BUDGET`) with a message
         saying when and where, and the part computed is returned.
     max_wall_s : float or None, [s]
-        Wall-time budget of a stick-slip run, checked after every segment call (each
-        covers at most ~16 periods of the fastest mode); None for no limit.
+        Wall-time budget of a stick-slip run, checked after every segment call on
+        IDAS (each covers at most ~16 periods of the fastest mode) and after at most
+        64 of them on the exact backend (a few ms); None for no limit.
 
     Returns
     -------
