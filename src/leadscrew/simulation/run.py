@@ -197,16 +197,26 @@ def simulate(
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
     n, order = system.n, list(model.state_order)
     t, x, z, mode = raw["t"], raw["x"], raw["z"], raw["mode"]
-    xdot = system.rates(x.T, z.T).T
-    T = system.T
-    q = system.q0 + t[:, None] * system.v_ss + T * x[:, :n]
-    v = system.v_ss + T * x[:, n:]
+    # column by column: NumPy broadcasts (M, 2) operands with an inner loop of 2, ~10x slower
+    xdot = system.rates(x.T, z.T)
+    T, M = system.T, t.size
+    y, ydot = np.empty((M, 2 * n)), np.empty((M, 2 * n))
+    for j, k in enumerate(order):
+        y[:, j] = x[:, k]
+        ydot[:, j] = xdot[k]
+    q, v = np.empty((M, n)), np.empty((M, n))
+    for i in range(n):
+        np.multiply(t, system.v_ss[i], out=q[:, i])
+        q[:, i] += system.q0[i]
+        q[:, i] += T[i] * x[:, i]
+        np.multiply(x[:, n + i], T[i], out=v[:, i])
+        v[:, i] += system.v_ss[i]
     N = z[:, n].copy()  # z may be a view of the run's trace: the result keeps copies only
     stuck_or_regularized = (mode == 0) | (backend == "regularized")
     friction = np.where(stuck_or_regularized, z[:, n + 1], system.mu * mode * N)
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
-        t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n].copy(), N=N, friction=friction,
+        t=t, y=y, ydot=ydot, q=q, v=v, a=z[:, :n].copy(), N=N, friction=friction,
         mode=mode.astype(np.int8), events=tuple(Event(*e) for e in raw["events"]),
         stats={**raw["stats"], "backend": backend, **options, "samples": int(t.size)},
         success=raw["status"] == 0, status=int(raw["status"]), message=raw["message"],
