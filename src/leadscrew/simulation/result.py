@@ -258,6 +258,10 @@ class SimulationResult:
         """
         if self.decayed(discard, of=of):
             return float("nan")
+        return self._peak_frequency(discard, of)
+
+    def _peak_frequency(self, discard: float, of: str) -> float:
+        """The peak of :meth:`spectrum` [Hz] (NaN without one), decayed or not."""
         f, A = self.spectrum(discard, of=of)
         if f.size < 3 or not np.any(A[1:] > 0):
             return float("nan")
@@ -324,13 +328,15 @@ class SimulationResult:
             [rad] at y1' = 0), ``stick_fraction`` [-], ``decayed``, ``n_events``,
             ``wall_s`` [s], ``success``, ``status``, ``message``.
         """
+        # each analysis once (dominant_frequency and mean_amplitude repeat decayed and poincare)
+        peaks, decayed, amplitude = self.poincare(discard), self.decayed(discard), self.amplitude(discard)
         return {
-            "dominant_frequency_hz": self.dominant_frequency(discard),
-            "amplitude_rad": self.amplitude(discard),
-            "mean_amplitude_rad": self.mean_amplitude(discard),
-            "poincare": self.poincare(discard).tolist(),
+            "dominant_frequency_hz": float("nan") if decayed else self._peak_frequency(discard, "y1"),
+            "amplitude_rad": amplitude,
+            "mean_amplitude_rad": float(np.mean(np.abs(peaks))) if peaks.size else amplitude,
+            "poincare": peaks.tolist(),
             "stick_fraction": self.stick_fraction(discard),
-            "decayed": self.decayed(discard),
+            "decayed": decayed,
             "n_events": len(self.events),
             "wall_s": self.wall_s,
             "success": self.success,
