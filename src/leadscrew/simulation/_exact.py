@@ -311,12 +311,12 @@ class ExactPropagator:
             run.max_steps - run.stats["steps"], self._switches)
         trace.size = size
         run.stats["steps"] += steps
-        n = self.sys.n
-        for te, old, new, r, at in self._switches[:n_sw]:
+        n, buf = self.sys.n, trace.buf
+        for te, old, new, r, at in self._switches[:n_sw].tolist():
+            at = int(at)
             try:
-                run.record_switch(float(te), MODES[int(old)], MODES[int(new)], int(r),
-                                  trace.buf[int(at), 1: 2 * n + 1].copy())
+                run.record_switch(te, MODES[int(old)], MODES[int(new)], int(r), buf[at, 1: 2 * n + 1].copy())
             except Stop:
-                trace.size = int(at) + 1
+                trace.size = at + 1
                 raise
         return (row if status == guards.PENDING else None), MODES[m], t_prev, t, H, seg_start

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -257,27 +258,50 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
     settings = point_settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                               atol=atol, options=options)
     spec = sweep_spec("bifurcation", model, [(param, checked_axis(model, param, values))], settings)
-    records, kept, reused = compute(spec, out_dir, workers=workers, scheduler=scheduler,
-                                    retry_failed=retry_failed, timeout_s=timeout_s, progress=progress)
-    return dataclasses.replace(bifurcation_from_records(spec, records, kept), reused=reused)
+    # the linear loci need no simulation: a thread of this process computes them (its first use of
+    # Numba included, ~1 s) while the points run
+    pool = ThreadPoolExecutor(max_workers=1)
+    try:
+        linear = pool.submit(_linear_of, spec)
+        records, kept, reused = compute(spec, out_dir, workers=workers, scheduler=scheduler,
+                                        retry_failed=retry_failed, timeout_s=timeout_s, progress=progress)
+        result = bifurcation_from_records(spec, records, kept, linear=linear.result())
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+    return dataclasses.replace(result, reused=reused)
 
 
-def bifurcation_from_records(spec: dict, records: Sequence, out_dir: Path | None) -> BifurcationResult:
-    """The result of a one-parameter sweep from its spec and records (point order)."""
+def _linear_of(spec: dict) -> EigenvalueLoci:
+    """The linear loci of a one-parameter sweep (:func:`linear_loci` over its values)."""
+    (param, vals), = spec["axes"]
+    values = np.asarray(vals, dtype=float)
+    return linear_loci(model_of(spec, **{param: values[0]}), param, values)
+
+
+def bifurcation_from_records(spec: dict, records: Sequence, out_dir: Path | None, *,
+                             linear: EigenvalueLoci | None = None) -> BifurcationResult:
+    """The result of a one-parameter sweep from its spec and records (point order).
+
+    ``linear``: its linear loci if already computed (:func:`_linear_of`).
+    """
     (param, vals), = spec["axes"]
     values = np.asarray(vals, dtype=float)
     model = model_of(spec, **{param: values[0]})
-    return line_result(model, param, values, columns(records), spec["settings"], out_dir)
+    return line_result(model, param, values, columns(records), spec["settings"], out_dir, linear=linear)
 
 
 def line_result(model: LeadScrewModel, param: str, values: NDArray, cols: dict, settings: dict,
-                 out_dir: Path | None) -> BifurcationResult:
-    """A :class:`BifurcationResult` from per-point columns, with the linear loci beside them."""
+                out_dir: Path | None, *, linear: EigenvalueLoci | None = None) -> BifurcationResult:
+    """A :class:`BifurcationResult` from per-point columns, with the linear loci beside them.
+
+    ``linear``: the loci of ``param`` over ``values`` if already computed.
+    """
     return BifurcationResult(
         model=model.name, drive=model.drive, param=param, unit=UNITS[param], values=values,
         poincare=tuple(cols["poincare"]), errors=tuple(cols["errors"]),
         **{k: np.asarray(cols[k], dtype=float) for k in SCALARS},
-        linear=linear_loci(model, param, values), settings=settings, out_dir=out_dir,
+        linear=linear_loci(model, param, values) if linear is None else linear, settings=settings,
+        out_dir=out_dir,
     )
 
 
