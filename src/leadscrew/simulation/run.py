@@ -6,6 +6,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..errors import ParameterError
 from ..models import LeadScrewModel
@@ -194,30 +195,42 @@ def simulate(
     return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
 
 
+@njit(nogil=True, cache=True)
+def _outputs(t, x, z, mode, order, q0, v_ss, T, mu, regularized, y, ydot, q, v, a, N, friction):
+    """The result's arrays from the samples in one pass (x, z may be strided views of a trace).
+
+    ``y``, ``ydot``: the states and their rates (``System.rates``: the velocities, and
+    the accelerations over ``T``) in the model's state order; ``q = q0 + v_ss t + T x_q``,
+    ``v = v_ss + T x_v``; ``a``, ``N``: from ``z``; ``friction``: ``F_f`` where stuck (or
+    regularized), else ``mu sigma N``.
+    """
+    n = T.size
+    xdot = np.empty(2 * n)
+    for i in range(t.size):
+        for j in range(n):
+            xdot[j] = x[i, n + j]
+            xdot[n + j] = z[i, j] / T[j]
+            q[i, j] = q0[j] + t[i] * v_ss[j] + T[j] * x[i, j]
+            v[i, j] = v_ss[j] + T[j] * x[i, n + j]
+            a[i, j] = z[i, j]
+        for j in range(2 * n):
+            y[i, j] = x[i, order[j]]
+            ydot[i, j] = xdot[order[j]]
+        N[i] = z[i, n]
+        friction[i] = z[i, n + 1] if mode[i] == 0 or regularized else mu * mode[i] * z[i, n]
+
+
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
-    n, order = system.n, list(model.state_order)
-    t, x, z, mode = raw["t"], raw["x"], raw["z"], raw["mode"]
-    # column by column: NumPy broadcasts (M, 2) operands with an inner loop of 2, ~10x slower
-    xdot = system.rates(x.T, z.T)
-    T, M = system.T, t.size
-    y, ydot = np.empty((M, 2 * n)), np.empty((M, 2 * n))
-    for j, k in enumerate(order):
-        y[:, j] = x[:, k]
-        ydot[:, j] = xdot[k]
-    q, v = np.empty((M, n)), np.empty((M, n))
-    for i in range(n):
-        np.multiply(t, system.v_ss[i], out=q[:, i])
-        q[:, i] += system.q0[i]
-        q[:, i] += T[i] * x[:, i]
-        np.multiply(x[:, n + i], T[i], out=v[:, i])
-        v[:, i] += system.v_ss[i]
-    N = z[:, n].copy()  # z may be a view of the run's trace: the result keeps copies only
-    stuck_or_regularized = (mode == 0) | (backend == "regularized")
-    friction = np.where(stuck_or_regularized, z[:, n + 1], system.mu * mode * N)
+    n, M = system.n, raw["t"].size
+    t, mode = raw["t"], raw["mode"].astype(np.int8)
+    y, ydot, q, v, a = (np.empty((M, k)) for k in (2 * n, 2 * n, n, n, n))
+    N, friction = np.empty(M), np.empty(M)
+    _outputs(t, raw["x"], raw["z"], mode, np.asarray(model.state_order, dtype=np.int64), system.q0,
+             system.v_ss, system.T, system.mu, backend == "regularized", y, ydot, q, v, a, N, friction)
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
-        t=t, y=y, ydot=ydot, q=q, v=v, a=z[:, :n].copy(), N=N, friction=friction,
-        mode=mode.astype(np.int8), events=tuple(Event(*e) for e in raw["events"]),
+        t=t, y=y, ydot=ydot, q=q, v=v, a=a, N=N, friction=friction,
+        mode=mode, events=tuple(Event(*e) for e in raw["events"]),
         stats={**raw["stats"], "backend": backend, **options, "samples": int(t.size)},
         success=raw["status"] == 0, status=int(raw["status"]), message=raw["message"],
         wall_s=float(raw["wall_s"]), backend=backend,
