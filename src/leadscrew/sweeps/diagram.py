@@ -271,11 +271,11 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
     return dataclasses.replace(result, reused=reused)
 
 
-def _linear_of(spec: dict) -> EigenvalueLoci:
+def _linear_of(sweep: dict) -> EigenvalueLoci:
     """The linear loci of a one-parameter sweep (:func:`linear_loci` over its values)."""
-    (param, vals), = spec["axes"]
+    (param, vals), = sweep["axes"]
     values = np.asarray(vals, dtype=float)
-    return linear_loci(model_of(spec, **{param: values[0]}), param, values)
+    return linear_loci(model_of(sweep, **{param: values[0]}), param, values)
 
 
 def bifurcation_from_records(spec: dict, records: Sequence, out_dir: Path | None, *,
