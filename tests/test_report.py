@@ -260,9 +260,14 @@ def test_contact_force_and_regularity_in_the_summary(report, summary):
     page = html.render_html(report, dict.fromkeys(("loci", "map", "simulation", "contact", "damping"), b"x"))
     assert "The contact force reverses." in page and "bilateral contact without backlash" in page
     assert "a subharmonic" in page and "The motion is not periodic" in page
-    # the irregular run has no periodic orbit of up to 8 returns: the report says so, never a period
-    assert summary["orbit"]["success"] is False and summary["orbit"]["period_s"] is None
-    assert "As a periodic orbit (shooting on y1&#x27; = 0, up to 8 returns per period): none found" in page
+    # the irregular run has no stable periodic orbit: shooting from its end finds none, or an
+    # unstable one (a multiplier outside the unit circle) that the motion only wanders near
+    orbit = summary["orbit"]
+    if orbit["success"]:
+        assert not orbit["stable"] and np.hypot(*orbit["multipliers"][0]) > 1
+        assert "unstable" in html._orbit_text(report.orbit)
+    else:
+        assert orbit["period_s"] is None and "none found" in html._orbit_text(report.orbit)
 
 
 def test_a_periodic_run_gets_its_orbit_and_multipliers():

@@ -16,7 +16,7 @@ from leadscrew import Drive, ParameterError, get_model
 from leadscrew.maps import NEGATIVE_SLOPE, mechanism
 from leadscrew.simulation import SimulationResult, Status, simulate
 from leadscrew.simulation._dae import VelocitySlip, get_system
-from leadscrew.simulation._hybrid import HybridRun, _Trace
+from leadscrew.simulation._hybrid import HybridRun, Trace
 
 #: Fig. 7.10 of the chapter (m = 1, c = 4e-4, cc = 1e2, kc = 5e5): stick-slip limit cycle
 FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
@@ -212,7 +212,7 @@ def test_zeno_accumulation_is_reported(fig710):
     # the detector itself: a window of 1 s and 3 switches flags the Fig. 7.10 run
     system = get_system(fig710, "book", 1e-8, 1e-10)
     run = HybridRun(system, max_events=100, h_out=7.6e-5, zeno_count=3, zeno_window=1.0)
-    trace = _Trace([], [], [], [])
+    trace = Trace(system.n)
     status, message = run.run(np.array([0, 0, -20.0, 0]), 0.2, trace)
     assert status == Status.ZENO and "accumulation of events" in message
     assert len(run.events) == 3

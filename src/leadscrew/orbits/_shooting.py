@@ -43,9 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..simulation._dae import System
-from ..simulation._exact import ExactPropagator, mode_flow, saltation
-from ..simulation._hybrid import HybridRun, Mode, _Trace
+from ..simulation.flow import ExactPropagator, HybridRun, Mode, System, Trace, mode_flow, saltation
 
 __all__: list[str] = []
 
@@ -102,9 +100,9 @@ class Shooter:
         """
         run = HybridRun(self.sys, mu_s=self.mu_s, max_events=max_events, h_out=self.sys.h_out,
                         propagator=ExactPropagator(self.sys))
-        trace = _Trace([], [], [], [])
+        trace = Trace(self.n)
         status, message = run.run(np.asarray(x0, dtype=float), float(t_end), trace)
-        t, x, z, mode = trace.arrays(self.n)
+        t, x, z, mode = trace.arrays()
         return t, x, z, mode, run.switches, run.start_mode, status, message
 
     def rate(self, mode: Mode, x: NDArray) -> NDArray:

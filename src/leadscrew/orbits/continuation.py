@@ -30,9 +30,8 @@ from .._grid import check_parameter, check_range
 from ..errors import ParameterError
 from ..models import LeadScrewModel, get_model
 from ..params import UNITS, Drive
-from ..simulation._dae import get_system
-from ..simulation._options import check_options
-from ..simulation.run import default_ic
+from ..simulation import check_options, default_ic
+from ..simulation.flow import get_system
 from ._shooting import Chain, Shooter
 from .orbit import (
     PeriodicOrbit,

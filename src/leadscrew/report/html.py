@@ -161,7 +161,8 @@ def _orbit_text(orbit: Any) -> str:
         return ("As a periodic orbit (shooting on y1' = 0, up to 8 returns per period): none found, "
                 f"so the motion is not periodic to solver precision ({orbit.message}).")
     mults = ", ".join(f"{abs(m):.3g}" for m in orbit.multipliers)
-    state = "stable: a disturbed cycle returns to it" if orbit.stable else "unstable"
+    state = ("stable: a disturbed cycle returns to it" if orbit.stable else
+             "unstable: the motion only passes near it, one reason it need not be periodic")
     return (f"As a periodic orbit: period {_f(1e3 * orbit.period_s, 4)} ms ({_f(orbit.frequency_hz, 4)} Hz), "
             f"{len(orbit.sequence)} pieces ({', '.join(orbit.sequence)}), largest |y1| "
             f"{_f(orbit.amplitude_rad, 4)} rad; Floquet multipliers of modulus {mults}: {state} "

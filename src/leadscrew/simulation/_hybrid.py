@@ -7,9 +7,14 @@ locates the first guard zero: :class:`IdasPropagator` (below) or
 sequence of segments, each in one mode: slip with ``sigma = +1`` or ``-1`` (friction
 ``mu sigma N``, ``sigma = sgn(N w)``, w the sliding velocity) or stick (``w = 0`` held
 by the friction force ``F_f`` [N], an algebraic unknown). A segment is advanced by
-propagator calls over predicted horizons (``HORIZON`` times the last segment of that mode,
-doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
-with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). In deviation
+propagator calls over predicted horizons (``_law.HORIZON`` times the last segment of that
+mode, doubled while no switch occurs, at most ``MAX_OUTPUTS`` output intervals per call)
+with a dense output grid (spacing ``h <= 0.05 / |lambda|_max``). The decisions (the
+stick law, the mode entered at a guard zero, the grid and the horizons) are compiled
+functions (:mod:`._law`): the exact propagator chains its segments in compiled code
+(``ExactPropagator.chain``) with the same functions, and hands each switch to the
+driver's bookkeeping (:meth:`HybridRun.record_switch`: events, chattering,
+``max_events``). In deviation
 coordinates every mode of the chapter's models is affine, so the consistent algebraic
 unknowns, the state rate and the guards are exact affine maps of ``x`` taken once
 from the DAE (``System.affine_z``) and evaluated in NumPy; a slip mode with a
@@ -44,14 +49,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _hermite as hermite
+from . import _law as law
 from ._dae import AffineMode, System, VelocitySlip
 from ._exact import ExactPropagator
 from .result import MODE_NAMES, Status
 
 __all__: list[str] = []
 
-#: horizon of a segment's first IDAS call as a multiple of the duration of the last segment in that mode
-HORIZON = 1.1
 #: output intervals per IDAS call at most (2048 h_out = 102 / |lambda|_max, ~16 periods of the fastest
 #: mode): a long segment (a decaying motion without switches) continues over several calls
 MAX_OUTPUTS = 2048
@@ -83,11 +87,21 @@ class Mode:
         """"slip+", "slip-" or "stick"."""
         return MODE_NAMES[self.code]
 
+    @property
+    def index(self) -> int:
+        """The mode number of the compiled decisions (:data:`._law.MODE_INDEX`)."""
+        return MODE_NUMBERS[self]
+
 
 @cache
 def _mode(kind: str, sigma: float, sN: float) -> Mode:
     """The (one) Mode object of (kind, sigma, sN): the driver compares and hashes modes per switch."""
     return Mode(kind, sigma, sN)
+
+
+#: the modes by number (:data:`._law.MODE_INDEX`), and the numbers by mode
+MODES = tuple(_mode(*m) for m in law.MODE_INDEX)
+MODE_NUMBERS = {m: i for i, m in enumerate(MODES)}
 
 
 def _state_text(system: System, x: NDArray) -> str:
@@ -96,35 +110,71 @@ def _state_text(system: System, x: NDArray) -> str:
     return ", ".join(f"{names[i]}={x[order[i]]:.6g}" for i in range(len(names)))
 
 
-@dataclass
-class _Trace:
-    """Samples collected so far: per-chunk times (K,), states (K, 2n), algebraic unknowns
-    (K, nz) and the chunk's mode code."""
+class Trace:
+    """Samples collected so far, in one row-major buffer grown when full.
 
-    t: list
-    x: list
-    z: list
-    mode: list
+    Row ``i < size``: the time [s], the state (2n), the algebraic unknowns (n + 2: a, N,
+    F_f; F_f = 0 in slip) and the mode code. The exact backend writes its samples
+    into the buffer in place.
 
-    def add(self, t, x, z, code):
-        self.t.append(t)
-        self.x.append(x)
-        self.z.append(z)
-        self.mode.append(code)
+    Parameters
+    ----------
+    n : int
+        Degrees of freedom.
+    capacity : int
+        Rows allocated at first.
+    """
 
-    def arrays(self, n: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f) padded with 0, ``mode`` (M,)."""
-        if not self.t:
-            return np.zeros(0), np.zeros((0, 2 * n)), np.zeros((0, n + 2)), np.zeros(0, np.int8)
-        counts = [c.shape[0] for c in self.x]
-        mode = np.repeat(np.array(self.mode, dtype=np.int8), counts)
-        z = np.zeros((mode.size, n + 2))
-        for stuck in (False, True):  # chunks of one kind have the same width, in time order
-            chunks = [c for c, m in zip(self.z, self.mode, strict=True) if (m == 0) == stuck]
-            if chunks:
-                zk = np.concatenate(chunks)
-                z[mode == 0 if stuck else mode != 0, : zk.shape[1]] = zk
-        return np.concatenate(self.t), np.concatenate(self.x), z, mode
+    def __init__(self, n: int, capacity: int = 1024) -> None:
+        self.n = n
+        self.buf = np.empty((capacity, 3 * n + 4))
+        self.size = 0
+
+    def reserve(self, k: int) -> None:
+        """Room for ``k`` more rows (the buffer grows by half, or to fit)."""
+        need = self.size + k
+        if need > self.buf.shape[0]:
+            buf = np.empty((max(need, self.buf.shape[0] * 3 // 2), self.buf.shape[1]))
+            buf[: self.size] = self.buf[: self.size]
+            self.buf = buf
+
+    def add(self, t: NDArray, x: NDArray, z: NDArray, code: int) -> None:
+        """Append samples: times (k,), states (k, 2n), algebraic unknowns (k, nz <= n + 2) of one mode."""
+        k, n, nz = t.size, self.n, z.shape[1]
+        self.reserve(k)
+        rows = self.buf[self.size: self.size + k]
+        rows[:, 0] = t
+        rows[:, 1: 2 * n + 1] = x
+        rows[:, 2 * n + 1: 2 * n + 1 + nz] = z
+        rows[:, 2 * n + 1 + nz:] = 0.0
+        rows[:, -1] = code
+        self.size += k
+
+    def add_row(self, t: float, x: NDArray, z: NDArray, code: int) -> None:
+        """Append one sample: time, state (2n,), algebraic unknowns (nz <= n + 2,)."""
+        if self.size == self.buf.shape[0]:
+            self.reserve(1)
+        row, n, nz = self.buf[self.size], self.n, z.size
+        row[0] = t
+        row[1: 2 * n + 1] = x
+        row[2 * n + 1: 2 * n + 1 + nz] = z
+        row[2 * n + 1 + nz:] = 0.0
+        row[-1] = code
+        self.size += 1
+
+    def last(self) -> tuple[float, NDArray, NDArray]:
+        """The last sample: time, state (2n,) and algebraic unknowns (n + 2,) (views)."""
+        row, n = self.buf[self.size - 1], self.n
+        return float(row[0]), row[1: 2 * n + 1], row[2 * n + 1: 3 * n + 3]
+
+    def arrays(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """``t`` (M,), ``x`` (M, 2n), ``z`` (M, n + 2) = (a, N, F_f) padded with 0, ``mode`` (M,).
+
+        ``x`` and ``z`` are views of the buffer.
+        """
+        rows, n = self.buf[: self.size], self.n
+        return (rows[:, 0].copy(), rows[:, 1: 2 * n + 1], rows[:, 2 * n + 1: 3 * n + 3],
+                rows[:, -1].astype(np.int8))
 
 
 class HybridRun:
@@ -154,6 +204,9 @@ class HybridRun:
         self.stats = {"backend": self.propagator.name, "integrator_calls": 0, "steps": 0, "segments": 0}
         self._mode_maps: dict[Mode, tuple[NDArray, ...]] = {}
         self._rest_map: tuple[NDArray, NDArray] | None = None
+        self._recent: deque[float] = deque(maxlen=zeno_count)
+        #: slip+ and slip- have accelerations determined by the state (:meth:`_check_slip`)
+        self.slip_ok = np.array([system.determinant_ratio(s) > 1e-9 for s in (1.0, -1.0)])
 
     # ----------------------------------------------------------- mode logic
     def _slip(self, sigma: float, N: float) -> Mode:
@@ -161,16 +214,19 @@ class HybridRun:
         return _mode("slip", sigma, -1.0 if N < 0 else 1.0)
 
     def _check_slip(self, mode: Mode, x: NDArray, t: float) -> Mode:
-        ratio = self.sys.determinant_ratio(mode.sigma, x)
-        if not ratio > 1e-9:
+        ok = (self.sys.determinant_ratio(mode.sigma, x) > 1e-9 if self.sys.velocity_dependent
+              else self.slip_ok[0 if mode.sigma > 0 else 1])  # a constant with constant friction
+        if not ok:
+            ratio = self.sys.determinant_ratio(mode.sigma, x)
             raise Stop(Status.INCONSISTENT,
                        f"kinematic constraint: in mode {mode.name} the accelerations are not determined "
                        f"by the state (det d res/d(a, N) relative to the frictionless one = {ratio:.3g} "
                        f"<= 0, (7.38), (7.48)); at t = {t:.9g} s, state {_state_text(self.sys, x)}")
         return mode
 
-    def _rest_values(self, x: NDArray) -> list[float]:
-        """At zero sliding velocity: N and w' of slip+, of slip-, and N, F_f* of stick (one affine map)."""
+    def rest_map(self) -> tuple[NDArray, NDArray]:
+        """``(R, r0)``: at zero sliding velocity ``R @ x + r0`` = N and w' of slip+, of slip-, and N,
+        F_f* of stick, the inputs of :func:`._law.stick_law` (one affine map)."""
         if self._rest_map is None:
             sys, n = self.sys, self.n
             rows, consts = [], []
@@ -180,48 +236,39 @@ class HybridRun:
                 consts += [c[n], sys.L @ c[:n]]
             Mx, c = sys.affine_z("stick", 0.0)
             self._rest_map = (np.vstack(rows + [Mx[n], Mx[n + 1]]), np.array(consts + [c[n], c[n + 1]]))
-        R, r0 = self._rest_map
-        return (R @ x + r0).tolist()
+        return self._rest_map
 
     def decide_at_rest(self, x: NDArray, t: float, *, exit_dir: float = 0.0) -> Mode:
-        """Next mode where the sliding velocity is zero (the stick law).
+        """Next mode where the sliding velocity is zero (the stick law, :func:`._law.stick_law`).
 
         ``exit_dir`` != 0: leaving stick in that direction (the stick test is skipped).
         """
-        Np, wdp, Nm, wdm, N, Ff = self._rest_values(x)
-        # per slip mode sigma: (sliding direction sigma sgn N, its acceleration w', N)
-        dp, dm = (1.0 if Np >= 0 else -1.0), (-1.0 if Nm >= 0 else 1.0)
-        cand = {1.0: (dp, Np), -1.0: (dm, Nm)}
-        tol = 1e-9 * (max(abs(wdp), abs(wdm)) + 1e-300)
-        ap, am = dp * wdp, dm * wdm  # acceleration away from rest in each slip mode
-        consistent = [s for s, a in ((1.0, ap), (-1.0, am)) if a > -tol]
-        strict = [s for s, a in ((1.0, ap), (-1.0, am)) if a > tol]
-
-        def where() -> str:
-            return f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
-
         if exit_dir == 0.0:
-            if len(strict) == 2:
-                raise Stop(Status.INCONSISTENT,
-                           "kinematic constraint: both slip directions are consistent at zero sliding "
-                           f"velocity (Painleve paradox) {where()}")
-            if abs(Ff) <= self.mu_s * abs(N):
-                return _mode("stick", 0.0, -1.0 if N < 0 else 1.0)
-            if not consistent:
-                raise Stop(Status.INCONSISTENT,
-                           f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
-                           f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
-                           f"accelerates away) {where()}")
-            sigma = consistent[0] if len(consistent) == 1 else strict[0]
-            return self._check_slip(self._slip(sigma, cand[sigma][1]), x, t)
-        chosen = [s for s in consistent if cand[s][0] == exit_dir]
-        other = [s for s in strict if cand[s][0] != exit_dir]
-        if not chosen or other:
-            what = "no slip mode in the direction of F_f*" if not chosen else "both slip directions"
+            return self._after(MODES[0], 0, x, t)  # as where the sliding velocity of slip reaches zero
+        return self._after(MODES[4], 0 if exit_dir > 0 else 1, x, t)
+
+    def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
+        """The mode entered where guard ``row`` of ``mode`` fires at ``(t, x)`` (:func:`._law.next_mode`)."""
+        R, r0 = self.rest_map()
+        v = R @ x + r0
+        m = law.next_mode(mode.index, row, v, self.mu_s)
+        if m >= 0:
+            new = MODES[m]
+            return self._check_slip(new, x, t) if new.kind == "slip" else new
+        where = f"at t = {t:.9g} s, state {_state_text(self.sys, x)}"
+        if m == law.PARADOX:
+            raise Stop(Status.INCONSISTENT, "kinematic constraint: both slip directions are consistent at "
+                       f"zero sliding velocity (Painleve paradox) {where}")
+        if m == law.NO_MODE:
+            N, Ff = v[4], v[5]
             raise Stop(Status.INCONSISTENT,
-                       f"kinematic constraint at the end of stick: {what} consistent "
-                       f"{where()}")
-        return self._check_slip(self._slip(chosen[0], cand[chosen[0]][1]), x, t)
+                       f"kinematic constraint: no consistent mode (stick needs |F_f*| = {abs(Ff):.6g} N "
+                       f"> mu_s |N| = {self.mu_s * abs(N):.6g} N and neither slip direction "
+                       f"accelerates away) {where}")
+        what = ("no slip mode in the direction of F_f*" if m == law.NO_SLIP_IN_DIRECTION
+                else "both slip directions")
+        raise Stop(Status.INCONSISTENT,
+                   f"kinematic constraint at the end of stick: {what} consistent {where}")
 
     def initial_mode(self, x: NDArray, t: float) -> Mode:
         """The mode at the start: from the sign of the sliding velocity, or the stick law at w = 0."""
@@ -265,12 +312,22 @@ class HybridRun:
             maps = self._mode_maps[mode] = (A, b, Mx, c, coef @ P, coef @ np.array([w0, c[n], Ff[1]]))
         return maps
 
-    def _after(self, mode: Mode, row: int, x: NDArray, t: float) -> Mode:
-        if mode.kind == "slip":
-            if row == 0:
-                return self.decide_at_rest(x, t)
-            return self._check_slip(_mode("slip", -mode.sigma, -mode.sN), x, t)
-        return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
+    def record_switch(self, t: float, old: Mode, new: Mode, row: int, x: NDArray) -> None:
+        """Book a mode switch at ``(t, x)`` by guard ``row``; stop on chattering or at ``max_events``."""
+        self.events.append((t, old.name, new.name))
+        self.switches.append((t, old, new, row, x))
+        self.stats["segments"] += 1
+        recent = self._recent
+        recent.append(t)
+        if len(recent) == self.zeno_count and t - recent[0] < self.zeno_window:
+            raise Stop(Status.ZENO,
+                       f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
+                       f"switches within {t - recent[0]:.3g} s, last {old.name} -> {new.name} "
+                       f"at t = {t:.9g} s, state {_state_text(self.sys, x)}")
+        if len(self.events) >= self.max_events:
+            raise Stop(Status.MAX_EVENTS,
+                       f"max_events = {self.max_events} mode switches reached at t = {t:.9g} s "
+                       f"in mode {new.name}; raise max_events to continue")
 
     def _budget(self, mode: Mode, t: float, x: NDArray, start: float) -> None:
         """Stop when the step or wall-time budget is spent."""
@@ -283,63 +340,59 @@ class HybridRun:
                                       f"{_state_text(self.sys, x)}; raise the budget to continue")
 
     # ------------------------------------------------------------ main loop
-    def run(self, x0: NDArray, t_end: float, trace: _Trace) -> tuple[int, str]:
+    def run(self, x0: NDArray, t_end: float, trace: Trace) -> tuple[int, str]:
         """Integrate from ``x0`` at t = 0 to ``t_end`` [s], appending samples to ``trace``.
 
         Returns the status code and the message.
         """
         start = time.perf_counter()
-        h_out, stats, advance = self.h_out, self.stats, self.propagator.advance
+        h_out, stats = self.h_out, self.stats
+        chain = getattr(self.propagator, "chain", None)
         t, x = 0.0, np.asarray(x0, dtype=float)
-        recent: deque[float] = deque(maxlen=self.zeno_count)
-        H_pred = {"slip": 64 * h_out, "stick": 64 * h_out}  # then HORIZON x the last one
+        H_pred = np.full(2, 64 * h_out)  # first horizons of slip and stick, then HORIZON x the last one
         H_max = MAX_OUTPUTS * h_out
+        # the grid (spacing between h_out / 2 and h_out) and the switches; grown if needed
+        trace.reserve(int(min(1.5 * t_end / h_out, 1e7)) + 4096)
         try:
             mode = self.start_mode = self.initial_mode(x, t)
             maps = self._maps(mode)
             z = _consistent(maps, x)
-            trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
+            trace.add_row(t, x, z, mode.code)
             seg_start = t
-            H = H_pred[mode.kind]
+            H = H_pred[int(mode.kind == "stick")]
             while t < t_end * (1 - 1e-15):
-                H = min(H, t_end - t, H_max)
-                K = 8
-                while H > K * h_out:
-                    K *= 2
-                tg, X, Z, row = advance(mode, maps, t, x, z, H, K, stats)
-                trace.add(tg, X, Z, mode.code)
-                if row is None:
-                    t, x, z = float(tg[-1]), X[-1], Z[-1]
-                    H = 2 * H
-                    self._budget(mode, t, x, start)
-                    continue
-                te, xe, ze = float(tg[-1]), X[-1], Z[-1]
-                new = self._after(mode, row, xe, te)
-                t_prev, t, x = t, te, xe
+                if chain is not None:  # segments in compiled code, with the same decisions (._law)
+                    row, mode, t_prev, t, H, seg_start = chain(self, mode, t, H, seg_start, t_end, H_pred,
+                                                               trace)
+                    maps = self._maps(mode)
+                    _, x, z = trace.last()
+                    z = z[: self.sys.n + (2 if mode.kind == "stick" else 1)]
+                    if row is None:
+                        self._budget(mode, t, x, start)
+                        continue
+                else:
+                    H, K = law.grid(H, t, t_end, H_max, h_out)
+                    row = self.propagator.advance(mode, maps, t, x, z, H, K, stats, trace)
+                    t_prev = t
+                    t, x, z = trace.last()
+                    z = z[: self.sys.n + (2 if mode.kind == "stick" else 1)]
+                    if row is None:
+                        H = 2 * H
+                        self._budget(mode, t, x, start)
+                        continue
+                new = self._after(mode, row, x, t)
+                H_new = law.horizon_after(H, t, t_prev, seg_start, new != mode, h_out)
                 if new != mode:
-                    self.events.append((te, mode.name, new.name))
-                    self.switches.append((te, mode, new, row, xe))
-                    stats["segments"] += 1
-                    H_pred[mode.kind] = max(HORIZON * (te - seg_start), 8 * h_out)
-                    seg_start = te
-                    recent.append(te)
-                    if len(recent) == self.zeno_count and te - recent[0] < self.zeno_window:
-                        raise Stop(Status.ZENO,
-                                   f"accumulation of events (Zeno-like chattering): {self.zeno_count} mode "
-                                   f"switches within {te - recent[0]:.3g} s, last {mode.name} -> {new.name} "
-                                   f"at t = {te:.9g} s, state {_state_text(self.sys, x)}")
-                    if len(self.events) >= self.max_events:
-                        raise Stop(Status.MAX_EVENTS,
-                                   f"max_events = {self.max_events} mode switches reached at t = {te:.9g} s "
-                                   f"in mode {new.name}; raise max_events to continue")
+                    self.record_switch(t, mode, new, row, x.copy())
+                    H_pred[int(mode.kind == "stick")] = H_new
+                    seg_start = t
                     mode = new
                     maps = self._maps(mode)
                     z = _consistent(maps, x)
-                    trace.add(np.array([t]), x[None, :], z[None, :], mode.code)
-                    H = H_pred[mode.kind]
+                    trace.add_row(t, x, z, mode.code)
+                    H = H_pred[int(mode.kind == "stick")]
                 else:
-                    z = ze
-                    H = max(H - (te - t_prev), 8 * h_out)
+                    H = H_new
                 self._budget(mode, t, x, start)
         except Stop as stop:
             return stop.status, stop.message
@@ -362,15 +415,14 @@ class IdasPropagator:
         self.sys = system
 
     def advance(self, mode: Mode, maps: tuple[NDArray, ...], t: float, x: NDArray, z: NDArray, H: float,
-                K: int, stats: dict) -> tuple[NDArray, NDArray, NDArray, tuple | None]:
+                K: int, stats: dict, trace: Trace) -> int | None:
         """Integrate ``mode`` from ``(x, z)`` at ``t`` [s] over ``H`` [s] with ``K`` output intervals.
 
-        Returns ``(tg, X, Z, row)``: sample times (k,), states (k, 2n) and algebraic
-        unknowns (k, nz) after ``t`` up to the first guard crossing, which is the last
-        sample, and the guard's row (None when no guard crosses: then the samples end
-        at ``t + H``). The crossing is the first sign change of a guard on the grid,
-        located by safeguarded Newton iteration on the cubic Hermite interpolant of the
-        states.
+        Appends the samples after ``t`` to ``trace`` up to the first guard crossing,
+        which is the last sample, and returns the guard's row (None when no guard
+        crosses: then the samples end at ``t + H``). The crossing is the first sign
+        change of a guard on the grid, located by safeguarded Newton iteration on the
+        cubic Hermite interpolant of the states.
         """
         flow = maps if isinstance(maps, VelocitySlip) else AffineMode(*maps)
         f = flow.rate(x)
@@ -388,7 +440,8 @@ class IdasPropagator:
         Gv = flow.guards(X, Z)
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
         if bad.size == 0:
-            return tg, X.T, Z.T, None
+            trace.add(tg, X.T, Z.T, mode.code)
+            return None
         k = int(bad[0])
         # bracket [k-1, k] (k = 0: the segment start)
         if k == 0:
@@ -409,7 +462,8 @@ class IdasPropagator:
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
         ze = flow.z(xe)
-        return (np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), row)
+        trace.add(np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), mode.code)
+        return row
 
 
 def _consistent(maps: tuple[NDArray, ...] | VelocitySlip, x: NDArray) -> NDArray:
@@ -434,8 +488,8 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, max_events: i
     propagator = ExactPropagator(system) if backend == "exact" else IdasPropagator(system)
     run = HybridRun(system, max_events=max_events, h_out=h_out, max_steps=max_steps,
                     max_wall_s=max_wall_s, propagator=propagator)
-    trace = _Trace([], [], [], [])
+    trace = Trace(system.n)
     status, message = run.run(x0, t_end, trace)
-    t, x, z, mode = trace.arrays(system.n)
+    t, x, z, mode = trace.arrays()
     return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
             "status": status, "message": message, "wall_s": time.perf_counter() - start}

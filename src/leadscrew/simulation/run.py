@@ -6,6 +6,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..models import LeadScrewModel
 from ._dae import get_system
@@ -126,8 +127,9 @@ def simulate(
         is spent the run stops (status 2, :attr:`Status.BUDGET`) with a message
         saying when and where, and the part computed is returned.
     max_wall_s : float or None, [s]
-        Wall-time budget of a stick-slip run, checked after every segment call (each
-        covers at most ~16 periods of the fastest mode); None for no limit.
+        Wall-time budget of a stick-slip run, checked after every segment call on
+        IDAS (each covers at most ~16 periods of the fastest mode) and after at most
+        64 of them on the exact backend (a few ms); None for no limit.
 
     Returns
     -------
@@ -176,20 +178,45 @@ def simulate(
     return _result(model, system, raw, backend, options)
 
 
+@njit(nogil=True, cache=True)
+def _outputs(t, x, z, mode, order, q0, v_ss, T, mu, regularized, y, ydot, q, v, a, N, friction):
+    """The result's arrays from the samples in one pass (x, z may be strided views of a trace).
+
+    ``y``, ``ydot``: the states and their rates (``System.rates``: the velocities, and
+    the accelerations over ``T``) in the model's state order; ``q = q0 + v_ss t + T x_q``,
+    ``v = v_ss + T x_v``; ``a``, ``N``: from ``z``; ``friction``: ``F_f`` where stuck (or
+    regularized), else ``mu sigma N``.
+    """
+    n = T.size
+    xdot = np.empty(2 * n)
+    for i in range(t.size):
+        for j in range(n):
+            xdot[j] = x[i, n + j]
+            xdot[n + j] = z[i, j] / T[j]
+            q[i, j] = q0[j] + t[i] * v_ss[j] + T[j] * x[i, j]
+            v[i, j] = v_ss[j] + T[j] * x[i, n + j]
+            a[i, j] = z[i, j]
+        for j in range(2 * n):
+            y[i, j] = x[i, order[j]]
+            ydot[i, j] = xdot[order[j]]
+        N[i] = z[i, n]
+        friction[i] = z[i, n + 1] if mode[i] == 0 or regularized else mu * mode[i] * z[i, n]
+
+
 def _result(model: LeadScrewModel, system: Any, raw: dict, backend: str, options: dict) -> SimulationResult:
-    n, order = system.n, list(model.state_order)
-    t, x, z, mode = raw["t"], raw["x"], raw["z"], raw["mode"]
-    xdot = system.rates(x.T, z.T).T
-    T = system.T
-    q = system.q0 + t[:, None] * system.v_ss + T * x[:, :n]
-    v = system.v_ss + T * x[:, n:]
-    N = z[:, n]
-    stuck_or_regularized = (mode == 0) | (backend == "regularized")
-    friction = np.where(stuck_or_regularized, z[:, n + 1], system.friction_coefficient(x.T)[0] * mode * N)
+    n, M = system.n, raw["t"].size
+    t, mode = raw["t"], raw["mode"].astype(np.int8)
+    y, ydot, q, v, a = (np.empty((M, k)) for k in (2 * n, 2 * n, n, n, n))
+    N, friction = np.empty(M), np.empty(M)
+    _outputs(t, raw["x"], raw["z"], mode, np.asarray(model.state_order, dtype=np.int64), system.q0,
+             system.v_ss, system.T, system.mu, backend == "regularized", y, ydot, q, v, a, N, friction)
+    if system.velocity_dependent and backend != "regularized":  # slip friction mu(v) sigma N
+        slip = mode != 0
+        friction[slip] = system.friction_coefficient(raw["x"][slip].T)[0] * mode[slip] * N[slip]
     return SimulationResult(
         model=model.name, drive=model.drive, coordinates=model.coordinates, state_names=model.state_names,
-        t=t, y=x[:, order], ydot=xdot[:, order], q=q, v=v, a=z[:, :n], N=N, friction=friction,
-        mode=mode.astype(np.int8), events=tuple(Event(*e) for e in raw["events"]),
+        t=t, y=y, ydot=ydot, q=q, v=v, a=a, N=N, friction=friction,
+        mode=mode, events=tuple(Event(*e) for e in raw["events"]),
         stats={**raw["stats"], "backend": backend, **options, "samples": int(t.size)},
         success=raw["status"] == 0, status=int(raw["status"]), message=raw["message"],
         wall_s=float(raw["wall_s"]), backend=backend,
