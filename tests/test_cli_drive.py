@@ -127,3 +127,71 @@ def test_closed_pipe_is_quiet():
     os.close(write_end)
     assert proc.returncode == 141
     assert proc.stderr == b""
+
+
+_HEAVY = ("casadi", "numba", "scipy", "control", "matplotlib")
+
+
+def _modules_after(code: str) -> set[str]:
+    """Top-level packages a fresh interpreter has imported after running ``code``."""
+    probe = f"import sys\n{code}\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))"
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    return set(proc.stdout.split())
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["map", "--help"], ["simulate", "--help"]])
+def test_help_imports_nothing_heavy(argv):
+    # issue 17, item 9: the parser is built without CasADi, Numba, SciPy, python-control or Matplotlib
+    code = f"from leadscrew.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass"
+    loaded = _modules_after(code)
+    assert "leadscrew" in loaded
+    assert not loaded & set(_HEAVY), sorted(loaded & set(_HEAVY))
+
+
+def test_import_leadscrew_is_light_and_names_load_on_use():
+    assert not _modules_after("import leadscrew") & set(_HEAVY)
+    import leadscrew
+    from leadscrew.models import get_model
+    from leadscrew.params import Drive as ParamsDrive
+
+    assert leadscrew.Drive is ParamsDrive and leadscrew.get_model is get_model
+    assert set(leadscrew.__all__) >= {"Drive", "DEFAULTS", "UNITS", "MODELS", "ThreeDOF", "LinearModel"}
+
+
+def test_version(cli):
+    import leadscrew
+
+    code, out, _ = cli("--version")
+    assert code == 0 and out.strip() == f"leadscrew {leadscrew.__version__}" == "leadscrew 0.2.0"
+
+
+def test_repeated_constants_agree():
+    # the CLI repeats a few constants so that its parser imports no heavy module
+    from leadscrew.certify import MAX_BOXES
+    from leadscrew.cli import _common, certify, optimize
+    from leadscrew.design import OBJECTIVES
+    from leadscrew.models import FRICTION_LAWS, MODELS
+
+    assert _common.MODEL_NAMES == tuple(MODELS) and _common.FRICTION_LAWS == FRICTION_LAWS
+    assert optimize.OBJECTIVES == tuple(OBJECTIVES) and certify.MAX_BOXES == MAX_BOXES
+
+
+def test_set_of_unused_parameter_is_refused(cli):
+    code, out, err = cli("eig", "--model", "threads", "--set", "m1=2")
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1
+    assert lines[0].startswith("leadscrew: error: m1") and "threads" in lines[0]
+    assert all(p in lines[0] for p in CompliantThreads.parameters)
+    code, out, err = cli("eig", "--model", "supports", "--set", "m1=2", "--json")
+    assert code == 0 and json.loads(out)["parameters"]["m1"] == 2.0
+
+
+def test_design_file_of_unused_parameter_warns(cli, tmp_path):
+    path = tmp_path / "d.toml"
+    Drive(m1=2.0, kc=3e5).save(path)  # a file for every model: the thread model leaves m1 out
+    code, out, err = cli("eig", "--model", "threads", "--design", str(path), "--json")
+    assert code == 0 and json.loads(out)["parameters"]["kc"] == 3e5
+    assert err.startswith("leadscrew: warning: the threads model does not use m1 ")
+    Drive(kc=3e5).save(path)  # the defaults of the other models' parameters: nothing to say
+    code, _, err = cli("eig", "--model", "threads", "--design", str(path))
+    assert code == 0 and err == ""

@@ -4,9 +4,10 @@ Models, linear stability analysis and python-control export for the drives of
 Chapter 7 of Vahid-Araghi & Golnaraghi, *Friction-Induced Vibration in Lead Screw
 Drives* (Springer, 2011).
 
-The analyses' front doors are importable from here too (``leadscrew.simulate``,
-``leadscrew.stability_map``, ...); each is loaded on first use, so ``import leadscrew``
-stays light.
+Everything here (``leadscrew.Drive``, ``leadscrew.get_model``, ...) and the analyses'
+front doors (``leadscrew.simulate``, ``leadscrew.stability_map``, ...) are loaded on
+first use, so ``import leadscrew`` stays light: the command line's ``--help`` loads
+neither CasADi nor Numba nor SciPy.
 """
 
 import importlib
@@ -17,12 +18,20 @@ from . import (
     _moved,
 )
 from .errors import LeadscrewError, ParameterError, SolverError
-from .linear import LinearModel, ModalAnalysis
-from .models import MODELS, CompliantSupports, CompliantThreads, LeadScrewModel, ThreeDOF, get_model
-from .params import DEFAULTS, UNITS, Drive
 
-#: Front doors of the analyses, by the module that holds each.
+#: The package's names and the analyses' front doors, by the module that holds each.
 _LAZY = {
+    "Drive": "leadscrew.params",
+    "DEFAULTS": "leadscrew.params",
+    "UNITS": "leadscrew.params",
+    "LeadScrewModel": "leadscrew.models",
+    "CompliantThreads": "leadscrew.models",
+    "CompliantSupports": "leadscrew.models",
+    "ThreeDOF": "leadscrew.models",
+    "MODELS": "leadscrew.models",
+    "get_model": "leadscrew.models",
+    "LinearModel": "leadscrew.linear",
+    "ModalAnalysis": "leadscrew.linear",
     "eigenvalue_loci": "leadscrew.loci",
     "unstable_intervals": "leadscrew.loci",
     "stability_map": "leadscrew.maps",
@@ -33,17 +42,6 @@ _LAZY = {
 }
 
 __all__ = [
-    "Drive",
-    "DEFAULTS",
-    "UNITS",
-    "LeadScrewModel",
-    "CompliantThreads",
-    "CompliantSupports",
-    "ThreeDOF",
-    "MODELS",
-    "get_model",
-    "LinearModel",
-    "ModalAnalysis",
     "LeadscrewError",
     "ParameterError",
     "SolverError",
@@ -56,6 +54,7 @@ _moved.install()
 
 
 def __getattr__(name: str) -> Any:
+    """Load a name of :data:`__all__` from its module on first use."""
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,7 +1,9 @@
 """The ``leadscrew`` command line.
 
 Each public module of this package adds its commands through a ``register(subparsers)``
-function; :func:`main` discovers them, so a new command is a new module. Invalid
+function; :func:`main` discovers them, so a new command is a new module. A command module imports the
+heavy modules (CasADi, Numba, SciPy, python-control, Matplotlib) inside its command
+functions only, so that building the parser, ``--help`` and ``--version`` stay quick. Invalid
 input ends with exit status 2 and one line on stderr naming the parameter and the
 rule, never a traceback.
 """
@@ -13,6 +15,7 @@ import os
 import pkgutil
 import sys
 
+from .. import __version__
 from ..errors import LeadscrewError, ParameterError
 from ._common import ArgumentParser, check_file_options, fail
 
@@ -25,6 +28,7 @@ def build_parser() -> ArgumentParser:
         prog="leadscrew",
         description="Will a lead screw drive chatter or squeal, why, and what damping fixes it.",
     )
+    parser.add_argument("--version", action="version", version=f"leadscrew {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
         if not info.name.startswith("_"):

@@ -10,15 +10,16 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from .._grid import axis_values, check_points, check_range
 from .._json import to_jsonable
 from ..errors import ParameterError
-from ..models import FRICTION_LAWS, MODELS, LeadScrewModel, get_model
-from ..params import Drive
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..models import LeadScrewModel
+    from ..params import Drive
 
 __all__ = [
     "ArgumentParser",
@@ -47,6 +48,11 @@ __all__ = [
     "check_output_dir",
     "check_file_options",
 ]
+
+#: leadscrew.models.MODELS and FRICTION_LAWS, repeated so that the parser is built without importing
+#: the models (CasADi, Numba); tests/test_cli_drive.py checks that they agree.
+MODEL_NAMES = ("threads", "supports", "3dof")
+FRICTION_LAWS = ("book", "exact")
 
 #: Suffixes of the figure formats Matplotlib writes.
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff",
@@ -155,7 +161,7 @@ def add_drive_options(parser: argparse.ArgumentParser, *, model: bool = True) ->
         Whether to add ``--model`` (commands that always use one model omit it).
     """
     if model:
-        parser.add_argument("--model", default="threads", choices=list(MODELS),
+        parser.add_argument("--model", default="threads", choices=list(MODEL_NAMES),
                             help="which of the chapter's models (default: threads)")
     parser.add_argument("--design", metavar="FILE.toml",
                         help="design file; parameters not in it take the defaults (Table 7.1)")
@@ -187,6 +193,8 @@ def drive_from_args(args: argparse.Namespace) -> Drive:
     args : argparse.Namespace
         Parsed options of a parser set up by :func:`add_drive_options`.
     """
+    from ..params import Drive
+
     drive = Drive.load(args.design) if args.design is not None else Drive()
     changes = dict(parse_assignment(s) for s in args.set)
     return drive.replace(**changes) if changes else drive
@@ -203,10 +211,40 @@ def model_from_args(args: argparse.Namespace) -> LeadScrewModel:
     args : argparse.Namespace
         Parsed options of a parser set up by :func:`add_drive_options`.
     """
+    from ..models import get_model
+
     drive = drive_from_args(args)
     if getattr(args, "constant_friction_only", False):
         _check_simulated_friction(drive)
-    return get_model(args.model, drive, friction=getattr(args, "friction", "book"))
+    model = get_model(args.model, drive, friction=getattr(args, "friction", "book"))
+    _check_used(model, args)
+    return model
+
+
+def _check_used(model: LeadScrewModel, args: argparse.Namespace) -> None:
+    """Refuse a ``--set`` of a parameter the model does not use; warn of one in ``--design``.
+
+    A design file may describe the drive for every model, so its values of parameters
+    this model leaves out (where they differ from the defaults) only earn a warning.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first ``--set`` parameter that does not enter the model.
+    """
+    from ..params import DEFAULTS, Drive
+
+    for text in args.set:
+        name, _ = parse_assignment(text)
+        if name not in model.parameters:
+            raise ParameterError(name, f"does not enter the {model.name} model, which uses "
+                                       f"{', '.join(model.parameters)}")
+    if args.design is not None:
+        design = Drive.load(args.design).as_dict()
+        unused = [k for k, v in design.items() if k not in model.parameters and v != DEFAULTS[k]]
+        if unused:
+            print(f"leadscrew: warning: the {model.name} model does not use {', '.join(unused)} of "
+                  f"{args.design}", file=sys.stderr)
 
 
 def _check_simulated_friction(drive: Drive) -> None:
@@ -258,6 +296,8 @@ class GridSpec:
 
     def values(self) -> np.ndarray:
         """The grid values (``n`` points, log-spaced when ``log``)."""
+        from .._grid import axis_values
+
         if self.n is None:
             raise ParameterError(self.name, "this option needs a number of points: NAME:LO:HI:N[:log]")
         return axis_values(self.name, self.lo, self.hi, self.n, log=self.log, label=self.option)
@@ -285,6 +325,7 @@ def parse_grid(text: str, option: str, *, with_n: bool = True) -> GridSpec:
         Naming ``option`` for a malformed spec, an unknown parameter name, an empty
         or inverted range (LO >= HI), N < 2, or a log axis that is not positive.
     """
+    from .._grid import check_points, check_range
     from ..params import PARAMETER_NAMES, unknown_name_error
 
     parts = text.split(":")
@@ -426,6 +467,8 @@ def param_values(args: argparse.Namespace) -> np.ndarray:
     args : argparse.Namespace
         Parsed options of :func:`add_param_options`.
     """
+    from .._grid import axis_values, check_points
+
     check_points(args.n, "--n")
     return axis_values(args.param, *args.range, args.n, log=args.log, label="--range")
 

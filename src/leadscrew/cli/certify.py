@@ -18,11 +18,14 @@ from __future__ import annotations
 
 import argparse
 
-from ..certify import CERTIFIED, MAX_BOXES, certified_margin, certify
 from ..errors import ParameterError
 from ._common import add_drive_options, model_from_args, parse_ranges, print_json
 
 __all__ = ["register"]
+
+#: leadscrew.certify.MAX_BOXES, repeated so that the CLI starts without importing the certificates
+#: (tests/test_cli_drive.py checks that they agree).
+MAX_BOXES = 20_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -53,6 +56,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_certify(args: argparse.Namespace) -> int:
+    from ..certify import CERTIFIED, certified_margin, certify
+
     model = model_from_args(args)
     uncertain = parse_ranges(args.uncertain, "--uncertain", log=True)
     if args.max_boxes < 1:

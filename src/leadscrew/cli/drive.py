@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..linear import LinearModel, ModalAnalysis
-from ..maps import mechanism
 from ..mechanisms import mechanism_names
-from ..models import LeadScrewModel
-from ..params import DESCRIPTIONS, UNITS
 from ._common import add_drive_options, add_friction_option, model_from_args, print_json, register_file_option
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..linear import LinearModel, ModalAnalysis
+    from ..models import LeadScrewModel
 
 __all__ = ["register"]
 
@@ -50,6 +51,8 @@ def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> d
     ``mechanism`` names what makes steady sliding unstable (empty when it is not), by
     the rules of :func:`leadscrew.maps.stability_map` at the design point.
     """
+    from ..maps import mechanism
+
     return {
         "model": model.name,
         "friction": model.friction,
@@ -72,6 +75,8 @@ def _eig_table(an: ModalAnalysis) -> str:
 
 
 def _verdict_line(model: LeadScrewModel, an: ModalAnalysis) -> str:
+    from ..maps import mechanism
+
     names = mechanism_names(mechanism(model))
     why = f", by {' and '.join(names)}" if names else ""
     return (f"{model.title}: steady sliding is {an.verdict.upper()}{why} "
@@ -92,6 +97,8 @@ def cmd_eig(args: argparse.Namespace) -> int:
 
 def info_summary(model: LeadScrewModel) -> dict:
     """Parameters, derived quantities, analysis and the chapter's criteria."""
+    from ..params import UNITS
+
     d = model.drive
     lin = model.linearize()
     an = lin.analyze()
@@ -107,6 +114,8 @@ def info_summary(model: LeadScrewModel) -> dict:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    from ..params import DESCRIPTIONS, UNITS
+
     model = model_from_args(args)
     info = info_summary(model)
     if args.json:

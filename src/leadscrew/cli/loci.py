@@ -10,9 +10,7 @@ import sys
 
 import numpy as np
 
-from .._grid import verdicts
 from ..errors import ParameterError
-from ..params import UNITS
 from ._common import (
     add_drive_options,
     add_figure_options,
@@ -63,7 +61,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_intervals(args: argparse.Namespace) -> int:
+    from .._grid import verdicts
     from ..loci import eigenvalue_loci, unstable_intervals
+    from ..params import UNITS
 
     model = model_from_args(args)
     values = param_values(args)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..models import LeadScrewModel
 from ._common import (
     add_drive_options,
     add_figure_options,
@@ -17,6 +17,9 @@ from ._common import (
     param_values,
     save_npz,
 )
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..models import LeadScrewModel
 
 __all__ = ["register"]
 

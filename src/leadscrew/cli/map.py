@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..maps import stability_map
 from ..mechanisms import MECHANISMS
 from ._common import (
     add_drive_options,
@@ -42,6 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_map(args: argparse.Namespace) -> int:
+    from ..maps import stability_map
+
     xs, ys = parse_grid(args.x, "--x"), parse_grid(args.y, "--y")
     model = model_from_args(args)
     result = stability_map(model, (xs.name, xs.values()), (ys.name, ys.values()), workers=args.workers)

@@ -20,8 +20,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .._grid import check_job_size
-from ..design import OBJECTIVES, optimize_damping
 from ..errors import ParameterError
 from ._common import (
     add_drive_options,
@@ -33,6 +31,10 @@ from ._common import (
 )
 
 __all__ = ["register"]
+
+#: leadscrew.design.OBJECTIVES, repeated so that the CLI starts without importing the design package
+#: (tests/test_cli_drive.py checks that they agree).
+OBJECTIVES = ("max-margin", "min-damping")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,6 +71,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
+    from .._grid import check_job_size
+    from ..design import optimize_damping
+
     model = model_from_args(args)
     tune = parse_ranges(args.tune, "--tune", log=False)
     uncertain = parse_ranges(args.uncertain, "--uncertain", log=True)

@@ -19,8 +19,6 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
-from ..models import get_model
-from ..params import DEFAULTS
 from ._common import (
     add_backend_option,
     add_drive_options,
@@ -103,6 +101,8 @@ def _command(report: DesignReport) -> str:
     and the tuned bounds where they are not the defaults, ``--no-simulation`` where an
     unstable drive was not simulated; the output folder as ``DIR``.
     """
+    from ..models import get_model
+    from ..params import DEFAULTS
     from ..report import default_tuning, default_uncertainty
 
     d = report.drive

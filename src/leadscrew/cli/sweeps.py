@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..sweeps import AmplitudeMap, BifurcationResult, amplitude_map, bifurcation
 from ._common import (
     FIGURE_SUFFIXES,
     add_drive_options,
@@ -19,6 +19,9 @@ from ._common import (
     print_json,
     register_file_option,
 )
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..sweeps import AmplitudeMap, BifurcationResult
 
 __all__ = ["register"]
 
@@ -106,6 +109,8 @@ def _fmt(x: float) -> str:
 
 
 def cmd_bifurcation(args: argparse.Namespace) -> int:
+    from ..sweeps import bifurcation
+
     model = model_from_args(args)
     grid = parse_grid(args.param, "--param")
     res = bifurcation(model, grid.name, grid.values(), **_run_kwargs(args))
@@ -133,6 +138,8 @@ def _print_bifurcation(res: BifurcationResult) -> None:
 
 
 def cmd_amplitude_map(args: argparse.Namespace) -> int:
+    from ..sweeps import amplitude_map
+
     model = model_from_args(args)
     _finite_option(args.row, "--row")
     _finite_option(args.column, "--column")
