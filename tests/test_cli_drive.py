@@ -195,3 +195,12 @@ def test_design_file_of_unused_parameter_warns(cli, tmp_path):
     Drive(kc=3e5).save(path)  # the defaults of the other models' parameters: nothing to say
     code, _, err = cli("eig", "--model", "threads", "--design", str(path))
     assert code == 0 and err == ""
+
+
+@pytest.mark.parametrize("command", ["info", "eig"])
+def test_linear_commands_do_not_load_casadi(command):
+    code = ("import contextlib, io\nfrom leadscrew.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main([{command!r}, '--model', '3dof']) == 0")
+    loaded = _modules_after(code)
+    assert "numpy" in loaded and not loaded & {"casadi", "matplotlib"}

@@ -21,6 +21,9 @@ every linear entry point built on it (state matrix, characteristic polynomial, m
 loci, root loci) uses the same law; :meth:`LeadScrewModel.linearize` can override it.
 With ``mu'_ss = 0`` both laws give the chapter's matrices exactly.
 
+CasADi is imported by the methods that build CasADi functions only, so a linear
+analysis (``leadscrew info``, ``eig``, maps, loci) never loads it.
+
 Inputs of the linear models are small deviations about steady sliding of the motor
 angle ``theta_i`` [rad], the axial load ``R`` [N] and a disturbance torque on the
 screw ``T_d`` [N m]. Outputs are the screw angle ``theta`` [rad], the nut
@@ -31,9 +34,8 @@ axial screw displacement ``x1`` [m], all as deviations from steady sliding.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
-import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -41,6 +43,9 @@ from . import criteria, polynomials
 from .errors import ParameterError
 from .linear import LinearModel
 from .params import Drive
+
+if TYPE_CHECKING:  # pragma: no cover
+    import casadi as ca
 
 __all__ = [
     "LeadScrewModel",
@@ -411,6 +416,8 @@ class LeadScrewModel(ABC):
             on a motion; they are linear in ``(a, N)``. The bearing torque T0 and
             the guide force F0 act against sgn(theta').
         """
+        import casadi as ca
+
         n = self.dof
         t, sigma, N = ca.SX.sym("t"), ca.SX.sym("sigma"), ca.SX.sym("N")
         q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
@@ -430,6 +437,8 @@ class LeadScrewModel(ABC):
             ``eom(t, q, v, u, sigma) -> (a, N)``: accelerations and normal force
             [N], solved from the residual (exactly, it is linear in them).
         """
+        import casadi as ca
+
         n = self.dof
         res = self.residual()
         t, sigma = ca.SX.sym("t"), ca.SX.sym("sigma")
@@ -445,12 +454,16 @@ class LeadScrewModel(ABC):
 
     def output_function(self) -> ca.Function:
         """``out(q, v, a, N)``: the absolute physical outputs (see :attr:`output_names`)."""
+        import casadi as ca
+
         n = self.dof
         q, v, a, N = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n), ca.SX.sym("N")
         return ca.Function("outputs", [q, v, a, N], [ca.vertcat(*self._outputs(q, v, a, N))])
 
     def _ad_state_space(self, t0: float = 0.37) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Jacobians of the nonlinear equations at steady sliding (time t0, any)."""
+        import casadi as ca
+
         n = self.dof
         d = self.drive
         eom, out = self.equations_of_motion(), self.output_function()
@@ -505,6 +518,8 @@ def _friction(d: Drive, N, sigma, v):
 
     The constant ``mu * sigma * N`` (exactly the chapter's) when mu does not depend on v.
     """
+    import casadi as ca
+
     if not d.velocity_dependent:
         return d.mu * sigma * N
     return d.mu_at(ca.fabs(v), exp=ca.exp) * sigma * N
@@ -512,6 +527,8 @@ def _friction(d: Drive, N, sigma, v):
 
 def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma, vs):
     """Residual of the screw's rotational equation (all three models); vs the sliding velocity."""
+    import casadi as ca
+
     lam = np.radians(d.lam_deg)
     Ff = _friction(d, N, sigma, vs)
     torque = (
@@ -526,6 +543,8 @@ def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma, vs):
 
 def _nut_equation(d: Drive, omega, ax, N, u, sigma, vs):
     """Residual of the nut's axial equation (all three models); vs the sliding velocity."""
+    import casadi as ca
+
     lam = np.radians(d.lam_deg)
     Ff = _friction(d, N, sigma, vs)
     return d.m * ax - (d.R + u[1] - d.F0 * ca.sign(omega) - N * np.cos(lam) - Ff * np.sin(lam))
