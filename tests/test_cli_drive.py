@@ -204,3 +204,42 @@ def test_linear_commands_do_not_load_casadi(command):
             f"    assert main([{command!r}, '--model', '3dof']) == 0")
     loaded = _modules_after(code)
     assert "numpy" in loaded and not loaded & {"casadi", "matplotlib"}
+
+
+def test_info_derived_quantities_have_units(cli):
+    from leadscrew.params import DERIVED
+
+    code, out, _ = cli("info", "--model", "3dof")
+    derived = out.split("Derived:\n")[1].split("\n3-DOF")[0].splitlines()
+    assert code == 0 and len(derived) == len(DERIVED) + 1  # and the self-locking line
+    for name, (unit, _) in DERIVED.items():
+        line = next(ln for ln in derived if ln.split()[0] == name)
+        assert f"[{unit}]" in line, line
+    assert "  xi0      = " in out and "[-]  (mu_ss s - tan lam)" in out and "zeta [-]" in out
+    code, out, _ = cli("info", "--json")
+    assert json.loads(out)["derived_units"]["N0"] == "N"
+    code, out, _ = cli("locus", "--param", "mu")
+    assert code == 0 and "(nominal 0.218 [-])" in out and " [-] at " in out
+
+
+def _help_texts(parser, path=("leadscrew",)):
+    """(where, text) of every description and help text of ``parser`` and its subcommands."""
+    import argparse
+
+    yield path, parser.format_help()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _help_texts(sub, (*path, name))
+
+
+def test_help_has_no_rest_markup():
+    import re
+
+    from leadscrew.cli import build_parser
+
+    markup = re.compile(r"`|:(func|math|data|class|meth|ref|mod|attr|doc):|\.\. \w+::")
+    texts = list(_help_texts(build_parser()))
+    assert len(texts) > 15
+    for where, text in texts:
+        assert not markup.search(text), (where, markup.search(text).group())

@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Drive", "DEFAULTS", "UNITS", "DESCRIPTIONS", "PARAMETER_NAMES"]
+__all__ = ["Drive", "DEFAULTS", "UNITS", "DESCRIPTIONS", "DERIVED", "PARAMETER_NAMES"]
 
 #: Built-in default drive: Table 7.1 plus the chapter's example values for the rest.
 #: ``m = 5`` kg is the mass of Figs. 7.1, 7.15 and 7.17; ``kc = 2e7`` N/m the contact
@@ -75,6 +75,26 @@ UNITS: dict[str, str] = {
     "mu_s": "-",
     "v_s": "m/s",
     "mu_v": "s/m",
+}
+
+#: Unit ("-": dimensionless) and one-line meaning of every derived quantity of
+#: :meth:`Drive.derived` but the flag ``self_locking``.
+DERIVED: dict[str, tuple[str, str]] = {
+    "s": ("-", "sgn(R Omega): +1 when the load acts along the nut's motion"),
+    "xi0": ("-", "(mu_ss s - tan lam) / (1 + mu_ss s tan lam), eq. (7.3)"),
+    "r10": ("-", "-sin(lam) + mu_ss s cos(lam)"),
+    "r20": ("-", "cos(lam) + mu_ss s sin(lam)"),
+    "kbar_c": ("N m/rad", "scaled contact stiffness rm^2 sin^2(lam) kc, eq. (7.14)"),
+    "cbar_c": ("N m s/rad", "scaled contact damping rm^2 sin^2(lam) cc, eq. (7.15)"),
+    "mbar": ("kg m^2", "scaled nut mass rm^2 tan^2(lam) m, eq. (7.16)"),
+    "G0": ("kg m^2", "I - xi0 tan(lam) m rm^2, eq. (7.23)"),
+    "u10": ("rad", "screw-angle offset at steady sliding, eq. (7.2)"),
+    "u20": ("m", "axial screw offset at steady sliding, (R - F0 s) / k1"),
+    "N0": ("N", "normal contact force at steady sliding, (R - F0 s) / r20"),
+    "delta0": ("m", "thread compression at steady sliding, N0 / kc"),
+    "v_ss": ("m/s", "sliding velocity along the thread at steady sliding"),
+    "mu_ss": ("-", "friction coefficient mu(v_ss)"),
+    "dmu_ss": ("s/m", "its slope mu'_ss"),
 }
 
 #: One-line meaning of every parameter.
@@ -673,7 +693,7 @@ class Drive:
         return self.N0 / self.kc
 
     def derived(self) -> dict[str, Any]:
-        """The derived quantities by name (units in the property docstrings)."""
+        """The derived quantities by name (units and meanings in :data:`DERIVED`)."""
         names = ("self_locking", "s", "xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0",
                  "u10", "u20", "N0", "delta0", "v_ss", "mu_ss", "dmu_ss")
         return {n: getattr(self, n) for n in names}

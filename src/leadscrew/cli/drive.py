@@ -67,7 +67,7 @@ def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> d
 
 
 def _eig_table(an: ModalAnalysis) -> str:
-    lines = [f"  {'Re [1/s]':>12} {'Im [1/s]':>12} {'f_d [Hz]':>10} {'f_n [Hz]':>10} {'zeta':>9}"]
+    lines = [f"  {'Re [1/s]':>12} {'Im [1/s]':>12} {'f_d [Hz]':>10} {'f_n [Hz]':>10} {'zeta [-]':>9}"]
     for z, fd, fn, zeta in zip(an.eigenvalues, an.frequencies_hz, an.natural_frequencies_hz,
                                an.damping_ratios, strict=True):
         lines.append(f"  {z.real:12.5g} {z.imag:12.5g} {fd:10.4g} {fn:10.4g} {zeta:9.4f}")
@@ -97,7 +97,7 @@ def cmd_eig(args: argparse.Namespace) -> int:
 
 def info_summary(model: LeadScrewModel) -> dict:
     """Parameters, derived quantities, analysis and the chapter's criteria."""
-    from ..params import UNITS
+    from ..params import DERIVED, UNITS
 
     d = model.drive
     lin = model.linearize()
@@ -106,6 +106,7 @@ def info_summary(model: LeadScrewModel) -> dict:
     out["units"] = {k: UNITS[k] for k in model.parameters}
     out["parameters"] = {k: float(getattr(d, k)) for k in model.parameters}
     out["derived"] = {k: (bool(v) if k == "self_locking" else float(v)) for k, v in d.derived().items()}
+    out["derived_units"] = {k: unit for k, (unit, _) in DERIVED.items()}
     out["natural_frequencies_hz"] = an.natural_frequencies_hz.tolist()
     crit = model.closed_form_criteria()
     if crit:
@@ -114,7 +115,7 @@ def info_summary(model: LeadScrewModel) -> dict:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from ..params import DESCRIPTIONS, UNITS
+    from ..params import DERIVED, DESCRIPTIONS, UNITS
 
     model = model_from_args(args)
     info = info_summary(model)
@@ -132,12 +133,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"  self-locking (mu > tan lam = {d.tan_lam:.4g}): {lock}")
     direction = ("load acts along the nut's motion (R Omega > 0)"
                  if d.s > 0 else "load opposes it (R Omega < 0)")
-    print(f"  s = sgn(R Omega) = {der['s']:+.0f}: {direction}")
-    for k in ("xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0", "u10", "u20", "N0", "delta0"):
-        print(f"  {k:8s} = {der[k]:.6g}")
-    print(f"  v_ss     = {der['v_ss']:.6g} [m/s]  sliding velocity along the thread at steady sliding")
-    print(f"  mu_ss    = {der['mu_ss']:.6g} [-]  friction coefficient mu(v_ss)")
-    print(f"  dmu_ss   = {der['dmu_ss']:.6g} [s/m]  its slope mu'_ss (friction law: {model.friction})")
+    print(f"  s = sgn(R Omega) = {der['s']:+.0f} [-]: {direction}")
+    for k, (unit, meaning) in DERIVED.items():
+        if k != "s":
+            law = f" (friction law: {model.friction})" if k == "dmu_ss" else ""
+            print(f"  {k:8s} = {der[k]:<12.6g} [{unit}]  {meaning}{law}")
     an = model.linearize().analyze()
     print(_verdict_line(model, an))
     print(_eig_table(an))

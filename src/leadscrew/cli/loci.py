@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_intervals)
 
     for name, help_text in (("loci", "eigenvalues along one parameter: real parts and frequencies"),
-                            ("sweep", "deprecated name of `loci`")):
+                            ("sweep", "deprecated name of 'loci'")):
         p = sub.add_parser(name, help=help_text)
         add_drive_options(p)
         add_friction_option(p)

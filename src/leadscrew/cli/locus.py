@@ -54,18 +54,18 @@ def _loop(model: LeadScrewModel, param: str):
 
 
 def _print_loop(s: dict) -> None:
-    print(f"{s['model']} model, loop L(s) = a1/a0 in {s['param']} (nominal {s['nominal']:.6g} {s['unit']})")
+    print(f"{s['model']} model, loop L(s) = a1/a0 in {s['param']} (nominal {s['nominal']:.6g} [{s['unit']}])")
     if s["conservative"]:
         print("  undamped: L(i w) is real; the boundaries are frequency coalescences")
     for c in s["crossings"]:
         tag = "boundary" if c["boundary"] else "crossing (verdict unchanged)"
-        print(f"  {tag}: {s['param']}* = {c['p_star']:.7g} {s['unit']} at {c['frequency_hz']:.5g} Hz")
+        print(f"  {tag}: {s['param']}* = {c['p_star']:.7g} [{s['unit']}] at {c['frequency_hz']:.5g} Hz")
     mg = s["margins"]
     state = "stable" if mg["stable"] else "not stable"
     print(f"  nominal design is {state}")
     for side, word in (("lower", "below"), ("upper", "above")):
         v, factor = mg[side], mg[side + "_factor"]
-        where = "none within a factor 1e4" if v is None else f"{v:.7g} {s['unit']} (x{factor:.4g})"
+        where = "none within a factor 1e4" if v is None else f"{v:.7g} [{s['unit']}] (x{factor:.4g})"
         print(f"  nearest boundary {word}: {where}")
 
 

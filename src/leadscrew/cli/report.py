@@ -47,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         The subcommands of the top-level parser.
     """
     p = sub.add_parser("report", help="HTML design report: will it chatter, why, and what damping fixes it",
-                       description=__doc__.split("\n\n")[0])
+                       description="Will the drive chatter, why, and what fixes it, as one HTML page.")
     add_drive_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="folder for report.html and summary.json")
     register_file_option(p, "out", "--out", None)
