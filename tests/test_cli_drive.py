@@ -243,3 +243,22 @@ def test_help_has_no_rest_markup():
     assert len(texts) > 15
     for where, text in texts:
         assert not markup.search(text), (where, markup.search(text).group())
+
+
+@pytest.mark.parametrize("backend", ["exact", "regularized"])
+def test_simulate_reports_progress(cli, monkeypatch, backend):
+    # issue 17, item 9: how far a long run has come, on stderr, unless --json or --no-progress
+    from leadscrew.cli import simulate as cli_simulate
+
+    monkeypatch.setattr(cli_simulate, "PROGRESS_INTERVAL_S", {"terminal": 0.0, "file": 0.0})
+    argv = ("simulate", "--t-end", "0.1", "--discard", "0", "--backend", backend)
+    code, out, err = cli(*argv)
+    lines = err.splitlines()
+    assert code == 0 and "dominant frequency" in out and len(lines) >= 2
+    assert all(ln.startswith("leadscrew simulate: t = ") and " of 0.1 s (" in ln for ln in lines)
+    assert "(100 %)" in lines[-1]
+    times = [float(ln.split("t = ")[1].split()[0]) for ln in lines]
+    assert times == sorted(times)
+    for quiet in ("--json", "--no-progress"):
+        code, _, err = cli(*argv, quiet)
+        assert code == 0 and err == ""

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import time
+from typing import TextIO
 
 from ._common import (
     add_drive_options,
@@ -15,6 +18,9 @@ from ._common import (
 )
 
 __all__ = ["register"]
+
+#: Wall time between two progress lines [s]: rewritten in place on a terminal, else one line each.
+PROGRESS_INTERVAL_S = {"terminal": 0.5, "file": 5.0}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,6 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="figure written by -o (default: the phase portrait)")
     p.add_argument("--save", metavar="FILE.npz", help="write the arrays of the run")
     register_file_option(p, "save", "--save", (".npz",))
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress line on stderr (also off with --json)")
     add_figure_options(p, data=False)
     p.set_defaults(func=cmd_simulate)
 
@@ -51,8 +59,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
                              rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
                              max_wall_s=args.max_wall)
-    res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s, rtol=args.rtol,
-                   atol=args.atol, backend=args.backend, max_wall_s=args.max_wall)
+    progress = None if args.json or args.no_progress else Progress(args.t_end)
+    try:
+        res = simulate(model, t_end=args.t_end, ic=ic, friction=args.friction, mu_s=args.mu_s,
+                       rtol=args.rtol, atol=args.atol, backend=args.backend, max_wall_s=args.max_wall,
+                       progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
     s = res.summary(args.discard)
     if args.output:
         res.plot(args.plot, discard=args.discard).savefig(args.output)
@@ -74,3 +88,44 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"  {s['n_events']} mode switches, {len(s['poincare'])} Poincare points, "
               f"wall {s['wall_s']:.3g} s")
     return 0 if res.success else 1
+
+
+class Progress:
+    """How far a run has come, one line on stderr: simulated time of ``t_end`` and wall time.
+
+    The first line comes once :data:`PROGRESS_INTERVAL_S` of wall time has passed (a
+    short run prints nothing); on a terminal the line is rewritten in place.
+
+    Parameters
+    ----------
+    t_end : float, [s]
+        Simulated time of the run.
+    stream : file, optional
+        Where to write; ``sys.stderr`` when omitted.
+    """
+
+    def __init__(self, t_end: float, stream: TextIO | None = None) -> None:
+        self.t_end = t_end
+        self.stream = sys.stderr if stream is None else stream
+        self.terminal = self.stream.isatty()
+        self.interval = PROGRESS_INTERVAL_S["terminal" if self.terminal else "file"]
+        self.start = self.last = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, t: float) -> None:
+        """Show the simulated time ``t`` [s] reached, if the interval has passed since the last line."""
+        now = time.perf_counter()
+        if now - self.last < self.interval:
+            return
+        self.last = now
+        line = (f"leadscrew simulate: t = {t:.4g} of {self.t_end:g} s ({100 * t / self.t_end:.0f} %), "
+                f"wall {now - self.start:.1f} s")
+        self.stream.write(f"\r{line}\033[K" if self.terminal else f"{line}\n")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        """End the line rewritten in place on a terminal."""
+        if self.shown and self.terminal:
+            self.stream.write("\n")
+            self.stream.flush()

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
@@ -130,7 +131,8 @@ class HybridRun:
     def __init__(self, system: System, *, mu_s: float, max_events: int, h_out: float,
                  zeno_count: int = 20, zeno_window: float = 1e-7, max_steps: int = 10**7,
                  max_wall_s: float = np.inf,
-                 propagator: IdasPropagator | ExactPropagator | None = None) -> None:
+                 propagator: IdasPropagator | ExactPropagator | None = None,
+                 progress: Callable[[float], None] | None = None) -> None:
         self.sys = system
         self.n = system.n
         self.propagator = IdasPropagator(system) if propagator is None else propagator
@@ -139,6 +141,7 @@ class HybridRun:
         self.h_out = h_out
         self.zeno_count, self.zeno_window = zeno_count, zeno_window
         self.max_steps, self.max_wall_s = max_steps, max_wall_s
+        self.progress = progress
         self.events: list[tuple[float, str, str]] = []
         #: the run's first mode and, per mode switch, (time [s], mode left, mode entered, guard row, state):
         #: what the flow's derivatives need (``_exact.flow_jacobian``)
@@ -262,7 +265,9 @@ class HybridRun:
         return self.decide_at_rest(x, t, exit_dir=1.0 if row == 0 else -1.0)
 
     def _budget(self, mode: Mode, t: float, x: NDArray, start: float) -> None:
-        """Stop when the step or wall-time budget is spent."""
+        """Report the time t [s] to ``progress``; stop when the step or wall-time budget is spent."""
+        if self.progress is not None:
+            self.progress(t)
         steps, wall = self.stats["steps"], time.perf_counter() - start
         if steps > self.max_steps or wall > self.max_wall_s:
             what = (f"{steps} {self.propagator.step_name} > max_steps = {self.max_steps}"
@@ -403,7 +408,7 @@ class IdasPropagator:
 
 def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, max_events: int,
                      h_out: float, max_steps: int = 10**7, max_wall_s: float = np.inf,
-                     backend: str = "idas") -> dict:
+                     backend: str = "idas", progress: Callable[[float], None] | None = None) -> dict:
     """Run the hybrid simulation from deviation state ``x0`` (stacked order) to ``t_end`` [s].
 
     ``backend`` picks the segment propagator: "idas" (:class:`IdasPropagator`) or
@@ -415,7 +420,7 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, mu_s: float, 
     start = time.perf_counter()
     propagator = ExactPropagator(system) if backend == "exact" else IdasPropagator(system)
     run = HybridRun(system, mu_s=mu_s, max_events=max_events, h_out=h_out, max_steps=max_steps,
-                    max_wall_s=max_wall_s, propagator=propagator)
+                    max_wall_s=max_wall_s, propagator=propagator, progress=progress)
     trace = _Trace([], [], [], [])
     status, message = run.run(x0, t_end, trace)
     t, x, z, mode = trace.arrays(system.n)

@@ -9,6 +9,7 @@ Internal module (the public entry is :func:`leadscrew.simulation.simulate`).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +25,8 @@ CHUNK_OUTPUTS = 2048
 
 
 def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: float, h_out: float,
-                          max_wall_s: float = np.inf) -> dict:
+                          max_wall_s: float = np.inf,
+                          progress: Callable[[float], None] | None = None) -> dict:
     """Integrate the regularized DAE from deviation state ``x0`` (stacked order) to ``t_end`` [s].
 
     Returns the same dictionary as ``_hybrid.integrate_hybrid``;
@@ -66,6 +68,8 @@ def integrate_regularized(system: System, x0: NDArray, t_end: float, *, eps: flo
         xs.append(X.T.copy())
         zs.append(Z.T.copy())
         t, x, z = float(ts[-1][-1]), X[:, -1].copy(), Z[:, -1].copy()
+        if progress is not None:
+            progress(t)
         if t < t_end * (1 - 1e-15) and time.perf_counter() - start > max_wall_s:
             status = Status.BUDGET
             message = (f"wall-time budget max_wall_s = {max_wall_s:g} s spent at t = {t:.6g} s of "

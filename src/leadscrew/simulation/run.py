@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -110,6 +111,7 @@ def simulate(
     regularization: float = 1e-3,
     max_steps: int = 10_000_000,
     max_wall_s: float | None = 600.0,
+    progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate the nonlinear stick-slip dynamics of a drive (Sect. 7.4).
 
@@ -152,6 +154,9 @@ def simulate(
     max_wall_s : float or None, [s]
         Wall-time budget of a stick-slip run, checked after every segment call (each
         covers at most ~16 periods of the fastest mode); None for no limit.
+    progress : callable, optional
+        Called with the simulated time reached [s] after every segment call, e.g. to
+        show how far a long run has come.
 
     Returns
     -------
@@ -186,10 +191,11 @@ def simulate(
         raw = integrate_hybrid(system, x0, float(t_end), mu_s=mu_s, max_events=int(max_events), h_out=h_out,
                                max_steps=int(max_steps),
                                max_wall_s=np.inf if max_wall_s is None else float(max_wall_s),
-                               backend=backend)
+                               backend=backend, progress=progress)
     else:
         raw = integrate_regularized(system, x0, float(t_end), eps=float(regularization), h_out=h_out,
-                                    max_wall_s=np.inf if max_wall_s is None else float(max_wall_s))
+                                    max_wall_s=np.inf if max_wall_s is None else float(max_wall_s),
+                                    progress=progress)
     return _result(model, system, raw, backend, dict(friction=friction, mu_s=mu_s, rtol=rtol, atol=atol))
 
 
