@@ -79,3 +79,69 @@ def test_study_runs_fig7_03(cli, tmp_path):
     assert result["mu_G0_zero"] == pytest.approx(0.1784, abs=1e-4)
     assert result["flutter_onset_kc_mu_0.218"] == pytest.approx(9.66e5, rel=1e-3)
     assert (tmp_path / "fig7_03_map_m15.png").exists()
+
+
+def _legend_labels(handle) -> list[str]:
+    return [t.get_text() for t in handle.axes.flat[0].get_legend().get_texts()]
+
+
+@pytest.mark.parametrize("style", ["bw", "hatch", "mechanism"])
+def test_map_keys_every_colour_and_line(style):
+    # issue 17, item 6: a key for every colour and line, the bw style included
+    from leadscrew.maps import stability_map
+
+    result = stability_map("threads", ("kc", np.geomspace(1e5, 1e8, 40)), ("mu", np.linspace(0.0, 0.4, 30)))
+    labels = _legend_labels(result.plot(style=style))
+    assert "stability boundary" in labels and r"$\mu = \tan\lambda$" in labels
+    if style == "bw":
+        assert labels[:2] == ["stable", "unstable"]
+    else:
+        assert any(label.startswith("mode coupling") for label in labels)
+    assert not any(label.startswith(("growth rate", "design point")) for label in labels)
+
+
+def test_map_growth_rate_contours_and_design_point():
+    from matplotlib.contour import ContourSet
+
+    from leadscrew.maps import stability_map
+
+    result = stability_map("threads", ("kc", np.geomspace(1e5, 1e8, 40)), ("mu", np.linspace(0.0, 0.4, 30)))
+    h = result.plot(style="bw", contours=[-50.0, 100.0, 400.0], design=True)
+    labels = _legend_labels(h)
+    assert r"growth rate $\max\,\mathrm{Re}\,\lambda$ [1/s]" in labels
+    assert "design point (kc = 2e+07, mu = 0.218)" in labels
+    rates = [a for a in h.lines if isinstance(a, ContourSet) and list(a.levels) == [-50.0, 100.0, 400.0]]
+    assert len(rates) == 1 and [t.get_text() for t in rates[0].labelTexts] != []
+    star = next(a for a in h.lines if getattr(a, "get_marker", lambda: None)() == "*")
+    assert star.get_xydata().tolist() == [[2e7, 0.218]]
+    assert len(result.plot(contours=4).lines) == len(result.plot().lines) + 1
+    outside = stability_map("threads", ("kc", np.geomspace(1e5, 1e6, 10)), ("mu", np.linspace(0.0, 0.4, 8)))
+    assert _legend_labels(outside.plot(design=True))[-1].endswith("outside the map")
+
+
+def test_map_grid_bw_has_one_legend():
+    from leadscrew.maps import stability_map
+    from leadscrew.plotting.maps import plot_map_grid
+
+    m = stability_map("threads", ("kc", np.geomspace(1e5, 1e8, 20)), ("mu", np.linspace(0.0, 0.4, 15)))
+    h = plot_map_grid([[m, m], [m, m]], style="bw")
+    assert [ax.get_legend() is not None for ax in h.axes.flat] == [True, False, False, False]
+
+
+def test_map_cli_contours_and_design_star(cli, tmp_path, monkeypatch):
+    from leadscrew.maps import StabilityMap
+
+    calls = []
+    plot = StabilityMap.plot
+    monkeypatch.setattr(StabilityMap, "plot", lambda self, *a, **kw: calls.append(kw) or plot(self, *a, **kw))
+    fig = tmp_path / "m.png"
+    base = ("map", "--x", "kc:1e5:1e8:30:log", "--y", "mu:0:0.3:20", "-o", str(fig))
+    for option, contours in ((), False), (("--contours",), True), (("--contours", "5"), 5), \
+            (("--contours=-100,0,250",), [-100.0, 0.0, 250.0]):
+        code, _, err = cli(*base, *option)
+        assert code == 0, err
+        assert calls[-1]["contours"] == contours and calls[-1]["design"] is True
+    assert fig.stat().st_size > 1000
+    for bad in ("0", "1,x", "nan"):
+        code, out, err = cli(*base, f"--contours={bad}")
+        assert code == 2 and out == "" and err.startswith("leadscrew: error: --contours")

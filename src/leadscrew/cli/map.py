@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
+from ..errors import ParameterError
 from ..mechanisms import MECHANISMS
 from ._common import (
     add_drive_options,
@@ -35,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--style", choices=["hatch", "bw", "mechanism"], default="hatch",
                    help="hatched unstable regions by mechanism, black stable / white unstable, or unstable "
                         "regions coloured by mechanism")
+    p.add_argument("--contours", nargs="?", const="auto", metavar="LEVELS",
+                   help="draw labelled contours of the growth rate (spectral abscissa) [1/s] on the figure: "
+                        "alone for 7 levels, N for N levels, or the levels, e.g. --contours=-200,-50,0,50")
     p.add_argument("--workers", type=int, default=2, metavar="N", help="threads (default: 2)")
     add_figure_options(p)
     p.set_defaults(func=cmd_map)
@@ -44,12 +49,14 @@ def cmd_map(args: argparse.Namespace) -> int:
     from ..maps import stability_map
 
     xs, ys = parse_grid(args.x, "--x"), parse_grid(args.y, "--y")
+    contours = parse_contours(args.contours)
     model = model_from_args(args)
     result = stability_map(model, (xs.name, xs.values()), (ys.name, ys.values()), workers=args.workers)
     if args.data:
         result.save(Path(args.data))
     if args.output:
-        result.plot(style=args.style, title=f"{model.title}: {ys.name} over {xs.name}").savefig(args.output)
+        result.plot(style=args.style, title=f"{model.title}: {ys.name} over {xs.name}", contours=contours,
+                    design=True).savefig(args.output)
     summary = result.summary()
     if args.json:
         print_json(summary)
@@ -65,3 +72,35 @@ def cmd_map(args: argparse.Namespace) -> int:
         if path:
             print(f"  wrote {path}")
     return 0
+
+
+def parse_contours(text: str | None) -> bool | int | list[float]:
+    """The ``contours`` of :func:`leadscrew.plotting.maps.plot_map` from ``--contours``.
+
+    Parameters
+    ----------
+    text : str or None
+        None (no option): False; ``"auto"`` (the option alone): True; an integer: that
+        many levels; else comma-separated levels [1/s].
+
+    Raises
+    ------
+    ParameterError
+        For a count below 1 or a level that is not a finite number.
+    """
+    if text is None:
+        return False
+    if text == "auto":
+        return True
+    if text.strip().isdigit():
+        if int(text) < 1:
+            raise ParameterError("--contours", f"needs at least 1 level, got {text}")
+        return int(text)
+    try:
+        levels = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ParameterError("--contours", f"expects N or comma-separated levels in 1/s, "
+                                           f"got {text!r}") from None
+    if not all(math.isfinite(v) for v in levels):
+        raise ParameterError("--contours", f"levels must be finite numbers, got {text!r}")
+    return levels

@@ -5,10 +5,15 @@
   kinematic constraint ``xx``, negative friction slope ``||``), the boundary drawn as
   the zero contour of the exact Hurwitz quantity (:attr:`StabilityMap.margin`) and the
   line mu = tan(lam) when mu is an axis.
-* ``style="bw"`` (Figs. 7.5, 7.7, 7.17b, 7.18): black stable, white unstable.
+* ``style="bw"`` (Figs. 7.5, 7.7, 7.17b, 7.18): black stable, white unstable, the
+  boundary red.
 * ``style="mechanism"``: the unstable region filled with one colour per mechanism
-  (:data:`MECHANISM_COLORS`; where two act, both are drawn translucent), with a legend
-  entry for every colour drawn.
+  (:data:`MECHANISM_COLORS`; where two act, both are drawn translucent).
+
+Every style keys every colour, hatch and line it draws in its legend. On request a map
+also carries labelled contours of the growth rate (the spectral abscissa
+:attr:`StabilityMap.abscissa`, in 1/s; ``contours=``) and a star at the design point,
+the drive's own values of the two axes (``design=True``, as the command line draws).
 """
 
 from __future__ import annotations
@@ -40,6 +45,12 @@ MECHANISM_COLORS = {1: "tab:blue", 2: "tab:orange", 4: "tab:purple", 8: "tab:red
 
 _STYLES = ("hatch", "bw", "mechanism")
 
+#: Colour of the growth-rate contours and their labels, by style (seen on black and white in ``bw``).
+CONTOUR_COLORS = {"hatch": "tab:blue", "bw": "tab:cyan", "mechanism": "0.2"}
+
+#: Number of growth-rate contour levels when ``contours=True``.
+DEFAULT_CONTOUR_LEVELS = 7
+
 
 def axis_label(name: str) -> str:
     """Symbol and unit of a parameter, e.g. ``$k_c$ [N/m]``.
@@ -70,9 +81,43 @@ def _tan_lam_line(result: StabilityMap, ax: Any, color: str) -> list:
     return [line(t, color=color, ls="--", lw=1.2, label=r"$\mu = \tan\lambda$")]
 
 
+def _growth_contours(result: StabilityMap, ax: Any, contours: bool | int | Sequence[float],
+                     color: str) -> tuple[list, list]:
+    """Labelled contours of the spectral abscissa [1/s] and their legend key (none if nothing is drawn)."""
+    from matplotlib.lines import Line2D
+
+    rate = np.ma.masked_invalid(result.abscissa)
+    if rate.count() == 0 or float(rate.min()) == float(rate.max()):
+        return [], []
+    if contours is True:
+        levels: Any = DEFAULT_CONTOUR_LEVELS
+    elif isinstance(contours, (int, np.integer)):
+        levels = int(contours)
+    else:
+        levels = np.unique(np.asarray(contours, dtype=float))
+    cs = ax.contour(result.x, result.y, rate, levels=levels, colors=color, linewidths=0.9,
+                    linestyles="solid")
+    if not len(cs.levels):
+        return [], []
+    ax.clabel(cs, fmt=lambda v: f"{v:.3g}", fontsize="x-small", colors=color)
+    key = Line2D([], [], color=color, lw=0.9, label=r"growth rate $\max\,\mathrm{Re}\,\lambda$ [1/s]")
+    return [cs], [key]
+
+
+def _design_star(result: StabilityMap, ax: Any) -> list:
+    """A star at the drive's values of the two axes, keyed with them."""
+    px, py = (float(np.asarray(getattr(result.drive, n))) for n in (result.x_name, result.y_name))
+    inside = (min(result.x[0], result.x[-1]) <= px <= max(result.x[0], result.x[-1])
+              and min(result.y[0], result.y[-1]) <= py <= max(result.y[0], result.y[-1]))
+    label = f"design point ({result.x_name} = {px:.4g}, {result.y_name} = {py:.4g})"
+    return ax.plot([px], [py], marker="*", ms=15, mfc="gold", mec="k", mew=0.9, ls="none", zorder=5,
+                   clip_on=not inside, label=label if inside else label + ", outside the map")
+
+
 def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boundary: bool = True,
              tan_lam: bool = True, legend: bool = True, legend_loc: str = "lower left",
-             title: str | None = None) -> PlotHandle:
+             title: str | None = None, contours: bool | int | Sequence[float] = False,
+             design: bool = False) -> PlotHandle:
     """Draw a stability map.
 
     Parameters
@@ -89,16 +134,23 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     tan_lam : bool, optional
         Draw mu = tan(lam) when mu is an axis.
     legend : bool, optional
-        Add a legend of the mechanisms and lines (``hatch`` and ``mechanism`` styles).
+        Add a legend with a key for every colour, hatch and line drawn.
     legend_loc : str, optional
         Matplotlib legend location.
     title : str, optional
         Axes title.
+    contours : bool or int or sequence of float, optional
+        Labelled contours of the growth rate, the spectral abscissa [1/s]: True for
+        :data:`DEFAULT_CONTOUR_LEVELS` levels, an int for that many, or the levels
+        themselves [1/s]. Default False: none.
+    design : bool, optional
+        Star the design point, the drive's values of the two axes.
 
     Returns
     -------
     PlotHandle
     """
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     from ..mechanisms import MECHANISMS
@@ -117,6 +169,10 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     if style == "bw":
         artists.append(ax.pcolormesh(x, y, unstable, cmap="gray", vmin=0, vmax=1, shading="nearest",
                                      rasterized=True))
+        if (unstable == 0).any():
+            handles.append(Patch(facecolor="black", edgecolor="k", label="stable"))
+        if unstable.any():
+            handles.append(Patch(facecolor="white", edgecolor="k", label="unstable"))
     elif style == "mechanism":
         for flag, color in MECHANISM_COLORS.items():
             mask = ((result.mechanism & flag) != 0).astype(float)
@@ -140,11 +196,21 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
         if rest.any():
             artists.append(ax.contourf(x, y, rest, levels=[0.5, 1.5], colors="none", hatches=[".."]))
             handles.append(Patch(facecolor="white", edgecolor="k", hatch="..", label="unstable"))
+    if contours is not False:  # below the boundary, which is their zero level
+        drawn, keys = _growth_contours(result, ax, contours, CONTOUR_COLORS[style])
+        artists += drawn
+        handles += keys
     if boundary and np.nanmin(result.margin) < 0 < np.nanmax(result.margin):
         color = "tab:red" if style == "bw" else "k"
-        artists.append(ax.contour(x, y, result.margin, levels=[0.0], colors=color, linewidths=1.4))
+        artists.append(ax.contour(x, y, result.margin, levels=[0.0], colors=color, linewidths=1.4,
+                                  zorder=3))
+        handles.append(Line2D([], [], color=color, lw=1.4, label="stability boundary"))
     if tan_lam:
         handles += _tan_lam_line(result, ax, "0.6" if style == "bw" else "k")
+    if design:
+        star = _design_star(result, ax)
+        artists += star
+        handles += star
     if result.x_log:
         ax.set_xscale("log")
     if result.y_log:
@@ -155,7 +221,7 @@ def plot_map(result: StabilityMap, ax: Any = None, *, style: str = "hatch", boun
     ax.set_ylabel(axis_label(result.y_name))
     if title:
         ax.set_title(title)
-    if legend and style != "bw" and handles:
+    if legend and handles:
         ax.legend(handles=handles, loc=legend_loc, fontsize="small", framealpha=0.9)
     return PlotHandle(fig, axes, artists)
 
@@ -176,7 +242,8 @@ def plot_map_grid(results: Sequence[Sequence[StabilityMap]], *, row_labels: Sequ
     figsize : (float, float), optional
         Figure size [in].
     **kwargs
-        Passed to :func:`plot_map` (``boundary``, ``tan_lam``, ``legend``).
+        Passed to :func:`plot_map` (``boundary``, ``tan_lam``, ``legend``, ``contours``, ...);
+        in the ``bw`` style, whose panels share their keys, only the first panel has a legend.
 
     Returns
     -------
@@ -190,7 +257,9 @@ def plot_map_grid(results: Sequence[Sequence[StabilityMap]], *, row_labels: Sequ
     artists: list = []
     for i in range(nrows):
         for j in range(ncols):
-            h = plot_map(results[i][j], axes[i, j], style=style, **kwargs)
+            first = i == j == 0
+            legend = kwargs.get("legend", True) and (first or style != "bw")
+            h = plot_map(results[i][j], axes[i, j], style=style, **{**kwargs, "legend": legend})
             artists += h.lines
             ax = axes[i, j]
             if i < nrows - 1:
