@@ -103,7 +103,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             print(f"  {name:4s} = {value:.6g}   (bounds {lo:g} .. {hi:g}, nominal {nominal:g})")
         worst = ", ".join(f"{k} = {v:.6g}" for k, v in res.worst_case.items())
         print(f"  verified worst-case margin alpha = {res.margin:.6g} 1/s at {worst}")
-        print(f"  smallest damping ratio over the box = {res.damping_ratio:.4g}")
+        print(f"  smallest damping ratio over the box = {res.damping_ratio:.4g} [-]")
         print(f"  nominal damping: worst-case margin {res.nominal_margin:.6g} 1/s")
         if res.mechanism:
             print(f"  mechanism at the worst case: {res.mechanism}")
