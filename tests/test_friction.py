@@ -330,7 +330,7 @@ def test_mechanism_plot_has_a_legend_entry_for_every_colour():
     labels = [t.get_text() for t in h.axes.flat[0].get_legend().get_texts()]
     drawn = [f for f in MECHANISM_COLORS if result.has_mechanism(f).any()]
     assert drawn == [MODE_COUPLING, NEGATIVE_SLOPE]
-    assert labels == [MECHANISMS[f] for f in drawn]
+    assert labels == [MECHANISMS[f] for f in drawn] + ["stability boundary"]  # and the boundary's key
 
 
 @pytest.mark.parametrize(("setting", "name"),
