@@ -127,3 +127,138 @@ def test_closed_pipe_is_quiet():
     os.close(write_end)
     assert proc.returncode == 141
     assert proc.stderr == b""
+
+
+_HEAVY = ("casadi", "numba", "scipy", "control", "matplotlib")
+
+
+def _modules_after(code: str) -> set[str]:
+    """Top-level packages a fresh interpreter has imported after running ``code``."""
+    probe = f"import sys\n{code}\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))"
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    return set(proc.stdout.split())
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["map", "--help"], ["simulate", "--help"]])
+def test_help_imports_nothing_heavy(argv):
+    # issue 17, item 9: the parser is built without CasADi, Numba, SciPy, python-control or Matplotlib
+    code = f"from leadscrew.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass"
+    loaded = _modules_after(code)
+    assert "leadscrew" in loaded
+    assert not loaded & set(_HEAVY), sorted(loaded & set(_HEAVY))
+
+
+def test_import_leadscrew_is_light_and_names_load_on_use():
+    assert not _modules_after("import leadscrew") & set(_HEAVY)
+    import leadscrew
+    from leadscrew.models import get_model
+    from leadscrew.params import Drive as ParamsDrive
+
+    assert leadscrew.Drive is ParamsDrive and leadscrew.get_model is get_model
+    assert set(leadscrew.__all__) >= {"Drive", "DEFAULTS", "UNITS", "MODELS", "ThreeDOF", "LinearModel"}
+
+
+def test_version(cli):
+    import leadscrew
+
+    code, out, _ = cli("--version")
+    assert code == 0 and out.strip() == f"leadscrew {leadscrew.__version__}" == "leadscrew 0.2.0"
+
+
+def test_repeated_constants_agree():
+    # the CLI repeats a few constants so that its parser imports no heavy module
+    from leadscrew.certify import MAX_BOXES
+    from leadscrew.cli import _common, certify, optimize
+    from leadscrew.design import OBJECTIVES
+    from leadscrew.models import FRICTION_LAWS, MODELS
+
+    assert _common.MODEL_NAMES == tuple(MODELS) and _common.FRICTION_LAWS == FRICTION_LAWS
+    assert optimize.OBJECTIVES == tuple(OBJECTIVES) and certify.MAX_BOXES == MAX_BOXES
+
+
+def test_set_of_unused_parameter_is_refused(cli):
+    code, out, err = cli("eig", "--model", "threads", "--set", "m1=2")
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1
+    assert lines[0].startswith("leadscrew: error: m1") and "threads" in lines[0]
+    assert all(p in lines[0] for p in CompliantThreads.parameters)
+    code, out, err = cli("eig", "--model", "supports", "--set", "m1=2", "--json")
+    assert code == 0 and json.loads(out)["parameters"]["m1"] == 2.0
+
+
+def test_design_file_of_unused_parameter_warns(cli, tmp_path):
+    path = tmp_path / "d.toml"
+    Drive(m1=2.0, kc=3e5).save(path)  # a file for every model: the thread model leaves m1 out
+    code, out, err = cli("eig", "--model", "threads", "--design", str(path), "--json")
+    assert code == 0 and json.loads(out)["parameters"]["kc"] == 3e5
+    assert err.startswith("leadscrew: warning: the threads model does not use m1 ")
+    Drive(kc=3e5).save(path)  # the defaults of the other models' parameters: nothing to say
+    code, _, err = cli("eig", "--model", "threads", "--design", str(path))
+    assert code == 0 and err == ""
+
+
+@pytest.mark.parametrize("command", ["info", "eig"])
+def test_linear_commands_do_not_load_casadi(command):
+    code = ("import contextlib, io\nfrom leadscrew.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main([{command!r}, '--model', '3dof']) == 0")
+    loaded = _modules_after(code)
+    assert "numpy" in loaded and not loaded & {"casadi", "matplotlib"}
+
+
+def test_info_derived_quantities_have_units(cli):
+    from leadscrew.params import DERIVED
+
+    code, out, _ = cli("info", "--model", "3dof")
+    derived = out.split("Derived:\n")[1].split("\n3-DOF")[0].splitlines()
+    assert code == 0 and len(derived) == len(DERIVED) + 1  # and the self-locking line
+    for name, (unit, _) in DERIVED.items():
+        line = next(ln for ln in derived if ln.split()[0] == name)
+        assert f"[{unit}]" in line, line
+    assert "  xi0      = " in out and "[-]  (mu_ss s - tan lam)" in out and "zeta [-]" in out
+    code, out, _ = cli("info", "--json")
+    assert json.loads(out)["derived_units"]["N0"] == "N"
+    code, out, _ = cli("locus", "--param", "mu")
+    assert code == 0 and "(nominal 0.218 [-])" in out and " [-] at " in out
+
+
+def _help_texts(parser, path=("leadscrew",)):
+    """(where, text) of every description and help text of ``parser`` and its subcommands."""
+    import argparse
+
+    yield path, parser.format_help()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _help_texts(sub, (*path, name))
+
+
+def test_help_has_no_rest_markup():
+    import re
+
+    from leadscrew.cli import build_parser
+
+    markup = re.compile(r"`|:(func|math|data|class|meth|ref|mod|attr|doc):|\.\. \w+::")
+    texts = list(_help_texts(build_parser()))
+    assert len(texts) > 15
+    for where, text in texts:
+        assert not markup.search(text), (where, markup.search(text).group())
+
+
+@pytest.mark.parametrize("backend", ["exact", "regularized"])
+def test_simulate_reports_progress(cli, monkeypatch, backend):
+    # issue 17, item 9: how far a long run has come, on stderr, unless --json or --no-progress
+    from leadscrew.cli import simulate as cli_simulate
+
+    monkeypatch.setattr(cli_simulate, "PROGRESS_INTERVAL_S", {"terminal": 0.0, "file": 0.0})
+    argv = ("simulate", "--t-end", "0.1", "--discard", "0", "--backend", backend)
+    code, out, err = cli(*argv)
+    lines = err.splitlines()
+    assert code == 0 and "dominant frequency" in out and len(lines) >= 2
+    assert all(ln.startswith("leadscrew simulate: t = ") and " of 0.1 s (" in ln for ln in lines)
+    assert "(100 %)" in lines[-1]
+    times = [float(ln.split("t = ")[1].split()[0]) for ln in lines]
+    assert times == sorted(times)
+    for quiet in ("--json", "--no-progress"):
+        code, _, err = cli(*argv, quiet)
+        assert code == 0 and err == ""

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..linear import LinearModel, ModalAnalysis
-from ..maps import mechanism
 from ..mechanisms import mechanism_names
-from ..models import LeadScrewModel
-from ..params import DESCRIPTIONS, UNITS
 from ._common import add_drive_options, add_friction_option, model_from_args, print_json, register_file_option
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..linear import LinearModel, ModalAnalysis
+    from ..models import LeadScrewModel
 
 __all__ = ["register"]
 
@@ -50,6 +51,8 @@ def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> d
     ``mechanism`` names what makes steady sliding unstable (empty when it is not), by
     the rules of :func:`leadscrew.maps.stability_map` at the design point.
     """
+    from ..maps import mechanism
+
     return {
         "model": model.name,
         "friction": model.friction,
@@ -64,7 +67,7 @@ def eig_summary(model: LeadScrewModel, lin: LinearModel, an: ModalAnalysis) -> d
 
 
 def _eig_table(an: ModalAnalysis) -> str:
-    lines = [f"  {'Re [1/s]':>12} {'Im [1/s]':>12} {'f_d [Hz]':>10} {'f_n [Hz]':>10} {'zeta':>9}"]
+    lines = [f"  {'Re [1/s]':>12} {'Im [1/s]':>12} {'f_d [Hz]':>10} {'f_n [Hz]':>10} {'zeta [-]':>9}"]
     for z, fd, fn, zeta in zip(an.eigenvalues, an.frequencies_hz, an.natural_frequencies_hz,
                                an.damping_ratios, strict=True):
         lines.append(f"  {z.real:12.5g} {z.imag:12.5g} {fd:10.4g} {fn:10.4g} {zeta:9.4f}")
@@ -72,6 +75,8 @@ def _eig_table(an: ModalAnalysis) -> str:
 
 
 def _verdict_line(model: LeadScrewModel, an: ModalAnalysis) -> str:
+    from ..maps import mechanism
+
     names = mechanism_names(mechanism(model))
     why = f", by {' and '.join(names)}" if names else ""
     return (f"{model.title}: steady sliding is {an.verdict.upper()}{why} "
@@ -92,6 +97,8 @@ def cmd_eig(args: argparse.Namespace) -> int:
 
 def info_summary(model: LeadScrewModel) -> dict:
     """Parameters, derived quantities, analysis and the chapter's criteria."""
+    from ..params import DERIVED, UNITS
+
     d = model.drive
     lin = model.linearize()
     an = lin.analyze()
@@ -99,6 +106,7 @@ def info_summary(model: LeadScrewModel) -> dict:
     out["units"] = {k: UNITS[k] for k in model.parameters}
     out["parameters"] = {k: float(getattr(d, k)) for k in model.parameters}
     out["derived"] = {k: (bool(v) if k == "self_locking" else float(v)) for k, v in d.derived().items()}
+    out["derived_units"] = {k: unit for k, (unit, _) in DERIVED.items()}
     out["natural_frequencies_hz"] = an.natural_frequencies_hz.tolist()
     crit = model.closed_form_criteria()
     if crit:
@@ -107,6 +115,8 @@ def info_summary(model: LeadScrewModel) -> dict:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    from ..params import DERIVED, DESCRIPTIONS, UNITS
+
     model = model_from_args(args)
     info = info_summary(model)
     if args.json:
@@ -123,12 +133,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"  self-locking (mu > tan lam = {d.tan_lam:.4g}): {lock}")
     direction = ("load acts along the nut's motion (R Omega > 0)"
                  if d.s > 0 else "load opposes it (R Omega < 0)")
-    print(f"  s = sgn(R Omega) = {der['s']:+.0f}: {direction}")
-    for k in ("xi0", "r10", "r20", "kbar_c", "cbar_c", "mbar", "G0", "u10", "u20", "N0", "delta0"):
-        print(f"  {k:8s} = {der[k]:.6g}")
-    print(f"  v_ss     = {der['v_ss']:.6g} [m/s]  sliding velocity along the thread at steady sliding")
-    print(f"  mu_ss    = {der['mu_ss']:.6g} [-]  friction coefficient mu(v_ss)")
-    print(f"  dmu_ss   = {der['dmu_ss']:.6g} [s/m]  its slope mu'_ss (friction law: {model.friction})")
+    print(f"  s = sgn(R Omega) = {der['s']:+.0f} [-]: {direction}")
+    for k, (unit, meaning) in DERIVED.items():
+        if k != "s":
+            law = f" (friction law: {model.friction})" if k == "dmu_ss" else ""
+            print(f"  {k:8s} = {der[k]:<12.6g} [{unit}]  {meaning}{law}")
     an = model.linearize().analyze()
     print(_verdict_line(model, an))
     print(_eig_table(an))

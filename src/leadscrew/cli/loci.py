@@ -10,9 +10,7 @@ import sys
 
 import numpy as np
 
-from .._grid import verdicts
 from ..errors import ParameterError
-from ..params import UNITS
 from ._common import (
     add_drive_options,
     add_figure_options,
@@ -44,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_intervals)
 
     for name, help_text in (("loci", "eigenvalues along one parameter: real parts and frequencies"),
-                            ("sweep", "deprecated name of `loci`")):
+                            ("sweep", "deprecated name of 'loci'")):
         p = sub.add_parser(name, help=help_text)
         add_drive_options(p)
         add_friction_option(p)
@@ -63,7 +61,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_intervals(args: argparse.Namespace) -> int:
+    from .._grid import verdicts
     from ..loci import eigenvalue_loci, unstable_intervals
+    from ..params import UNITS
 
     model = model_from_args(args)
     values = param_values(args)

@@ -19,8 +19,6 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
-from ..models import get_model
-from ..params import DEFAULTS
 from ._common import (
     add_backend_option,
     add_drive_options,
@@ -49,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         The subcommands of the top-level parser.
     """
     p = sub.add_parser("report", help="HTML design report: will it chatter, why, and what damping fixes it",
-                       description=__doc__.split("\n\n")[0])
+                       description="Will the drive chatter, why, and what fixes it, as one HTML page.")
     add_drive_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="folder for report.html and summary.json")
     register_file_option(p, "out", "--out", None)
@@ -103,6 +101,8 @@ def _command(report: DesignReport) -> str:
     and the tuned bounds where they are not the defaults, ``--no-simulation`` where an
     unstable drive was not simulated; the output folder as ``DIR``.
     """
+    from ..models import get_model
+    from ..params import DEFAULTS
     from ..report import default_tuning, default_uncertainty
 
     d = report.drive
