@@ -47,6 +47,8 @@ __all__ = [
     "check_output",
     "check_output_dir",
     "check_file_options",
+    "initial_condition",
+    "add_orbit_start_options",
 ]
 
 #: leadscrew.models.MODELS and FRICTION_LAWS, repeated so that the parser is built without importing
@@ -660,3 +662,43 @@ def check_output_dir(path: str | os.PathLike, option: str) -> Path:
         raise ParameterError(option, f"{str(ancestor)!r} is not a directory")
     _writable_dir(ancestor, option)
     return p
+
+
+def initial_condition(args: argparse.Namespace, model: LeadScrewModel) -> dict[str, float]:
+    """The chapter's initial condition of ``model`` updated by every ``--ic NAME=VALUE``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options with ``ic`` (a list of ``NAME=VALUE``).
+    model : LeadScrewModel
+        The model (its :meth:`~leadscrew.LeadScrewModel.default_ic`).
+
+    Returns
+    -------
+    dict of str to float
+        Initial deviations by state name [rad, rad/s; m, m/s].
+    """
+    ic = dict(model.default_ic())
+    for text in args.ic:
+        name, value = parse_assignment(text, "--ic")
+        ic[name] = value
+    return ic
+
+
+def add_orbit_start_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--ic``, ``--t-end``, ``--period-k`` and ``--friction``: the simulated start of an orbit.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
+    parser.add_argument("--ic", metavar="NAME=VALUE", action="append", default=[],
+                        help="initial deviation of the simulated start (y1, y2, y1dot, y2dot) [rad, rad/s; "
+                             "m, m/s], repeatable; default the chapter's y1dot = -Omega/2")
+    parser.add_argument("--t-end", type=float, default=1.0, metavar="T",
+                        help="duration of the simulated start [s] (default 1)")
+    parser.add_argument("--period-k", type=int, default=None, metavar="K",
+                        help="returns to the section y1' = 0 per period, 1..8 (default: detected)")
+    add_friction_option(parser)

@@ -8,8 +8,9 @@ import sys
 from ._common import (
     FIGURE_SUFFIXES,
     add_drive_options,
+    add_orbit_start_options,
+    initial_condition,
     model_from_args,
-    parse_assignment,
     print_json,
     register_file_option,
 )
@@ -35,15 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-points", type=int, default=400, metavar="N", help="branch points at most (400)")
     p.add_argument("--min-points", type=int, default=100, metavar="N",
                    help="the largest step is the range over N (default 100)")
-    p.add_argument("--t-end", type=float, default=1.0, metavar="T",
-                   help="duration of each simulated start [s] (default 1)")
-    p.add_argument("--ic", metavar="NAME=VALUE", action="append", default=[],
-                   help="initial deviation of the first simulated start, repeatable")
-    p.add_argument("--period-k", type=int, default=None, metavar="K",
-                   help="period of the orbit followed, 1..8 (default: detected)")
-    p.add_argument("--friction", choices=["book", "exact"], default="book",
-                   help="sliding direction of friction: the book's sgn(theta') or the exact sliding velocity")
-    p.add_argument("--mu-s", type=float, default=None, help="static friction coefficient (default mu)")
+    add_orbit_start_options(p)
     p.add_argument("--brute", type=int, default=0, metavar="N",
                    help="with --plot: draw the brute-force Poincare points of N simulations underneath")
     p.add_argument("--plot", metavar="FIG.png", help="write the bifurcation diagram of the branch")
@@ -54,24 +47,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_continuation(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .._grid import check_parameter
     from ..errors import ParameterError
     from ..orbits import continuation
-    from ..simulation import default_ic
 
     model = model_from_args(args)
-    for text in args.set:
-        check_parameter(model, parse_assignment(text)[0])
-    ic = dict(default_ic(model))
-    for text in args.ic:
-        name, value = parse_assignment(text, "--ic")
-        ic[name] = value
+    ic = initial_condition(args, model)
     if args.brute and args.brute < 2:
         raise ParameterError("--brute", f"needs at least 2 simulations, got {args.brute}")
     lo, hi = args.range
     res = continuation(model, args.param, lo, hi, log=args.log, max_points=args.max_points,
                        min_points=args.min_points, t_end=args.t_end, ic=ic, period_k=args.period_k,
-                       friction=args.friction, mu_s=args.mu_s)
+                       friction=args.friction)
     if args.plot:
         brute = None
         if args.brute:

@@ -11,8 +11,8 @@ from ._common import (
     add_drive_options,
     add_figure_options,
     add_simulation_options,
+    initial_condition,
     model_from_args,
-    parse_assignment,
     print_json,
     register_file_option,
 )
@@ -50,13 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..simulation import check_options, default_ic, simulate
+    from ..simulation import check_options, simulate
 
     model = model_from_args(args)
-    ic = dict(default_ic(model))
-    for text in args.ic:
-        name, value = parse_assignment(text, "--ic")
-        ic[name] = value
+    ic = initial_condition(args, model)
     check_options(model, t_end=args.t_end, discard=args.discard, ic=ic, friction=args.friction,
                              rtol=args.rtol, atol=args.atol, mu_s=args.mu_s, backend=args.backend,
                              max_wall_s=args.max_wall)
