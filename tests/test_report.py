@@ -21,6 +21,7 @@ import pytest
 from leadscrew import Drive, criteria, get_model, polynomials
 from leadscrew.design import optimize_damping
 from leadscrew.maps import MECHANISMS, MODE_COUPLING
+from leadscrew.mechanisms import NEGATIVE_SLOPE
 from leadscrew.report import (
     DEFAULT_REQUIRED_MARGIN,
     DEFAULT_TUNE_BOUNDS,
@@ -416,3 +417,20 @@ def test_figure_names_of_0_1_warn_and_still_work():
     assert png_data_uri(Figure(figsize=(1, 1))).startswith("data:image/png;base64,iVBORw0KGgo")
     with pytest.warns(DeprecationWarning, match=r"leadscrew\.plotting\.report\.report_figures"):
         assert callable(html.report_figures)
+
+
+def test_negative_slope_drive_gets_its_mechanism_and_a_speed_fix():
+    # a Stribeck drive at low speed (mu_s = 1.3 mu, v_s = 1e-2 m/s, kc = 1e5 N/m, Omega = 4 rad/s):
+    # stable by the chapter's rules, unstable by the slope; mu_s pinned caps the mu ranges
+    drive = Drive(mu_s=0.2834, v_s=0.01, kc=1e5, Omega=4.0)
+    rep = design_report(get_model("threads", drive), simulation=False)
+    s = rep.summary()
+    assert s["verdict"] == "unstable"
+    assert rep.mechanism.flags & NEGATIVE_SLOPE and not rep.mechanism.flags & MODE_COUPLING
+    assert "negative-slope mechanism" in s["answer"]["why"]
+    assert max(rep.mu_sweep.values) <= drive.mu_s and rep.uncertain["mu"][1] <= drive.mu_s
+    speed = [f for f in rep.fixes if f.param == "Omega"]
+    assert speed and speed[0].margin >= s["required_margin_per_s"] - 1e-9
+    faster = get_model("threads", drive.replace(Omega=speed[0].value)).linearize().analyze()
+    assert -faster.spectral_abscissa >= s["required_margin_per_s"] * (1 - 1e-6)
+    assert s["damping"]["certified"] is None  # no certificate for mu(v) yet

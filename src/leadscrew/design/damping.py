@@ -543,7 +543,8 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
         the claimed one.
     certify : bool, optional
         Bracket the recommended design's worst-case margin with a certificate
-        (:func:`leadscrew.certify.certified_margin`, boxes of 1 to 3 parameters). Where
+        (:func:`leadscrew.certify.certified_margin`, boxes of 1 to 3 parameters, constant
+        friction; otherwise ``certificate`` is None). Where
         it finds a point worse than the dense scan saw, that point joins the scenarios
         and the exchange goes on (at most :data:`CERTIFY_ROUNDS` times).
     progress : bool, optional
@@ -607,7 +608,9 @@ def optimize_damping(model: LeadScrewModel, tune: Mapping[str, tuple[float, floa
 
     run, choice = _run_phases(model, exchange, starts)
     certificate = None
-    if certify and choice is not None and box.ndim <= 3:
+    law = ("v_s", "mu_v")  # certificates need constant friction (no enclosure of mu(v) yet)
+    if (certify and choice is not None and box.ndim <= 3 and not model.drive.velocity_dependent
+            and not set(law) & set(box.names)):
         run, choice, certificate = _certified(model, exchange, run, choice)
     if choice is None:  # the kinematic constraint, which no damping removes
         choice, message, mechanism = _kinematic_outcome(model, exchange)

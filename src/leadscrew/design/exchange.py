@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import maximum_filter
 
+from ..errors import ParameterError
 from ..models import LeadScrewModel
 from .box import UncertaintyBox, WorstCase, kinematic_point, mass_determinant, worst_case, worst_case_map
 from .nlp import NLPSolution, ScenarioNLP, scenario_data
@@ -797,7 +798,8 @@ class ScenarioExchange:
         -------
         dict of str to float
             Keys ``"NAME.lo"``, ``"NAME.hi"`` for the tuned and then the uncertain
-            parameters, per unit of the parameter; NaN where a solve fails.
+            parameters, per unit of the parameter; NaN where a solve fails or the moved face
+            breaks a rule of the drive.
         """
         nlp, sol, alpha_fixed, scenarios = run.nlp, run.solution, run.alpha_fixed, run.scenarios
         box = self.box
@@ -827,8 +829,12 @@ class ScenarioExchange:
                     continue
                 moved = scenarios.copy()
                 moved[on_face, k] = b + step
-                s = nlp.solve(scenario_data(self.model, box, moved, self.tuning.bounds), sol.u, sol.alpha,
-                              alpha_fixed=alpha_fixed)
+                try:
+                    moved_data = scenario_data(self.model, box, moved, self.tuning.bounds)
+                except ParameterError:  # the moved face breaks a rule of the drive (mu <= mu_s, ...)
+                    out[f"{n}.{which}"] = np.nan
+                    continue
+                s = nlp.solve(moved_data, sol.u, sol.alpha, alpha_fixed=alpha_fixed)
                 out[f"{n}.{which}"] = float((value(s) - base) / step)
         return out
 

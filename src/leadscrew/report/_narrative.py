@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..mechanisms import KINEMATIC_CONSTRAINT, MODE_COUPLING, NEGATIVE_SQUARED_FREQUENCY
+from ..mechanisms import KINEMATIC_CONSTRAINT, MODE_COUPLING, NEGATIVE_SLOPE, NEGATIVE_SQUARED_FREQUENCY
 from ..params import UNITS
 from ._format import fmt
 from .results import Answer, Fix, Mechanism, mode_rows
@@ -155,6 +155,10 @@ def explain_mechanism(model: LeadScrewModel, an: ModalAnalysis, flags: int, mode
         parts.append("(7.21)-type condition: a coefficient of the characteristic polynomial is not positive "
                      "((7.31)-(7.32), the damped form of a2 > 0 in (7.21)); a squared frequency has a "
                      f"negative real part; {grow}.")
+    if flags & NEGATIVE_SLOPE:
+        parts.append(f"Negative slope (the physics page, 'Velocity-dependent friction'): the drive is "
+                     f"stable with mu'_ss set to 0 at the same mu_ss = {fmt(model.drive.mu_ss)} and unstable "
+                     f"with mu'_ss = {fmt(model.drive.dmu_ss)} s/m; {grow}.")
     if not parts:
         parts.append(f"Unstable: {grow}.")
     return " ".join(parts)
@@ -239,7 +243,18 @@ def plain_mechanism(drive: Drive, an: ModalAnalysis, mech: Mechanism) -> str:
     if mech.flags & NEGATIVE_SQUARED_FREQUENCY:
         parts.append("Friction takes away more stiffness than the drive has: one mode has no restoring force "
                      "left and runs away.")
+    if mech.flags & NEGATIVE_SLOPE:
+        parts.append(_negative_slope_text(drive))
     return " ".join(parts) or f"A mode grows at {fmt(an.spectral_abscissa)} 1/s."
+
+
+def _negative_slope_text(drive: Drive) -> str:
+    """The negative-slope mechanism in plain words, with the slope at steady sliding."""
+    return (f"The thread friction falls as the nut slides faster (mu'_ss = {fmt(drive.dmu_ss)} s/m at "
+            f"{fmt(drive.v_ss)} m/s, mu_ss = {fmt(drive.mu_ss)}): a falling coefficient is negative "
+            "damping, which feeds the motion (the negative-slope mechanism, not mode coupling). A "
+            "faster drive (out of the Stribeck range), more damping or a nut material with a flatter "
+            "friction curve removes it.")
 
 
 def _run_text(sim: SimulationResult, discard: float, f_mode: float) -> str:

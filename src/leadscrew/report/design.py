@@ -255,7 +255,8 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
 def default_uncertainty(model: LeadScrewModel) -> dict[str, tuple[float, float, bool]]:
     """The documented default uncertainty box around a design (:data:`DEFAULT_BOX_TEXT`).
 
-    mu within +-30 % of its nominal value (kept below cot(lam); left out when mu is 0)
+    mu within +-30 % of its nominal value (kept below cot(lam) and at most a given mu_s; left out
+    when mu is 0)
     and the stiffness kc (k1 for the support model) within a factor 3 either way, on a
     log scale.
 
@@ -272,7 +273,7 @@ def default_uncertainty(model: LeadScrewModel) -> dict[str, tuple[float, float, 
     d = model.drive
     box: dict[str, tuple[float, float, bool]] = {}
     if d.mu > 0:
-        box["mu"] = (0.7 * d.mu, min(1.3 * d.mu, 0.99 / d.tan_lam), False)
+        box["mu"] = (0.7 * d.mu, min(1.3 * d.mu, 0.99 / d.tan_lam, _upper_limit(d, "mu")), False)
     stiff = _stiffness(model)
     p = float(getattr(d, stiff))
     box[stiff] = (p / 3.0, 3.0 * p, True)
@@ -331,9 +332,20 @@ def _undamped(model: LeadScrewModel) -> LeadScrewModel:
     return type(model)(model.drive.replace(**zero))
 
 
+def _upper_limit(d: Drive, name: str) -> float:
+    """Where a parameter's range ends by the drive's rules: mu < cot(lam), and mu <= mu_s when given."""
+    if name != "mu":
+        return np.inf
+    return min(1.0 / float(d.tan_lam), float(d.mu_s) if "mu_s" in d.given() else np.inf)
+
+
 def _mu_values(d: Drive, n: int) -> np.ndarray:
-    """mu from 0 to twice the design value (0.4 for mu = 0), below cot(lam), through the design."""
-    hi = min(2.0 * d.mu if d.mu > 0 else 0.4, 0.95 / d.tan_lam)
+    """mu from 0 to twice the design value (0.4 for mu = 0), below cot(lam), through the design.
+
+    A breakaway coefficient given apart from mu (``mu_s`` in :meth:`Drive.given`) caps the
+    range: the law needs ``mu <= mu_s``.
+    """
+    hi = min(2.0 * d.mu if d.mu > 0 else 0.4, 0.95 / d.tan_lam, _upper_limit(d, "mu"))
     values = np.linspace(0.0, hi, n)
     values[int(np.argmin(np.abs(values - d.mu)))] = d.mu
     return values
@@ -350,7 +362,7 @@ def _boundary(model: LeadScrewModel, name: str) -> BoundaryDistance:
     """Nearest boundaries of one parameter: loop margins, else the exact unstable intervals."""
     d = model.drive
     p0 = float(getattr(d, name))
-    limit = 1.0 / d.tan_lam if name == "mu" else np.inf  # the models assume mu < cot(lam)
+    limit = _upper_limit(d, name)
     try:
         mg = parameter_loop(model, name).margins()
         lower, upper, method = mg.lower, mg.upper, "loop margins"
@@ -381,17 +393,15 @@ def _move(model: LeadScrewModel, name: str, target: float) -> Fix | None:
     if p0 == 0:
         return None
     sign = np.sign(p0)
-    hi_limit = np.inf
-    if name == "mu":
-        hi_limit = 0.999 / float(d.tan_lam)  # the models assume mu < cot(lam)
-    elif name == "lam_deg":
+    hi_limit = _upper_limit(d, name) * (0.999 if name == "mu" else 1.0)
+    if name == "lam_deg":
         hi_limit = 0.999 * float(np.degrees(np.arctan(1.0 / d.mu))) if d.mu > 0 else 89.0
     span = 100.0 if name in ("Omega", "R", "lam_deg") else _BOUNDARY_SPAN
     best = None
     for direction in (1.0, -1.0):
         factors = np.geomspace(1.0, span**direction, 241)
         values = p0 * factors
-        values = values[np.abs(values) < hi_limit]
+        values = values[np.abs(values) <= hi_limit]
         if values.size < 2:
             continue
         alpha = _alpha(model, name, values)
