@@ -375,3 +375,16 @@ def test_sweeps_integrate_stribeck_friction_and_refuse_exact_up_front(cli, tmp_p
     else:  # at kc = 1e5: 0.0374 rad at Omega = 3.5, 0.0390 rad at 4.4 (the study's cycle)
         assert not data["failed"]
         np.testing.assert_allclose(data["amplitude_rad"][0], [0.03743, 0.03905], rtol=2e-3)
+
+
+def test_optimize_takes_the_friction_law(cli):
+    # with a slope the linear model depends on the sliding law: the damper sizing must use it
+    import json
+
+    argv = ["optimize", "--set", "mu_v=0.5", "--tune", "c:0:0.05", "--tune", "cc:0:5000",
+            "--uncertain", "kc:6e6:6e7:log", "--json"]
+    code_b, out_b, err_b = cli(*argv)
+    code_e, out_e, err_e = cli(*argv, "--friction", "exact")
+    assert code_b == 0 and code_e == 0, err_b + err_e
+    book, exact = json.loads(out_b), json.loads(out_e)
+    assert book["nominal_margin"] != pytest.approx(exact["nominal_margin"], rel=1e-6)

@@ -24,6 +24,7 @@ from ..errors import ParameterError
 from ._common import (
     add_drive_options,
     add_figure_options,
+    add_friction_option,
     model_from_args,
     parse_assignment,
     parse_ranges,
@@ -47,6 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("optimize", help="damping that keeps steady sliding stable with a margin over a box")
     add_drive_options(p)
+    add_friction_option(p)
     p.add_argument("--tune", metavar="NAME:LO:HI", action="append", required=True,
                    help="damping coefficient to choose (c, cc, c1) and its bounds, SI units (repeatable)")
     p.add_argument("--uncertain", metavar="NAME:LO:HI[:log]", action="append", required=True,

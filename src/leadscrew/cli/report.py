@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 from ._common import (
     add_backend_option,
     add_drive_options,
+    add_friction_option,
     model_from_args,
     parse_ranges,
     print_json,
@@ -49,6 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="HTML design report: will it chatter, why, and what damping fixes it",
                        description="Will the drive chatter, why, and what fixes it, as one HTML page.")
     add_drive_options(p)
+    add_friction_option(p)
     p.add_argument("--out", required=True, metavar="DIR", help="folder for report.html and summary.json")
     register_file_option(p, "out", "--out", None)
     p.add_argument("--uncertain", metavar="NAME:LO:HI[:log]", action="append", default=[],
@@ -107,6 +109,8 @@ def _command(report: DesignReport) -> str:
 
     d = report.drive
     parts = ["leadscrew report", f"--model {report.model}"]
+    if report.friction != "book":
+        parts.append(f"--friction {report.friction}")
     parts += [f"--set {k}={float(v)!r}" for k, v in d.given().items() if float(v) != DEFAULTS[k]]
     model = get_model(report.model, d)
     if report.uncertain != default_uncertainty(model):

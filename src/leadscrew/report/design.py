@@ -246,7 +246,7 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         design_index=(iy, ix), boundaries=boundaries, simulation=sim, simulation_note=sim_note,
         discard=float(discard), damping=damping, least_damping=least, required_margin=float(required_margin),
         fixes=fixes, damping_note=damping_note, uncertain=box.as_dict(),
-        box_text=box_text, orbit=orbit,
+        box_text=box_text, orbit=orbit, friction=model.friction,
         answer=answer, timings=timings,
     )
 

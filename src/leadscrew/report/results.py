@@ -259,6 +259,9 @@ class DesignReport:
         The stick-slip run (only when steady sliding is unstable and it was requested).
     simulation_note : str
         Why there is no run, or how it ended.
+    friction : str
+        The sliding law of the thread friction ("book" or "exact"; it matters where the
+        coefficient has a slope mu'_ss).
     orbit : PeriodicOrbit or None
         The limit cycle of the run found as a periodic orbit (:func:`leadscrew.orbits.periodic_orbit`):
         period, amplitude, Floquet multipliers, stable or not; ``success`` is False where the motion is
@@ -312,6 +315,7 @@ class DesignReport:
     answer: Answer
     timings: dict[str, float] = field(default_factory=dict)
     orbit: Any = None
+    friction: str = "book"
 
     @property
     def verdict(self) -> str:
@@ -389,6 +393,7 @@ class DesignReport:
             "simulation": sim,
             "simulation_note": self.simulation_note,
             "orbit": None if self.orbit is None else self.orbit.summary(),
+            "friction": self.friction,
             "damping": damping,
             "damping_note": self.damping_note,
             "least_damping": least,
