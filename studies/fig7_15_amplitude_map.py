@@ -8,6 +8,9 @@ in 1 ... 1e3 N s/m, which hold both the narrow stable band (white line: linear s
 boundary) and the unstable region around it. The dashed lines are the grid row and
 column nearest to the lines of Fig. 7.16 (cc = 10 N s/m, c = 1e-4 N m s/rad; see
 ``fig7_16_bifurcation_lines.py``). Points are stored in ``out_dir/fig7_15_points``.
+
+Grid: 60 x 60 by default (the chapter's resolution, and the stored gallery figure;
+a few minutes on two cores with the exact backend), 100 x 100 with ``full``.
 """
 
 from __future__ import annotations
@@ -52,7 +55,7 @@ def nearest(values: np.ndarray, x: float) -> int:
 
 def main(out_dir: Path, *, full: bool = False) -> dict:
     out_dir = Path(out_dir)
-    amap = run(out_dir, n=40 if full else 12)
+    amap = run(out_dir, n=100 if full else 60)
     row, col = nearest(amap.y_values, ROW_CC), nearest(amap.x_values, COLUMN_C)
     amap.plot(row=row, column=col, title="Fig. 7.15: averaged amplitude of y1 [rad], m = 5 kg, kc = 2e7 N/m"
               ).savefig(out_dir / "fig7_15_amplitude_map.png")
