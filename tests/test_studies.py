@@ -1,8 +1,9 @@
 """The studies reproduce the chapter's numbers (physics.rst, checks) and write their figures.
 
 Each study runs as `leadscrew study NAME` runs it. The nonlinear sweeps of Figs. 7.9, 7.11,
-7.13, 7.15 and 7.16 take minutes and are marked slow; CI runs the Fig. 7.9 one
-(`make test-slow-ci`).
+7.13 (200 kc values, with 12 s and 22 s runs of Fig. 7.13: about a minute on two cores),
+7.15 (60 x 60: about 7 minutes) and 7.16 are marked slow, so the default run never starts
+them; CI runs the Fig. 7.9 one (`make test-slow-ci`).
 """
 
 from __future__ import annotations
@@ -104,6 +105,14 @@ def test_fig7_09_11_13_bifurcation(tmp_path):
     assert r["7.9"]["dominant_above_upper_eigenfrequency_kc"] is not None
     # Fig. 7.13: period doubling starts near 1.8e5
     assert r["7.13"]["four_or_more_poincare_values_kc"][0] < 2.5e5
+    # measured at 200 kc values: 2.07e5 .. 5.23e5 from the 4 s window and from 12 s and 22 s runs
+    # alike (the orbits of fig7_13_orbits: 2.07e5 .. 5.365e5); only kc = 7.75e5 still settles at 4 s
+    r13 = r["7.13"]
+    for window in ("4 s", "12 s", "22 s"):
+        got = r13["four_or_more_poincare_values_kc_by_run"][window]
+        assert got == pytest.approx([2.07e5, 5.23e5], rel=5e-3)
+    assert r13["transient_at_4s_kc"] == [pytest.approx(7.75e5, rel=5e-3)]
+    assert r13["changed_from_12_to_22s_kc"] == [] and r13["failed_long"] == 0
 
 
 @pytest.mark.slow
