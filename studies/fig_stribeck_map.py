@@ -23,7 +23,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.lines import Line2D
 from scipy.optimize import brentq
 
 from leadscrew import Drive, get_model
@@ -60,9 +59,8 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
     h = result.plot(style="mechanism", title="Stribeck thread friction: threads model, Table 7.1")
     ax = h.axes.flat[0]
     line = ax.axvline(omega_zero_slope, color="k", ls="--", lw=1.2, label=r"$\mu'_{ss} = 0$")
-    edge = Line2D([], [], color="k", lw=1.4, label="stability boundary")
-    ax.legend(handles=[*ax.get_legend().legend_handles, edge, line], loc="lower right", fontsize="small",
-              framealpha=0.9)
+    ax.legend(handles=[*ax.get_legend().legend_handles, line], loc="lower right", fontsize="small",
+              framealpha=0.9)  # the map's own key has the stability boundary
     path = h.savefig(Path(out_dir) / "fig_stribeck_map.png")
 
     slope_fraction = float(result.has_mechanism(NEGATIVE_SLOPE).mean())
