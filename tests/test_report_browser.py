@@ -180,9 +180,11 @@ def test_every_line_and_colour_of_the_figures_has_a_key():
             if text.get_text().startswith("mode"):
                 colours.setdefault(text.get_text(), set()).add(handle.get_color())
     assert all(len(c) == 1 for c in colours.values()) and colours["mode 1"] != colours["mode 2"]
-    # the map keys its boundary, the self-locking line and the design
+    # the map keys its boundary, the self-locking line and the design, each once
     keyed = [t.get_text() for t in figs["map"].figure.axes[0].get_legend().get_texts()]
-    assert keyed[-3:] == [r"$\mu = \tan\lambda$", "stability boundary (exact)", "design"]
+    design = "design point (kc = 2e+07, mu = 0.218)"
+    assert keyed[-3:] == ["stability boundary", r"$\mu = \tan\lambda$", design]
+    assert len(keyed) == len(set(keyed))  # each line keyed once
     # the contact figure shades N < 0 and keys it
     contact = figs["contact"].figure.axes[0]
     assert any(isinstance(c, PolyCollection) for c in contact.collections)

@@ -106,28 +106,17 @@ def plot_report_map(report: DesignReport) -> PlotHandle:
     Returns
     -------
     PlotHandle
-        The map's handle (:meth:`leadscrew.maps.StabilityMap.plot`) with the star appended
-        to ``lines``; the legend sits below the axes.
+        The map's handle (:meth:`leadscrew.maps.StabilityMap.plot` with ``design=True``);
+        its legend sits below the axes.
     """
     m = report.stability_map
-    h = m.plot(title=f"{report.title}: stability of steady sliding", legend_loc="upper left")
+    h = m.plot(title=f"{report.title}: stability of steady sliding", design=True)
     ax = h.axes.flat[0]
-    iy, ix = report.design_index
-    (star,) = ax.plot([m.x[ix]], [m.y[iy]], marker="*", ms=17, color="gold", mec="k", ls="", label="design",
-                      zorder=5)
-    handles, labels = ax.get_legend_handles_labels()
-    legend = ax.get_legend()
-    if legend is not None:
-        handles = list(legend.legend_handles) + handles[-1:]
-        labels = [t.get_text() for t in legend.get_texts()] + labels[-1:]
-    if np.nanmin(m.margin) < 0 < np.nanmax(m.margin):  # the map draws the exact boundary: key it
-        from matplotlib.lines import Line2D
-
-        handles.insert(-1, Line2D([], [], color="k", lw=1.4))
-        labels.insert(-1, "stability boundary (exact)")
-    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")
+    legend = ax.get_legend()  # the map's own key (mechanisms, boundary, mu = tan(lam), design), moved below
+    ax.legend(legend.legend_handles, [t.get_text() for t in legend.get_texts()], loc="upper center",
+              bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")
     h.figure.set_size_inches(8.0, 6.4)
-    return PlotHandle(h.figure, h.axes, [*h.lines, star])
+    return h
 
 
 def plot_report_simulation(report: DesignReport) -> PlotHandle:
