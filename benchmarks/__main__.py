@@ -1,4 +1,4 @@
-"""Run the benchmarks named on the command line (all when none) and print JSON."""
+"""Run the benchmarks named on the command line (all when none) and print strict JSON."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import json
 import pkgutil
 import sys
 from pathlib import Path
+
+from leadscrew._json import to_jsonable
 
 
 def main(argv: list[str]) -> int:
@@ -20,7 +22,8 @@ def main(argv: list[str]) -> int:
         return 2
     for name in chosen:
         result = importlib.import_module(f"benchmarks.bench_{name}").run()
-        print(json.dumps({"benchmark": name, **result}, indent=2), flush=True)
+        # strict JSON: an error that cannot be compared (inf, NaN) is null, not Infinity
+        print(json.dumps(to_jsonable({"benchmark": name, **result}), indent=2, allow_nan=False), flush=True)
     return 0
 
 
