@@ -283,6 +283,17 @@ def test_plot_has_a_legend_entry_for_every_outcome(box):
     assert "witness" in labels
 
 
+@pytest.mark.parametrize(("box", "crosses"), [(default_box("threads"), True),
+                                              ({"mu": (0.15, 0.16), "kc": (6.67e6, 6e7, True)}, False)])
+def test_plot_keys_the_boundary_only_where_the_map_crosses_it(box, crosses):
+    cert = certify(get_model("threads", Drive(c=0.05, cc=5000.0)), box, alpha=20.01, max_boxes=60,
+                   exhaustive=True)
+    rate = cert.decay_map()[2]
+    assert (np.nanmin(rate) < 0.0 < np.nanmax(rate)) == crosses
+    labels = {t.get_text() for t in cert.plot().axes.flat[0].get_legend().get_texts()}
+    assert ("boundary: decay rate = alpha" in labels) == crosses
+
+
 @pytest.mark.parametrize(("drive", "box", "name"), [
     (Drive(v_s=1e-2, mu_s=0.28), {"kc": (1e6, 1e7)}, "v_s"),
     (Drive(mu_v=0.1), {"kc": (1e6, 1e7)}, "mu_v"),

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..params import UNITS
 from ._base import PlotHandle, new_axes
 from .damping import plot_margin_map
@@ -93,7 +95,9 @@ def plot_certificate(cert: Certificate, *, ax: Any = None, n: int = 101, n_other
             if where is not None:
                 handles += a.plot(where[box.names[0]], where[box.names[1]], marker, color="gold",
                                   markeredgecolor="k", markersize=12, linestyle="", label=label, zorder=5)
-        handles.append(Line2D([], [], color="k", linewidth=1.6, label="boundary: decay rate = alpha"))
+        finite = np.asarray(rate)[np.isfinite(rate)]
+        if finite.size and finite.min() < 0.0 < finite.max():  # the contour is drawn only where it crosses
+            handles.append(Line2D([], [], color="k", linewidth=1.6, label="boundary: decay rate = alpha"))
     present = sorted(set(cert.leaves_status), key=list(STATUS_COLOURS).index)
     handles += [Patch(facecolor=STATUS_COLOURS[s][0], alpha=0.5, label=STATUS_COLOURS[s][1]) for s in present]
     a.legend(handles=handles, loc="best", fontsize="small")
