@@ -2,30 +2,41 @@
 
 Internal module (the public entry is :func:`leadscrew.orbits.periodic_orbit`).
 
-With constant friction and T0 = F0 = 0 every mode is affine, ``x' = A x + b``, and a
-segment of duration ``tau`` from ``x`` is the closed form of
-:class:`leadscrew.simulation._exact.ModeFlow`. An orbit starts on the Poincare section
-``y1' = 0`` crossed downwards (``y1'' < 0``: a maximum of the screw angle deviation
-y1; there the screw turns at the motor speed, ``theta' = Omega``, so the point is
-always in slip, never in stick, where ``y1' = -Omega``). It is a chain of pieces
-``p = 0..m`` in modes ``mode_p``: piece ``p < m`` ends where its guard ``row_p``
-vanishes (a mode switch), the last one (in the mode of the first) ends back on the
-section. The unknowns are the start state ``x0`` (2n) and the durations
-``tau_0..tau_m``; the equations are
+An orbit starts on the Poincare section ``y1' = 0`` crossed downwards (``y1'' < 0``: a
+maximum of the screw angle deviation y1; there the screw turns at the motor speed,
+``theta' = Omega``, so the point is always in slip, never in stick, where ``y1' =
+-Omega``). It is a chain of pieces ``p = 0..m`` in modes ``mode_p``: piece ``p < m``
+ends where its guard ``row_p`` vanishes (a mode switch), the last one (in the mode of
+the first) ends back on the section. The unknowns are the start state ``x0`` (2n) and
+the durations ``tau_0..tau_m``; the equations are
 
 * ``x0`` on the section: ``e_sec . x0 = 0`` (fixes the phase);
-* each switch on its guard: ``G_p[row_p] . x_{p+1} + g0_p[row_p] = 0`` (m equations);
+* each switch on its guard: ``g_p[row_p](x_{p+1}) = 0`` (m equations);
 * periodicity: ``x_{m+1} - x0 = 0`` (2n equations),
 
 a square system solved by Newton's method with the exact Jacobian: ``d x_{p+1} / d x_p``
-is the transition matrix of the piece and ``d x_{p+1} / d tau_p`` its state rate. A
-converged chain is only a candidate: the hybrid driver (the exact backend) is run from
-``x0`` over the period and must pass the same mode sequence and return to ``x0``; its
-end state gives the periodicity residual.
+is the transition matrix of the piece and ``d x_{p+1} / d tau_p`` its state rate, the
+guard's row enters through its gradient at the switch state. The pieces come from
+:mod:`._pieces`, by the engine of the drive: with constant friction and T0 = F0 = 0
+every mode is affine, ``x' = A x + b``, and a piece is the closed form of
+:class:`leadscrew.simulation._exact.ModeFlow` (engine "exact"); with a
+velocity-dependent friction coefficient mu(v) (``v_s > 0`` or ``mu_v > 0``) the slip
+modes are not, and every piece is integrated by IDAS with forward sensitivities
+(engine "idas"). The guards of slip are the sliding velocity (affine) and the normal
+force, which with mu(v) is a nonlinear function of the state
+(:class:`~leadscrew.simulation._dae.VelocitySlip` gives it and its exact gradient); the
+guards of stick stay affine (``mu(0)`` is a constant).
+
+A converged chain is only a candidate: the hybrid driver is run from ``x0`` over the
+period (the exact backend for affine modes; otherwise IDAS at the tight tolerances
+:data:`REFERENCE_RTOL`, :data:`REFERENCE_ATOL`, with the section crossings located on
+the cubic Hermite interpolant of its samples and added to them) and must pass the same
+mode sequence and return to ``x0``; its end state gives the periodicity residual.
 
 The Floquet multipliers: the monodromy matrix is the product, in time order, of the
 pieces' transition matrices and the saltation matrices of the switches
-(:func:`leadscrew.simulation._exact.saltation`). It maps the flow direction
+(:func:`leadscrew.simulation._exact.saltation`, with the rates of the two modes and the
+guard's gradient at the switch state). It maps the flow direction
 ``f(x0)`` to itself (the trivial multiplier 1). The Jacobian of the Poincare map is
 the monodromy projected along ``f(x0)`` onto the section and restricted to it (the
 section coordinates: every state but y1'); its eigenvalues are the nontrivial
@@ -43,7 +54,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..simulation.flow import ExactPropagator, HybridRun, Mode, System, Trace, mode_flow, saltation
+from ..simulation.flow import (
+    ExactPropagator,
+    HybridRun,
+    IdasPropagator,
+    Mode,
+    System,
+    Trace,
+    VelocitySlip,
+    get_system,
+    hermite,
+    saltation,
+)
+from ._pieces import ClosedFormPieces, IdasPieces
 
 __all__: list[str] = []
 
@@ -53,6 +76,17 @@ NEWTON_TOL = 1e-12
 MAX_NEWTON = 40
 #: a multiplier of modulus below this (relative to 1) counts as collapsed by a stick phase
 ZERO_MULTIPLIER = 1e-9
+#: IDAS tolerances of the re-run that checks an orbit of the "idas" engine (relative; absolute on the
+#: deviation states [rad, rad/s; m, m/s]); the simulated start runs at the system's own
+REFERENCE_RTOL, REFERENCE_ATOL = 1e-12, 1e-14
+#: that re-run's output spacing is the system's ``h_out`` over this: the driver locates a switch on the
+#: cubic Hermite interpolant of its samples, whose error with mu(v) (steep near zero sliding speed) is
+#: far above the linear estimate; on the Stribeck drive of studies/fig_stribeck_stick_slip.py the
+#: slip -> stick switch moves by 7e-8 s at h_out and by 6e-13 s at h_out / 100 (residual 3.6e-5 and
+#: 1.9e-10, at the same cost: IDAS's steps do not depend on the output grid)
+REFERENCE_REFINE = 100
+#: engines of the pieces' derivatives
+ENGINES = ("exact", "idas")
 
 
 @dataclass
@@ -80,51 +114,102 @@ class Solved:
 
 
 class Shooter:
-    """The mode logic, section and affine maps of one drive (a :class:`System`)."""
+    """The mode logic, section and pieces of one drive (a :class:`System`).
 
-    def __init__(self, system: System, mu_s: float) -> None:
+    ``engine`` (``"exact"`` or ``"idas"``, see :mod:`._pieces`) defaults to the
+    closed form where every mode is affine and to IDAS sensitivities otherwise;
+    ``"idas"`` on an affine drive is the second method of the closed form.
+    """
+
+    def __init__(self, system: System, mu_s: float, *, engine: str | None = None) -> None:
         self.sys = system
         self.mu_s = mu_s
         self.n = system.n
+        affine = not system.velocity_dependent
+        self.engine = engine if engine is not None else ("exact" if affine else "idas")
+        if self.engine not in ENGINES or (self.engine == "exact" and not affine):
+            raise ValueError(f"engine {self.engine!r}: one of {ENGINES}, 'exact' for affine modes only")
+        self.pieces = ClosedFormPieces(system) if self.engine == "exact" else IdasPieces(system)
         self.run = HybridRun(system, mu_s=mu_s, max_events=10**6, h_out=system.h_out,
-                             propagator=ExactPropagator(system))
+                             propagator=self._propagator(system))
         #: index of y1' (the screw rate deviation) in the stacked state
         self.sec = system.n + system.model.coordinates.index("theta")
         self.keep = [i for i in range(2 * self.n) if i != self.sec]
 
     # ------------------------------------------------------------ runs
-    def simulate(self, x0: NDArray, t_end: float, *, max_events: int = 10**6):
-        """Hybrid run of the exact backend.
+    @staticmethod
+    def _propagator(system: System) -> ExactPropagator | IdasPropagator:
+        return IdasPropagator(system) if system.velocity_dependent else ExactPropagator(system)
+
+    def simulate(self, x0: NDArray, t_end: float, *, max_events: int = 10**6, reference: bool = False):
+        """Hybrid run: the exact backend where every mode is affine, else IDAS.
+
+        On IDAS the section crossings (y1' = 0) are added to the samples, as the
+        exact backend has them; ``reference=True`` (the re-run that checks an orbit)
+        runs it at :data:`REFERENCE_RTOL` on an output grid :data:`REFERENCE_REFINE`
+        times finer, else at the system's tolerances and grid.
 
         Returns ``(t, x, z, mode codes, switches, start mode, status, message)``.
         """
-        run = HybridRun(self.sys, mu_s=self.mu_s, max_events=max_events, h_out=self.sys.h_out,
-                        propagator=ExactPropagator(self.sys))
+        system, h_out = self.sys, self.sys.h_out
+        if reference and system.velocity_dependent:
+            system = get_system(system.model, system.friction, REFERENCE_RTOL, REFERENCE_ATOL)
+            h_out = system.h_out / REFERENCE_REFINE
+        run = HybridRun(system, mu_s=self.mu_s, max_events=max_events, h_out=h_out,
+                        propagator=self._propagator(system))
         trace = Trace(self.n)
         status, message = run.run(np.asarray(x0, dtype=float), float(t_end), trace)
         t, x, z, mode = trace.arrays()
+        if system.velocity_dependent:
+            t, x, z, mode = self._with_crossings(t, x, z, mode)
         return t, x, z, mode, run.switches, run.start_mode, status, message
 
+    def _with_crossings(self, t: NDArray, x: NDArray, z: NDArray, mode: NDArray):
+        """The samples of an IDAS run with its section crossings inserted (states on the Hermite
+        interpolant of the samples, y1' = 0 exactly, z consistent; the crossings are in slip)."""
+        n, s = self.n, x[:, self.sec]
+        i = np.flatnonzero((t[1:] > t[:-1]) & (mode[1:] == mode[:-1]) & (s[:-1] != 0) & (s[1:] != 0)
+                           & (np.sign(s[:-1]) != np.sign(s[1:])))
+        if i.size == 0:
+            return t, x, z, mode
+        dx = self.sys.rates(x.T, z[:, :n].T).T
+        h = t[i + 1] - t[i]
+        u = hermite.roots(s[i], s[i + 1], dx[i, self.sec], dx[i + 1, self.sec], h)
+        xc = hermite.interpolate(u[:, None], h[:, None], x[i], x[i + 1], dx[i], dx[i + 1])
+        xc[:, self.sec] = 0.0
+        zc = np.zeros((i.size, z.shape[1]))
+        for k, j in enumerate(i):
+            zc[k, : n + 1] = self.sys.consistent_z("slip", xc[k], float(mode[j]))
+        return (np.insert(t, i + 1, t[i] + u * h), np.insert(x, i + 1, xc, axis=0),
+                np.insert(z, i + 1, zc, axis=0), np.insert(mode, i + 1, mode[i]))
+
     def rate(self, mode: Mode, x: NDArray) -> NDArray:
-        A, b = self.run._maps(mode)[:2]
-        return A @ x + b
+        """State rate (2n,) [per s] of ``mode`` at ``x``."""
+        maps = self.run._maps(mode)
+        if isinstance(maps, VelocitySlip):
+            return maps.rate(x)
+        return maps[0] @ x + maps[1]
 
     def down_crossings(self, t: NDArray, x: NDArray, mode: NDArray) -> NDArray:
-        """Sample indices where y1' crosses zero downwards (in slip; the exact backend samples them)."""
+        """Sample indices where y1' crosses zero downwards (in slip; :meth:`simulate` samples them)."""
         s = x[:, self.sec]
         i = np.flatnonzero((s[:-1] > 0) & (s[1:] <= 0) & (mode[1:] != 0) & (t[1:] > t[:-1]))
         return i + 1
 
     # ------------------------------------------------------------ pieces
-    def _piece(self, mode: Mode, x: NDArray, tau: float) -> tuple[NDArray, NDArray, NDArray]:
-        """End state, transition matrix and end rate of a piece."""
-        flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
-        xe = flow.states(x, np.array([tau]))[0]
-        return xe, flow.transition(tau), flow.A @ xe + flow.b
+    def _piece(self, mode: Mode, x: NDArray, tau: float, *,
+               jacobian: bool = True) -> tuple[NDArray, NDArray | None, NDArray]:
+        """End state, transition matrix and end rate of a piece (by the engine, :mod:`._pieces`)."""
+        return self.pieces.piece(mode, x, tau, jacobian=jacobian)
 
-    def _guard(self, mode: Mode, row: int) -> tuple[NDArray, float]:
-        G, g0 = self.run._maps(mode)[4:6]
-        return G[row], float(g0[row])
+    def _guard(self, mode: Mode, row: int, x: NDArray) -> tuple[float, NDArray]:
+        """Value and gradient (2n,) of guard ``row`` of ``mode`` at ``x`` (nonlinear for slip with mu(v))."""
+        maps = self.run._maps(mode)
+        if isinstance(maps, VelocitySlip):
+            value = maps.guards(x[:, None], maps.z(x)[:, None])[row, 0]
+            return float(value), maps.guard_gradient(x)[row]
+        G, g0 = maps[4:6]
+        return float(G[row] @ x + g0[row]), G[row]
 
     def residual(self, chain: Chain, scale: NDArray, *, jacobian: bool = True):
         """Scaled residual (1 + m + 2n,), its Jacobian in the unknowns (x0, tau), and the states."""
@@ -139,15 +224,16 @@ class Shooter:
         r[0] = x[self.sec] / scale[self.sec]
         J[0, self.sec] = 1.0 / scale[self.sec]
         for p, mode in enumerate(chain.modes):
-            xe, Phi, f = self._piece(mode, x, float(chain.tau[p]))
-            Dx = Phi @ Dx
-            Dx[:, n2 + p] += f
+            xe, Phi, f = self._piece(mode, x, float(chain.tau[p]), jacobian=jacobian)
+            if jacobian:
+                Dx = Phi @ Dx
+                Dx[:, n2 + p] += f
             x = xe
             states.append(x)
             if p < m:
-                g, g0 = self._guard(mode, chain.rows[p])
+                value, g = self._guard(mode, chain.rows[p], x)
                 gs = float(np.abs(g * scale).sum()) or 1.0
-                r[1 + p] = (g @ x + g0) / gs
+                r[1 + p] = value / gs
                 J[1 + p] = g @ Dx / gs
         r[1 + m:] = (x - chain.x0) / scale
         J[1 + m:] = (Dx - np.hstack([np.eye(n2), np.zeros((n2, m + 1))])) / scale[:, None]
@@ -193,11 +279,10 @@ class Shooter:
         n2, m = 2 * self.n, len(chain.modes) - 1
         M = np.eye(n2)
         for p, mode in enumerate(chain.modes):
-            flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
-            M = flow.transition(float(chain.tau[p])) @ M
+            M = self._piece(mode, states[p], float(chain.tau[p]))[1] @ M
             if p < m:
                 xe = states[p + 1]
-                g, _ = self._guard(mode, chain.rows[p])
+                g = self._guard(mode, chain.rows[p], xe)[1]
                 M = saltation(self.rate(mode, xe), self.rate(chain.modes[p + 1], xe), g) @ M
         f0 = self.rate(chain.modes[0], states[0])
         e = np.zeros(n2)

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..models import LeadScrewModel
 from ..params import Drive
-from ..simulation import check_options, default_ic, nonlinear_parameter
+from ..simulation import check_options, default_ic
 from ..simulation.flow import get_system
 from ._shooting import ZERO_MULTIPLIER, Chain, Shooter, Solved
 
@@ -22,8 +22,12 @@ MAX_PERIOD_K = 8
 #: Distance (relative, per state) at which two returns to the section count as the same point
 #: when the period is detected from the simulated start.
 RETURN_TOL = 1e-3
-#: Periodicity residual below which an orbit is reported as found.
-RESIDUAL_OK = 1e-10
+#: Periodicity residual below which an orbit is reported as found, by the engine of its derivatives:
+#: the closed form ("exact") against the exact backend's re-run; IDAS sensitivities ("idas", a
+#: velocity-dependent mu(v)) against an IDAS re-run at rtol 1e-12, whose switches are located on
+#: the Hermite interpolant of its samples (measured 1e-10 .. 1e-9 on the Stribeck drive of
+#: studies/fig_stribeck_stick_slip.py).
+RESIDUAL_OK = {"exact": 1e-10, "idas": 1e-8}
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +47,8 @@ class PeriodicOrbit:
         Names of the columns of ``y``.
     success : bool
         True when Newton converged, the hybrid driver re-run from ``x0`` follows the
-        same mode sequence and returns with ``residual`` below 1e-10.
+        same mode sequence and returns with ``residual`` below 1e-10 (1e-8 for the
+        "idas" engine, :data:`RESIDUAL_OK`).
     message : str
         What happened; on failure where (parameter values, residual, Newton step).
     period_k : int
@@ -88,7 +93,9 @@ class PeriodicOrbit:
     mode : ndarray of int8
         Mode codes of the samples (+1, -1 slip, 0 stick).
     parameters : dict
-        The options: friction law, mu_s, t_end of the simulated start.
+        The options: friction law, mu_s, t_end of the simulated start, and the
+        ``engine`` of the derivatives: "exact" (closed form of affine modes) or
+        "idas" (IDAS forward sensitivities, velocity-dependent friction).
     """
 
     model: str
@@ -156,7 +163,10 @@ class PeriodicOrbit:
 
 
 def check_orbit_model(model: LeadScrewModel, *, friction: str = "book", mu_s: float | None = None) -> None:
-    """Refuse a drive the shooting cannot treat: batched, T0 or F0 nonzero, or non-affine modes.
+    """Refuse a drive the shooting cannot treat: batched, or T0 or F0 nonzero.
+
+    Velocity-dependent friction (``v_s``, ``mu_v``) is accepted: its slip modes are
+    not affine and the pieces are integrated by IDAS with forward sensitivities.
 
     Parameters
     ----------
@@ -170,15 +180,9 @@ def check_orbit_model(model: LeadScrewModel, *, friction: str = "book", mu_s: fl
     Raises
     ------
     ParameterError
-        Naming the parameter (T0, F0, or the one that makes the friction modes
-        nonlinear in the state, e.g. v_s or mu_v).
+        Naming the parameter (drive, T0, F0, friction or mu_s).
     """
     check_options(model, t_end=1.0, friction=friction, mu_s=mu_s)
-    bad = nonlinear_parameter(model)
-    if bad is not None:
-        raise ParameterError(bad, f"{bad} = {getattr(model.drive, bad):g} makes the friction modes "
-                             "nonlinear in the state: periodic orbits are computed for affine modes "
-                             "(constant friction) only")
 
 
 def _check_k(period_k: int | None) -> int | None:
@@ -194,14 +198,17 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
                    mu_s: float | None = None) -> PeriodicOrbit:
     """The stick-slip limit cycle a run ends on, by shooting with its mode sequence fixed.
 
-    A run of the exact backend from ``ic`` over ``t_end`` gives the start: its last
+    A run of the hybrid driver (the exact backend where every mode is affine, else
+    IDAS) from ``ic`` over ``t_end`` gives the start: its last
     downward crossings of the section y1' = 0, the period (the smallest ``k`` whose
     return comes back within 1e-3 relative, or ``period_k``) and the mode sequence
     between them. Newton's method on the periodicity condition (the start state on
     the section, each switch on its guard, the end state equal to the start; exact
-    derivatives from the closed form of each affine mode) refines it to solver
-    precision; the hybrid driver re-run from the orbit's start must follow the same
-    sequence and come back within 1e-10 (relative, per state). The Floquet
+    derivatives from the closed form of each affine mode, or from IDAS forward
+    sensitivities where the friction coefficient mu(v) depends on the speed) refines
+    it to solver precision; the hybrid driver re-run from the orbit's start must
+    follow the same sequence and come back within 1e-10 (relative, per state; 1e-8
+    for the IDAS engine, :data:`RESIDUAL_OK`). The Floquet
     multipliers are the eigenvalues of the Poincare map's Jacobian, from the
     monodromy matrix (transition matrices times saltation matrices) projected along
     the flow: the trivial multiplier is removed exactly and reported apart.
@@ -209,7 +216,7 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     Parameters
     ----------
     model : LeadScrewModel
-        Model with a single drive with constant friction, T0 = F0 = 0.
+        Model with a single drive, T0 = F0 = 0 (constant or velocity-dependent friction).
     t_end : float, [s]
         Duration of the simulated start.
     ic : dict of str to float, optional
@@ -220,7 +227,8 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     friction : {"book", "exact"}
         Sliding direction of the friction law.
     mu_s : float, [-], optional
-        Static friction coefficient, default ``mu``.
+        Static friction coefficient (the stick law's holding limit), default the
+        drive's ``mu_s`` (which is ``mu`` unless given).
 
     Returns
     -------
@@ -231,21 +239,21 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     Raises
     ------
     ParameterError
-        For invalid options, a period_k outside 1 .. 8, T0 or F0 nonzero, or a drive
-        whose modes are not affine (the parameter is named).
+        For invalid options, a period_k outside 1 .. 8, or T0 or F0 nonzero (the
+        parameter is named).
     """
     check_orbit_model(model, friction=friction, mu_s=mu_s)
     k_req = _check_k(period_k)
     ic = default_ic(model) if ic is None else ic
     check_options(model, t_end=t_end, ic=ic, friction=friction, mu_s=mu_s)
-    mu_s = float(model.drive.mu) if mu_s is None else float(mu_s)
+    mu_s = float(model.drive.mu_s) if mu_s is None else float(mu_s)
     system = get_system(model, friction, 1e-8, 1e-10)
     shooter = Shooter(system, mu_s)
     x0 = np.zeros(2 * model.dof)
     order = model.state_order
     for name, value in ic.items():
         x0[order[model.state_names.index(name)]] = float(value)
-    opts = {"friction": friction, "mu_s": mu_s, "t_end": float(t_end)}
+    opts = {"friction": friction, "mu_s": mu_s, "t_end": float(t_end), "engine": shooter.engine}
     fail = _failure(model, opts)
     t, x, z, mode, switches, start_mode, status, message = shooter.simulate(x0, t_end)
     if status != 0:
@@ -332,7 +340,9 @@ def validated(model: LeadScrewModel, shooter: Shooter, solved: Solved, k: int, o
     """The result of a converged chain, with the independent re-run that checks it."""
     chain = solved.chain
     period = float(chain.tau.sum())
-    t, x, z, mode, switches, start_mode, status, message = shooter.simulate(chain.x0, period)
+    opts = {**opts, "engine": shooter.engine}
+    tol = RESIDUAL_OK[shooter.engine]
+    t, x, z, mode, switches, start_mode, status, message = shooter.simulate(chain.x0, period, reference=True)
     names = tuple(m.name for m in chain.modes)
     ran = tuple([start_mode.name] + [s[2].name for s in switches]) if start_mode else ()
     scale = np.maximum(np.abs(x).max(axis=0), 1e-300)
@@ -348,19 +358,20 @@ def validated(model: LeadScrewModel, shooter: Shooter, solved: Solved, k: int, o
     mult = solved.multipliers
     collapsed = int(np.sum(np.abs(mult) < ZERO_MULTIPLIER))
     stable = bool(np.all(np.abs(mult) < 1.0))
-    ok = status == 0 and ran == names and residual < 1e-10
+    ok = status == 0 and ran == names and residual < tol
     if status != 0:
         msg = f"the re-run of the orbit failed: {message}{where}"
     elif ran != names:
         msg = (f"Newton converged on the sequence {'/'.join(names)} but the hybrid driver from its start "
                f"runs {'/'.join(ran)}: the fixed sequence is not admissible (a guard grazed or crossed "
                f"early){where}")
-    elif not residual < 1e-10:
-        msg = f"periodicity residual {residual:.3g} > 1e-10 after the re-run{where}"
+    elif not residual < tol:
+        msg = (f"periodicity residual {residual:.3g} > {tol:g} after the re-run ({shooter.engine} "
+               f"derivatives){where}")
     else:
         msg = (f"orbit with {k} return(s) to the section y1' = 0 (downwards) per period: Newton converged "
-               f"in {solved.iterations} steps (residual "
-               f"{solved.newton_residual:.2g}), re-run residual {residual:.2g}{note}")
+               f"in {solved.iterations} steps (residual {solved.newton_residual:.2g}, {shooter.engine} "
+               f"derivatives), re-run residual {residual:.2g}{note}")
     return PeriodicOrbit(
         model=model.name, drive=model.drive, state_names=model.state_names, success=bool(ok), message=msg,
         period_k=k, period_s=period, frequency_hz=1.0 / period, sequence=names,
