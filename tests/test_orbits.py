@@ -10,6 +10,7 @@ import pytest
 from leadscrew import Drive, ParameterError, get_model
 from leadscrew.orbits import periodic_orbit
 from leadscrew.orbits._shooting import Shooter
+from leadscrew.orbits.orbit import check_orbit_model
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
 from leadscrew.simulation._exact import mode_flow
@@ -170,13 +171,14 @@ def test_bad_orbit_input_is_one_line_and_exit_2(cli, argv, name):
     assert err.count("\n") == 1 and name in err
 
 
-def test_non_affine_modes_are_refused(cli):
-    # the velocity-dependent friction law (v_s, mu_v) makes the slip modes non-affine
+def test_velocity_dependent_friction_is_accepted_t0_is_refused():
+    # mu(v) (v_s, mu_v) makes the slip modes non-affine: accepted now (IDAS sensitivities,
+    # tests/test_orbits_stribeck.py); what the engine does not know is still named
+    for extra in (dict(v_s=1e-2, mu_s=0.28), dict(mu_v=0.1)):
+        check_orbit_model(get_model("threads", Drive(**FIG_7_10, **extra)))
     with pytest.raises(ParameterError) as err:
-        periodic_orbit(get_model("threads", Drive(**FIG_7_10, v_s=1e-2, mu_s=0.28)))
-    assert err.value.name == "v_s" and "affine" in str(err.value)
-    code, _, err_text = cli("orbit", "--set", "mu_v=0.1")
-    assert code == 2 and len(err_text.strip().splitlines()) == 1 and "mu_v" in err_text
+        check_orbit_model(get_model("threads", Drive(**FIG_7_10, v_s=1e-2, mu_s=0.28, T0=0.01)))
+    assert err.value.name == "T0"
 
 
 def test_plot_has_the_orbit_stick_segments_and_the_unit_circle(fig710):
