@@ -68,7 +68,7 @@ def test_the_stribeck_orbit_and_the_brute_force_run(stribeck):
     model, _, orbit = stribeck
     assert orbit.success, orbit.message
     assert orbit.parameters["engine"] == "idas" and "idas derivatives" in orbit.message
-    assert orbit.residual < RESIDUAL_OK["idas"]
+    assert orbit.residual < 1e-9 < RESIDUAL_OK["idas"]  # 1.9e-10 measured on this drive
     assert orbit.sequence == ("slip+", "stick", "slip+") and orbit.period_k == 1
     assert abs(orbit.trivial_multiplier - 1) < 1e-8
     assert orbit.stable and orbit.stick_collapsed == 1
@@ -195,5 +195,5 @@ def test_orbit_command_on_a_stribeck_drive(cli):
     assert code == 0, err
     data = json.loads(out)
     assert data["success"], data["message"]
-    assert data["sequence"] == ["slip+", "stick", "slip+"] and data["residual"] < RESIDUAL_OK["idas"]
+    assert data["sequence"] == ["slip+", "stick", "slip+"] and data["residual"] < 1e-9
     assert data["frequency_hz"] == pytest.approx(43.14, rel=1e-3)

@@ -24,10 +24,12 @@ MAX_PERIOD_K = 8
 RETURN_TOL = 1e-3
 #: Periodicity residual below which an orbit is reported as found, by the engine of its derivatives:
 #: the closed form ("exact") against the exact backend's re-run; IDAS sensitivities ("idas", a
-#: velocity-dependent mu(v)) against an IDAS re-run at rtol 1e-12, whose switches are located on
-#: the Hermite interpolant of its samples (measured 1e-10 .. 1e-9 on the Stribeck drive of
-#: studies/fig_stribeck_stick_slip.py).
-RESIDUAL_OK = {"exact": 1e-10, "idas": 1e-8}
+#: velocity-dependent mu(v)) against an IDAS re-run at rtol 1e-12 whose switches are located on the
+#: Hermite interpolant of samples 100x closer than a simulation's (``_shooting.REFERENCE_REFINE``).
+#: Measured with the Stribeck drive of studies/fig_stribeck_stick_slip.py: 1.9e-10 (threads model),
+#: 6.3e-11 (threads, exact sliding law), 4.2e-8 (3-DOF: the re-run's absolute error ~1e-11 in the
+#: support's rate, whose scale is 2e-4 m/s; the pieces close the orbit to 1e-13 there).
+RESIDUAL_OK = {"exact": 1e-10, "idas": 1e-7}
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +49,7 @@ class PeriodicOrbit:
         Names of the columns of ``y``.
     success : bool
         True when Newton converged, the hybrid driver re-run from ``x0`` follows the
-        same mode sequence and returns with ``residual`` below 1e-10 (1e-8 for the
+        same mode sequence and returns with ``residual`` below 1e-10 (1e-7 for the
         "idas" engine, :data:`RESIDUAL_OK`).
     message : str
         What happened; on failure where (parameter values, residual, Newton step).
@@ -73,7 +75,9 @@ class PeriodicOrbit:
     trivial_multiplier : complex
         The monodromy matrix along the flow direction (1 on a periodic orbit; a check).
     stick_collapsed : int
-        Multipliers of modulus below 1e-9: directions a stick phase collapses.
+        Multipliers of modulus below 1e-9 (or 100 times ``|trivial_multiplier - 1|``,
+        the multipliers' accuracy, where that is larger: IDAS pieces): directions a
+        stick phase collapses.
     stable : bool
         All nontrivial multipliers inside the unit circle.
     residual : float, [-]
@@ -207,7 +211,7 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     derivatives from the closed form of each affine mode, or from IDAS forward
     sensitivities where the friction coefficient mu(v) depends on the speed) refines
     it to solver precision; the hybrid driver re-run from the orbit's start must
-    follow the same sequence and come back within 1e-10 (relative, per state; 1e-8
+    follow the same sequence and come back within 1e-10 (relative, per state; 1e-7
     for the IDAS engine, :data:`RESIDUAL_OK`). The Floquet
     multipliers are the eigenvalues of the Poincare map's Jacobian, from the
     monodromy matrix (transition matrices times saltation matrices) projected along
@@ -356,7 +360,8 @@ def validated(model: LeadScrewModel, shooter: Shooter, solved: Solved, k: int, o
     ends = [s[4][y1] for s in switches] + [chain.x0[y1]]
     amp = float(max(np.abs(x[cross, y1]).max(initial=0.0), np.abs(ends).max(initial=0.0)))
     mult = solved.multipliers
-    collapsed = int(np.sum(np.abs(mult) < ZERO_MULTIPLIER))
+    # the multipliers are accurate to about the trivial one's distance from 1 (~1e-10 with IDAS pieces)
+    collapsed = int(np.sum(np.abs(mult) < max(ZERO_MULTIPLIER, 100 * abs(solved.trivial - 1))))
     stable = bool(np.all(np.abs(mult) < 1.0))
     ok = status == 0 and ran == names and residual < tol
     if status != 0:
