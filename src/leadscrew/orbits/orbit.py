@@ -50,7 +50,7 @@ class PeriodicOrbit:
     success : bool
         True when Newton converged, the hybrid driver re-run from ``x0`` follows the
         same mode sequence and returns with ``residual`` below 1e-10 (1e-7 for the
-        "idas" engine, :data:`RESIDUAL_OK`).
+        "idas" engine, ``leadscrew.orbits.orbit.RESIDUAL_OK``).
     message : str
         What happened; on failure where (parameter values, residual, Newton step).
     period_k : int
@@ -212,7 +212,7 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     sensitivities where the friction coefficient mu(v) depends on the speed) refines
     it to solver precision; the hybrid driver re-run from the orbit's start must
     follow the same sequence and come back within 1e-10 (relative, per state; 1e-7
-    for the IDAS engine, :data:`RESIDUAL_OK`). The Floquet
+    for the IDAS engine, ``leadscrew.orbits.orbit.RESIDUAL_OK``). The Floquet
     multipliers are the eigenvalues of the Poincare map's Jacobian, from the
     monodromy matrix (transition matrices times saltation matrices) projected along
     the flow: the trivial multiplier is removed exactly and reported apart.
