@@ -434,3 +434,16 @@ def test_negative_slope_drive_gets_its_mechanism_and_a_speed_fix():
     faster = get_model("threads", drive.replace(Omega=speed[0].value)).linearize().analyze()
     assert -faster.spectral_abscissa >= s["required_margin_per_s"] * (1 - 1e-6)
     assert s["damping"]["certified"] is None  # no certificate for mu(v) yet
+
+
+def test_a_stribeck_drive_gets_its_orbit_from_idas_sensitivities():
+    # the drive of the Stribeck stick-slip study: 43 Hz, stuck 68 % (shooting on IDAS pieces)
+    drive = Drive(mu_s=0.2834, v_s=0.01, kc=1e5, Omega=4.0)
+    rep = design_report(get_model("threads", drive), simulation=True, t_end=1.0, discard=0.5)
+    orbit = rep.summary()["orbit"]
+    assert orbit["success"] and orbit["residual"] < 1e-7, orbit["message"]
+    assert rep.orbit.parameters["engine"] == "idas" and "idas derivatives" in orbit["message"]
+    assert orbit["sequence"][:2] == ["slip+", "stick"]
+    # the orbit's frequency is the run's stick-slip frequency
+    run_hz = rep.simulation.summary(0.5)["dominant_frequency_hz"]
+    assert orbit["frequency_hz"] == pytest.approx(run_hz, rel=2e-2)

@@ -49,7 +49,7 @@ from ..maps import stability_map
 from ..mechanisms import MECHANISMS
 from ..models import LeadScrewModel, get_model
 from ..params import DEFAULTS, UNITS, Drive
-from ..simulation import nonlinear_parameter, simulate
+from ..simulation import simulate
 from ._format import fmt
 from ._narrative import describe_box, explain_mechanism, note_on_damping, short_answer
 from .results import BoundaryDistance, DesignReport, Fix, Mechanism, mode_rows
@@ -231,7 +231,7 @@ def design_report(model: LeadScrewModel | str, *, uncertain: Mapping[str, tuple]
         sim_note = sim.message if sim.success else f"The simulation stopped early: {sim.message}"
         done("simulation")
     orbit = None
-    if sim is not None and nonlinear_parameter(model) is None:
+    if sim is not None:  # affine modes: exact derivatives; mu(v): IDAS forward sensitivities
         from ..orbits import periodic_orbit
 
         stage("periodic orbit of the stick-slip vibration (shooting, Floquet multipliers)")
