@@ -9,9 +9,14 @@ Executors
 ---------
 * :class:`SerialExecutor`: in this process (``workers=1``).
 * :class:`LocalExecutor`: a process pool on this machine (default: all cores). Workers
-  are started with ``spawn``, never forked, so CasADi and thread state of the parent
-  are not copied mid-use; they ignore SIGINT, so Ctrl-C is handled once, by the parent,
-  and exit by themselves when the parent dies (even by SIGKILL).
+  are forked from a fork server (``forkserver``; ``spawn`` where there is none), never
+  from this process, so CasADi and thread state of the parent are not copied mid-use.
+  The fork server is a fresh interpreter, started once per process at the first pool,
+  that imports what a sweep point needs and loads the simulator's compiled kernels
+  (:mod:`._warm`) before it forks any worker, so a worker starts in milliseconds instead
+  of paying the imports and the kernel loading itself. Workers ignore SIGINT, so Ctrl-C
+  is handled once, by the parent, and exit by themselves when the parent dies (even by
+  SIGKILL).
 * :class:`DaskExecutor`: a ``distributed`` cluster (``scheduler=ADDRESS`` of a running
   scheduler, or a :class:`distributed.Client`).
 """
@@ -169,33 +174,70 @@ class SerialExecutor(Executor):
             yield i, fn(item)
 
 
-def _init_worker(parent_pid: int) -> None:
-    """Leave Ctrl-C to the parent, and exit when the parent is gone (even after SIGKILL)."""
+#: What the fork server imports before it forks a worker (:mod:`._warm`: a sweep point's modules and
+#: the simulator's compiled kernels). Only a matter of speed: a worker imports whatever its task needs.
+PRELOAD = ("leadscrew.sweeps._warm",)
+
+#: (read end, write end) of a pipe whose write end only this process holds (made at the first pool):
+#: the workers see its end of file when this process is gone, however it ended.
+_ALIVE: list[Any] = []
+
+
+def _pool_context() -> multiprocessing.context.BaseContext:
+    """The fork server context with :data:`PRELOAD` (``spawn`` on platforms without a fork server)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(PRELOAD))
+    return ctx
+
+
+def _alive_reader() -> Any:
+    """The read end of this process's alive pipe (the workers' way to notice that it died)."""
+    if not _ALIVE:
+        _ALIVE.extend(multiprocessing.Pipe(duplex=False))
+    return _ALIVE[0]
+
+
+def _init_worker(alive: Any) -> None:
+    """Leave Ctrl-C to the parent, and exit when the parent is gone (even after SIGKILL).
+
+    ``alive``: the read end of the parent's alive pipe (:func:`_alive_reader`). A worker
+    of the fork server is not the parent's child, so its own parent process tells
+    nothing; the pipe's end of file does, the moment the parent's last descriptor closes.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True).start()
+    threading.Thread(target=_exit_with_parent, args=(alive,), daemon=True).start()
 
 
-def _exit_with_parent(parent_pid: int) -> None:
+def _exit_with_parent(alive: Any) -> None:
     # a worker of a killed parent would otherwise wait forever on the task queue
-    while os.getppid() == parent_pid:
-        time.sleep(0.25)
-    os._exit(1)
+    try:
+        while True:
+            alive.recv_bytes()  # nothing is ever sent: this returns only by EOFError
+    except (EOFError, OSError):
+        os._exit(1)
 
 
 class LocalExecutor(Executor):
-    """A pool of ``workers`` spawned processes on this machine.
+    """A pool of ``workers`` processes on this machine, forked from a fork server.
 
     Parameters
     ----------
     workers : int, optional
         Number of processes; default ``os.cpu_count()``.
+
+    Notes
+    -----
+    The fork server (one per process, started with the first pool and kept for the
+    next) preloads :data:`PRELOAD`; this sets the fork server preload of
+    :mod:`multiprocessing` for the whole process.
     """
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
         self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker,
-                                         initargs=(os.getpid(),),
-                                         mp_context=multiprocessing.get_context("spawn"))
+                                         initargs=(_alive_reader(),), mp_context=_pool_context())
 
     def imap_unordered(self, fn, items):
         futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
