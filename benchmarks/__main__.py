@@ -1,4 +1,8 @@
-"""Run the benchmarks named on the command line (all when none) and print JSON."""
+"""Run the benchmarks named on the command line (all when none) and print JSON.
+
+``NAME`` runs ``bench_NAME.run()``; ``NAME:PART`` runs only ``bench_NAME.PART()``, a part of it
+(e.g. ``bifurcation:backends``).
+"""
 
 from __future__ import annotations
 
@@ -14,13 +18,18 @@ def main(argv: list[str]) -> int:
     names = sorted(m.name[len("bench_"):] for m in pkgutil.iter_modules([str(here)])
                    if m.name.startswith("bench_"))
     chosen = argv or names
-    unknown = sorted(set(chosen) - set(names))
+    unknown = sorted({c.partition(":")[0] for c in chosen} - set(names))
     if unknown:
         print(f"benchmarks: unknown {', '.join(unknown)}; available: {', '.join(names)}", file=sys.stderr)
         return 2
-    for name in chosen:
-        result = importlib.import_module(f"benchmarks.bench_{name}").run()
-        print(json.dumps({"benchmark": name, **result}, indent=2), flush=True)
+    for choice in chosen:
+        name, _, part = choice.partition(":")
+        module = importlib.import_module(f"benchmarks.bench_{name}")
+        fn = getattr(module, part or "run", None)
+        if part.startswith("_") or not callable(fn):
+            print(f"benchmarks: {name} has no part {part!r}", file=sys.stderr)
+            return 2
+        print(json.dumps({"benchmark": choice, **fn()}, indent=2), flush=True)
     return 0
 
 

@@ -10,15 +10,20 @@ repeats is reported.
 
 ``backends`` (issue 13): the same sweep on two workers with the exact backend against
 the IDAS backend, in the same run (target: at least 10 times faster), with the share of
-the exact sweep that is start-up: a fresh process's imports, and what two spawned
-workers cost before their first point (imports, the compiled kernels loaded, the first
-small simulation) measured by a sweep of two points.
+the exact sweep that is start-up: a fresh process's imports, and what two workers cost
+before their first point (the pool's fork server importing and loading the compiled
+kernels, the first small simulation) measured by a sweep of two points. The exact sweep
+is also timed a second time in the same process (``exact_again_s``: the fork server is
+running, so this is the sweep without start-up), the digests of the results are shown
+(they must not change with the code's speed) and the load average of the machine is
+reported before and after (other load only slows a run; best of the repeats).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -44,19 +49,23 @@ def _timed(workers: int, backend: str = "idas", n_values: int = N_VALUES) -> dic
     return {"wall_s": wall, "failed": len(res.failed), "digest": digest}
 
 
-def _timed_fresh(workers: int, backend: str = "idas", n_values: int = N_VALUES) -> dict:
+def _timed_fresh(workers: int, backend: str = "idas", n_values: int = N_VALUES, again: bool = False) -> dict:
+    """:func:`_timed` in a fresh process (its imports timed too); ``again``: a second sweep there."""
     code = ("import json, sys, time; t0 = time.perf_counter(); "
             "from benchmarks.bench_bifurcation import _timed; imports = time.perf_counter() - t0; "
-            f"print(json.dumps({{**_timed({workers}, {backend!r}, {n_values}), 'imports_s': imports}}))")
+            f"r = {{**_timed({workers}, {backend!r}, {n_values}), 'imports_s': imports}}; "
+            f"r['again'] = _timed({workers}, {backend!r}, {n_values}) if {again} else None; "
+            "print(json.dumps(r))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def backends(repeats: int = 2) -> dict:
+def backends(repeats: int = 3) -> dict:
     """The sweep on two workers, exact against IDAS, and the start-up share of the exact one."""
+    load_before = os.getloadavg()
     exact, idas, startup = [], [], []
     for _ in range(repeats):
-        exact.append(_timed_fresh(2, "exact"))
+        exact.append(_timed_fresh(2, "exact", again=True))
         idas.append(_timed_fresh(2, "idas"))
         startup.append(_timed_fresh(2, "exact", 2))
     te, ti = min(r["wall_s"] for r in exact), min(r["wall_s"] for r in idas)
@@ -68,7 +77,13 @@ def backends(repeats: int = 2) -> dict:
         "imports_s": round(imports, 3),
         "two_point_sweep_s": round(ts, 3),
         "startup_share_of_exact": round((imports + ts) / (imports + te), 3),
+        "exact_again_s": round(min(r["again"]["wall_s"] for r in exact), 3),
+        "all_exact_s": [round(r["wall_s"], 2) for r in exact],
+        "all_idas_s": [round(r["wall_s"], 2) for r in idas],
         "failed_points": {"exact": exact[0]["failed"], "idas": idas[0]["failed"]},
+        "digests": {"exact": sorted({r["digest"] for r in exact} | {r["again"]["digest"] for r in exact}),
+                    "idas": sorted({r["digest"] for r in idas})},
+        "load_average_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
     }
 
 

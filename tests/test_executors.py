@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -164,3 +167,53 @@ def test_executor_choice_and_option_errors():
         get_executor(workers=0)
     with pytest.raises(ParameterError, match="either workers"):
         get_executor(workers=2, scheduler="tcp://127.0.0.1:1")
+
+
+def _worker_state(inputs: dict) -> dict:
+    """Where a point runs: its process's parent and whether the simulator came preloaded."""
+    from leadscrew.simulation import _guards
+
+    return {"pid": os.getpid(), "ppid": os.getppid(), "warm": "leadscrew.sweeps._warm" in sys.modules,
+            "chain_loaded": len(_guards.chain.signatures) > 0}
+
+
+@pytest.mark.skipif("forkserver" not in multiprocessing.get_all_start_methods(), reason="no fork server")
+def test_local_workers_are_forked_from_a_preloaded_fork_server(tmp_path):
+    recs = run_sweep(_worker_state, _points([0, 1, 2, 3]), SweepStore(tmp_path, SPEC), workers=2,
+                     progress=False)
+    states = [r.result for r in recs]
+    # not children of this process (a fork of a threaded parent would copy its CasADi state) ...
+    assert all(s["ppid"] != os.getpid() and s["pid"] != os.getpid() for s in states)
+    # ... but of the fork server, which had imported the point's modules and loaded the compiled
+    # chain of the exact backend before forking (the point itself loads nothing)
+    assert all(s["warm"] and s["chain_loaded"] for s in states)
+    assert len({s["ppid"] for s in states}) == 1
+
+
+def test_forked_workers_simulate_exactly_as_this_process(tmp_path):
+    from leadscrew.sweeps._points import simulate_point
+
+    settings = {"t_end": 0.3, "discard": 0.1, "ic": None, "friction": "book", "rtol": 1e-8, "atol": 1e-10}
+    pts = [{"model": name, "drive": drive, "settings": {**settings, "options": {"backend": backend}}}
+           for name, drive in (("threads", {"m": 1.0, "c": 4e-4, "cc": 1e2, "kc": 4e5}),
+                               ("supports", {"m": 5.0, "k1": 1e7}), ("3dof", {"kc": 4e5}))
+           for backend in ("exact", "idas")]
+    here = [simulate_point(p) for p in pts]
+    pooled = run_sweep(simulate_point, pts, SweepStore(tmp_path, SPEC), workers=2, progress=False)
+    assert [r.error for r in pooled] == [None] * len(pts)
+    assert [r.result for r in pooled] == json.loads(json.dumps(here))  # bit for bit (as stored)
+    assert any(len(h["poincare"]) > 0 for h in here)
+
+
+def test_workers_exit_when_the_alive_pipe_closes():
+    # a worker sees the end of file of its parent's alive pipe when the parent's write end closes
+    # (the parent's exit, SIGKILL included, closes it): here a forked child watches, the parent closes
+    code = ("import multiprocessing as mp, os\n"
+            "from leadscrew.sweeps.executors import _exit_with_parent\n"
+            "r, w = mp.Pipe(duplex=False)\n"
+            "if os.fork() == 0:\n"
+            "    w.close(); _exit_with_parent(r); os._exit(0)\n"
+            "r.close(); w.close(); pid, status = os.wait(); print(os.waitstatus_to_exitcode(status))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "1"  # ended by _exit_with_parent, not by falling through (0)

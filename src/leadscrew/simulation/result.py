@@ -335,6 +335,33 @@ class SimulationResult:
             "decayed" or "no maxima"), ``period`` (k or None) and ``distinct_maxima``
             (:meth:`regularity`).
         """
+        return {
+            **self.motion_summary(discard),
+            "n_events": len(self.events),
+            "wall_s": self.wall_s,
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            **self._contact_and_regularity(discard),
+        }
+
+    def motion_summary(self, discard: float = 2.0) -> dict[str, Any]:
+        """The numbers of the motion in one kept window, the first keys of :meth:`summary`.
+
+        What a sweep point stores (the rest of :meth:`summary` is not computed).
+
+        Parameters
+        ----------
+        discard : float, [s]
+            Start of the kept window (the transient before it is left out).
+
+        Returns
+        -------
+        dict
+            ``dominant_frequency_hz`` [Hz] (NaN when :meth:`decayed`),
+            ``amplitude_rad``, ``mean_amplitude_rad`` [rad], ``poincare`` (list of y1
+            [rad] at y1' = 0), ``stick_fraction`` [-] and ``decayed``.
+        """
         # each analysis once (dominant_frequency and mean_amplitude repeat decayed and poincare)
         peaks, decayed, amplitude = self.poincare(discard), self.decayed(discard), self.amplitude(discard)
         return {
@@ -344,12 +371,6 @@ class SimulationResult:
             "poincare": peaks.tolist(),
             "stick_fraction": self.stick_fraction(discard),
             "decayed": decayed,
-            "n_events": len(self.events),
-            "wall_s": self.wall_s,
-            "success": self.success,
-            "status": self.status,
-            "message": self.message,
-            **self._contact_and_regularity(discard),
         }
 
     # --------------------------------------------------------------- output

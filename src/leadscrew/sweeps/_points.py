@@ -23,7 +23,7 @@ from ..errors import ParameterError, SolverError
 from ..loci import EigenvalueLoci, eigenvalue_loci
 from ..models import LeadScrewModel, get_model
 from ..params import Drive
-from .executors import run_sweep
+from .executors import run_sweep, start_fork_server
 from .store import SweepStore
 
 __all__: list[str] = []
@@ -61,8 +61,20 @@ def simulate_point(inputs: dict) -> dict:
                    atol=s["atol"], **options)
     if not res.success:
         raise SolverError(f"{res.message} (status {res.status})")
-    summary = res.summary(s["discard"])
+    summary = res.motion_summary(s["discard"])
     return {"poincare": summary["poincare"], **{k: float(summary[k]) for k in SCALARS}}
+
+
+def start_workers(workers: Any, scheduler: Any) -> None:
+    """Start the local pool's fork server early when the points will run in local processes.
+
+    Called first by a sweep, so that the workers' start-up overlaps its checks and
+    preparation (invalid ``workers`` are left to :func:`check_run_options`).
+    """
+    local = workers is None or (isinstance(workers, (int, np.integer)) and not isinstance(workers, bool)
+                                and workers > 1)
+    if scheduler is None and local:
+        start_fork_server()
 
 
 def point_settings(model: LeadScrewModel, *, t_end: float, discard: float, ic: Mapping[str, float] | None,

@@ -29,6 +29,7 @@ from ._points import (
     compute,
     fine,
     point_settings,
+    start_workers,
     sweep_spec,
 )
 from .diagram import BifurcationResult, line_result
@@ -244,6 +245,7 @@ def amplitude_map(model: LeadScrewModel, x: tuple[str, ArrayLike], y: tuple[str,
     (xp, xv), (yp, yv) = x, y
     if xp == yp:
         raise ParameterError("y", f"the two axes must be different parameters, both are {xp!r}")
+    start_workers(workers, scheduler)
     settings = point_settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                               atol=atol, options=options)
     axes = [(yp, checked_axis(model, yp, yv)), (xp, checked_axis(model, xp, xv))]

@@ -30,6 +30,7 @@ from ._points import (
     linear_loci,
     model_of,
     point_settings,
+    start_workers,
     sweep_spec,
 )
 
@@ -255,6 +256,7 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
     :mod:`multiprocessing`); the points themselves run
     ``leadscrew.sweeps``'s own point function, never code of the script.
     """
+    start_workers(workers, scheduler)
     settings = point_settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
                               atol=atol, options=options)
     spec = sweep_spec("bifurcation", model, [(param, checked_axis(model, param, values))], settings)

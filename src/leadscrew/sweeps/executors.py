@@ -39,7 +39,7 @@ from ..errors import ParameterError
 from .store import PointRecord, SweepStore
 
 __all__ = ["PointTimeout", "remaining_time", "evaluate", "Executor", "SerialExecutor", "LocalExecutor",
-           "DaskExecutor", "get_executor", "run_sweep"]
+           "DaskExecutor", "get_executor", "start_fork_server", "run_sweep"]
 
 PointFunction = Callable[[dict], dict]
 
@@ -190,6 +190,19 @@ def _pool_context() -> multiprocessing.context.BaseContext:
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(list(PRELOAD))
     return ctx
+
+
+def start_fork_server() -> None:
+    """Start the local pool's fork server now, in the background; nothing where there is none.
+
+    It takes ~1 s to preload (:data:`PRELOAD`), so a sweep starts it before its own
+    preparation (checks, store, linear model), which then overlaps it. Later pools of
+    this process reuse it; it exits with the process.
+    """
+    if _pool_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def _alive_reader() -> Any:
