@@ -251,10 +251,11 @@ def bifurcation(model: LeadScrewModel, param: str, values: ArrayLike, *, t_end: 
 
     Notes
     -----
-    Worker processes are spawned, so a script that calls this with ``workers > 1``
-    must do so under ``if __name__ == "__main__":`` (as for any use of
-    :mod:`multiprocessing`); the points themselves run
-    ``leadscrew.sweeps``'s own point function, never code of the script.
+    Worker processes are forked from a fork server, a fresh interpreter (see
+    :class:`~leadscrew.sweeps.LocalExecutor`), and import the calling script again as
+    with :mod:`multiprocessing`'s other start methods, so a script that calls this with
+    ``workers > 1`` must do so under ``if __name__ == "__main__":``; the points
+    themselves run ``leadscrew.sweeps``'s own point function, never code of the script.
     """
     start_workers(workers, scheduler)
     settings = point_settings(model, t_end=t_end, discard=discard, ic=ic, friction=friction, rtol=rtol,
