@@ -217,3 +217,45 @@ def test_workers_exit_when_the_alive_pipe_closes():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "1"  # ended by _exit_with_parent, not by falling through (0)
+
+
+def test_a_worker_of_another_leadscrew_copy_refuses_to_start():
+    from leadscrew.sweeps.executors import _init_worker
+
+    with pytest.raises(RuntimeError, match="this worker's leadscrew is .* the sweep's is /elsewhere"):
+        _init_worker(None, "/elsewhere/leadscrew/__init__.py")
+
+
+@pytest.mark.skipif("forkserver" not in multiprocessing.get_all_start_methods(), reason="no fork server")
+def test_the_fork_server_preloads_the_parents_leadscrew(tmp_path):
+    # a parent that found leadscrew through a sys.path entry added at run time (not PYTHONPATH): the
+    # fork server, a fresh interpreter, must preload that copy too (CPython < 3.12.8 ignores the
+    # sys.path multiprocessing hands it, gh-117378), or the workers would run other code
+    import leadscrew
+
+    src = os.path.dirname(os.path.dirname(os.path.realpath(leadscrew.__file__)))
+    code = (f"import sys; sys.path.insert(0, {src!r}); sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
+            "import os, leadscrew, test_executors as t\n"
+            "from leadscrew.sweeps.store import SweepStore\n"
+            "from leadscrew.sweeps.executors import run_sweep\n"
+            "if __name__ == '__main__':\n"
+            f"    store = SweepStore({str(tmp_path)!r}, t.SPEC)\n"
+            "    recs = run_sweep(t._warm_file, t._points([0, 1]), store, workers=2, progress=False)\n"
+            "    print([r.result['file'] for r in recs] == [os.path.realpath(t._warm_path())] * 2, "
+            "[r.error for r in recs])\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[0] == "True", done.stdout
+
+
+def _warm_path() -> str:
+    import leadscrew.sweeps
+
+    return os.path.join(os.path.dirname(leadscrew.sweeps.__file__), "_warm.py")
+
+
+def _warm_file(inputs: dict) -> dict:
+    """The file of the fork server's preloaded module (imported before this worker existed)."""
+    return {"file": os.path.realpath(sys.modules["leadscrew.sweeps._warm"].__file__)}

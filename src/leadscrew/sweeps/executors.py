@@ -178,6 +178,8 @@ class SerialExecutor(Executor):
 #: the simulator's compiled kernels). Only a matter of speed: a worker imports whatever its task needs.
 PRELOAD = ("leadscrew.sweeps._warm",)
 
+_SERVER_START = threading.Lock()
+
 #: (read end, write end) of a pipe whose write end only this process holds (made at the first pool):
 #: the workers see its end of file when this process is gone, however it ended.
 _ALIVE: list[Any] = []
@@ -199,10 +201,23 @@ def start_fork_server() -> None:
     preparation (checks, store, linear model), which then overlaps it. Later pools of
     this process reuse it; it exits with the process.
     """
-    if _pool_context().get_start_method() == "forkserver":
-        from multiprocessing import forkserver
+    if _pool_context().get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
 
-        forkserver.ensure_running()
+    # The server must import the parent's leadscrew, not the one of its default path: CPython
+    # before 3.12.8 ignores the sys.path multiprocessing passes it (gh-117378), so it gets this
+    # process's sys.path by PYTHONPATH while it starts (its workers take sys.path from the parent).
+    with _SERVER_START:
+        before = os.environ.get("PYTHONPATH")
+        os.environ["PYTHONPATH"] = os.pathsep.join(p or os.getcwd() for p in sys.path)
+        try:
+            forkserver.ensure_running()
+        finally:
+            if before is None:
+                del os.environ["PYTHONPATH"]
+            else:
+                os.environ["PYTHONPATH"] = before
 
 
 def _alive_reader() -> Any:
@@ -212,13 +227,19 @@ def _alive_reader() -> Any:
     return _ALIVE[0]
 
 
-def _init_worker(alive: Any) -> None:
+def _init_worker(alive: Any, package: str) -> None:
     """Leave Ctrl-C to the parent, and exit when the parent is gone (even after SIGKILL).
 
     ``alive``: the read end of the parent's alive pipe (:func:`_alive_reader`). A worker
     of the fork server is not the parent's child, so its own parent process tells
     nothing; the pipe's end of file does, the moment the parent's last descriptor closes.
+    ``package``: the parent's ``leadscrew/__init__.py``; a worker whose fork server
+    imported another copy refuses to start (its results would be of other code).
     """
+    import leadscrew
+
+    if os.path.realpath(leadscrew.__file__) != package:
+        raise RuntimeError(f"this worker's leadscrew is {leadscrew.__file__}, the sweep's is {package}")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(alive,), daemon=True).start()
 
@@ -248,9 +269,13 @@ class LocalExecutor(Executor):
     """
 
     def __init__(self, workers: int | None = None) -> None:
+        import leadscrew
+
         self.workers = workers or os.cpu_count() or 1
+        start_fork_server()
         self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker,
-                                         initargs=(_alive_reader(),), mp_context=_pool_context())
+                                         initargs=(_alive_reader(), os.path.realpath(leadscrew.__file__)),
+                                         mp_context=_pool_context())
 
     def imap_unordered(self, fn, items):
         futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
