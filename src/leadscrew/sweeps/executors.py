@@ -11,12 +11,12 @@ Executors
 * :class:`LocalExecutor`: a process pool on this machine (default: all cores). Workers
   are forked from a fork server (``forkserver``; ``spawn`` where there is none), never
   from this process, so CasADi and thread state of the parent are not copied mid-use.
-  The fork server is a fresh interpreter, started once per process at the first pool,
-  that imports what a sweep point needs and loads the simulator's compiled kernels
-  (:mod:`._warm`) before it forks any worker, so a worker starts in milliseconds instead
-  of paying the imports and the kernel loading itself. Workers ignore SIGINT, so Ctrl-C
-  is handled once, by the parent, and exit by themselves when the parent dies (even by
-  SIGKILL).
+  The fork server is a fresh interpreter, started once per process (by the first pool
+  or :func:`start_fork_server`), that imports what a sweep point needs and loads the
+  simulator's compiled kernels (:data:`PRELOAD`) before it forks any worker, so a
+  worker starts in milliseconds instead of paying the imports and the kernel loading
+  itself. Workers ignore SIGINT, so Ctrl-C is handled once, by the parent, and exit by
+  themselves when the parent dies (even by SIGKILL).
 * :class:`DaskExecutor`: a ``distributed`` cluster (``scheduler=ADDRESS`` of a running
   scheduler, or a :class:`distributed.Client`).
 """
@@ -174,7 +174,7 @@ class SerialExecutor(Executor):
             yield i, fn(item)
 
 
-#: What the fork server imports before it forks a worker (:mod:`._warm`: a sweep point's modules and
+#: What the fork server imports before it forks a worker (``_warm``: a sweep point's modules and
 #: the simulator's compiled kernels). Only a matter of speed: a worker imports whatever its task needs.
 PRELOAD = ("leadscrew.sweeps._warm",)
 
