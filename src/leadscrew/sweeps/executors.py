@@ -178,6 +178,7 @@ class SerialExecutor(Executor):
 #: the simulator's compiled kernels). Only a matter of speed: a worker imports whatever its task needs.
 PRELOAD = ("leadscrew.sweeps._warm",)
 
+#: Held while the fork server starts (this process's PYTHONPATH is set for it meanwhile).
 _SERVER_START = threading.Lock()
 
 #: (read end, write end) of a pipe whose write end only this process holds (made at the first pool):
