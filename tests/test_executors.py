@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -164,3 +167,95 @@ def test_executor_choice_and_option_errors():
         get_executor(workers=0)
     with pytest.raises(ParameterError, match="either workers"):
         get_executor(workers=2, scheduler="tcp://127.0.0.1:1")
+
+
+def _worker_state(inputs: dict) -> dict:
+    """Where a point runs: its process's parent and whether the simulator came preloaded."""
+    from leadscrew.simulation import _guards
+
+    return {"pid": os.getpid(), "ppid": os.getppid(), "warm": "leadscrew.sweeps._warm" in sys.modules,
+            "chain_loaded": len(_guards.chain.signatures) > 0}
+
+
+@pytest.mark.skipif("forkserver" not in multiprocessing.get_all_start_methods(), reason="no fork server")
+def test_local_workers_are_forked_from_a_preloaded_fork_server(tmp_path):
+    recs = run_sweep(_worker_state, _points([0, 1, 2, 3]), SweepStore(tmp_path, SPEC), workers=2,
+                     progress=False)
+    states = [r.result for r in recs]
+    # not children of this process (a fork of a threaded parent would copy its CasADi state) ...
+    assert all(s["ppid"] != os.getpid() and s["pid"] != os.getpid() for s in states)
+    # ... but of the fork server, which had imported the point's modules and loaded the compiled
+    # chain of the exact backend before forking (the point itself loads nothing)
+    assert all(s["warm"] and s["chain_loaded"] for s in states)
+    assert len({s["ppid"] for s in states}) == 1
+
+
+def test_forked_workers_simulate_exactly_as_this_process(tmp_path):
+    from leadscrew.sweeps._points import simulate_point
+
+    settings = {"t_end": 0.3, "discard": 0.1, "ic": None, "friction": "book", "rtol": 1e-8, "atol": 1e-10}
+    pts = [{"model": name, "drive": drive, "settings": {**settings, "options": {"backend": backend}}}
+           for name, drive in (("threads", {"m": 1.0, "c": 4e-4, "cc": 1e2, "kc": 4e5}),
+                               ("supports", {"m": 5.0, "k1": 1e7}), ("3dof", {"kc": 4e5}))
+           for backend in ("exact", "idas")]
+    here = [simulate_point(p) for p in pts]
+    pooled = run_sweep(simulate_point, pts, SweepStore(tmp_path, SPEC), workers=2, progress=False)
+    assert [r.error for r in pooled] == [None] * len(pts)
+    assert [r.result for r in pooled] == json.loads(json.dumps(here))  # bit for bit (as stored)
+    assert any(len(h["poincare"]) > 0 for h in here)
+
+
+def test_workers_exit_when_the_alive_pipe_closes():
+    # a worker sees the end of file of its parent's alive pipe when the parent's write end closes
+    # (the parent's exit, SIGKILL included, closes it): here a forked child watches, the parent closes
+    code = ("import multiprocessing as mp, os\n"
+            "from leadscrew.sweeps.executors import _exit_with_parent\n"
+            "r, w = mp.Pipe(duplex=False)\n"
+            "if os.fork() == 0:\n"
+            "    w.close(); _exit_with_parent(r); os._exit(0)\n"
+            "r.close(); w.close(); pid, status = os.wait(); print(os.waitstatus_to_exitcode(status))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "1"  # ended by _exit_with_parent, not by falling through (0)
+
+
+def test_a_worker_of_another_leadscrew_copy_refuses_to_start():
+    from leadscrew.sweeps.executors import _init_worker
+
+    with pytest.raises(RuntimeError, match="this worker's leadscrew is .* the sweep's is /elsewhere"):
+        _init_worker(None, "/elsewhere/leadscrew/__init__.py")
+
+
+@pytest.mark.skipif("forkserver" not in multiprocessing.get_all_start_methods(), reason="no fork server")
+def test_the_fork_server_preloads_the_parents_leadscrew(tmp_path):
+    # a parent that found leadscrew through a sys.path entry added at run time (not PYTHONPATH): the
+    # fork server, a fresh interpreter, must preload that copy too (CPython < 3.12.8 ignores the
+    # sys.path multiprocessing hands it, gh-117378), or the workers would run other code
+    import leadscrew
+
+    src = os.path.dirname(os.path.dirname(os.path.realpath(leadscrew.__file__)))
+    code = (f"import sys; sys.path.insert(0, {src!r}); sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
+            "import os, leadscrew, test_executors as t\n"
+            "from leadscrew.sweeps.store import SweepStore\n"
+            "from leadscrew.sweeps.executors import run_sweep\n"
+            "if __name__ == '__main__':\n"
+            f"    store = SweepStore({str(tmp_path)!r}, t.SPEC)\n"
+            "    recs = run_sweep(t._warm_file, t._points([0, 1]), store, workers=2, progress=False)\n"
+            "    print([r.result['file'] for r in recs] == [os.path.realpath(t._warm_path())] * 2, "
+            "[r.error for r in recs])\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[0] == "True", done.stdout
+
+
+def _warm_path() -> str:
+    import leadscrew.sweeps
+
+    return os.path.join(os.path.dirname(leadscrew.sweeps.__file__), "_warm.py")
+
+
+def _warm_file(inputs: dict) -> dict:
+    """The file of the fork server's preloaded module (imported before this worker existed)."""
+    return {"file": os.path.realpath(sys.modules["leadscrew.sweeps._warm"].__file__)}
