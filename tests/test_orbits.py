@@ -199,7 +199,7 @@ def fig79_model():
     return get_model("threads", Drive(**FIG_7_9))
 
 
-def test_the_fig_7_9_branch_folds_just_past_the_linear_stability_boundary(fig79_model):
+def test_the_fig_7_9_branch_passes_its_fold_just_past_the_linear_stability_boundary(fig79_model):
     from leadscrew.loci import unstable_intervals
     from leadscrew.orbits import continuation
 
@@ -208,27 +208,57 @@ def test_the_fig_7_9_branch_folds_just_past_the_linear_stability_boundary(fig79_
     folds = [b for b in res.bifurcations if b["type"] == "fold"]
     assert len(folds) == 1, res.message
     fold = folds[0]
+    # second method: the natural-parameter continuation this one replaced found the last parameter-fixed
+    # Newton to converge below the fold at 664833.167 (a lower bound within 1e-6)
+    assert fold["value"] == pytest.approx(664833.17, rel=1e-6)
     # a multiplier at +1 where the stable branch turns back, beyond the linear boundary (6.6436e5):
     # stable stick-slip coexists with stable steady sliding in between
-    assert abs(fold["multiplier"] - 1) < 0.02
+    assert abs(fold["multiplier"] - 1) < 1e-3
     assert upper * 1.0003 < fold["value"] < upper * 1.002
-    # located to 1e-6: a converged orbit within 1e-6 relative of the fold value
-    assert np.min(np.abs(res.values - fold["value"])) < 1e-6 * fold["value"]
-    # the fold is turned: the other branch is unstable (a real multiplier above 1) and runs back to the
-    # linear boundary, where its stick phase vanishes (it grazes y1' = -Omega at the Hopf point)
-    assert fold.get("turned") and set(res.branch) == {0, 1}
-    unstable = ~res.stable
-    assert np.all(unstable == (res.branch == 1))
+    # the branch goes through the fold (one branch, arclength order): stable up to it, unstable after it
+    # (a real multiplier above 1), running back to the linear boundary
+    assert set(res.branch) == {0}
+    i_f = int(np.argmax(res.values))
+    assert 0 < i_f < res.values.size - 1
+    assert fold["value"] * (1 - 1e-6) < res.values[i_f] <= fold["value"] * (1 + 1e-9)
+    assert np.all(np.diff(res.values[:i_f + 1]) > 0) and np.all(np.diff(res.values[i_f:]) < 0)
+    assert res.stable[:i_f].all() and not res.stable[i_f + 1:].any()
     lead = np.array([m[0] for m in res.multipliers])
-    assert np.all((lead.real[unstable] > 1) & (np.abs(lead.imag[unstable]) < 1e-12))
-    assert np.all((res.values[unstable] > upper) & (res.values[unstable] < fold["value"]))
+    after = np.arange(res.values.size) > i_f
+    assert np.all((lead.real[after] > 1) & (np.abs(lead.imag[after]) < 1e-12))
+    # where the stick phase of the unstable cycle vanishes (it grazes y1' = -Omega at the Hopf point)
     graze = [b for b in res.bifurcations if b["type"] == "sequence-change"]
     assert len(graze) == 1 and abs(graze[0]["value"] - upper) < 2e-6 * upper
     assert graze[0]["shortest_piece"][0] == "stick" and graze[0]["shortest_piece"][1] < 1e-5
-    # between the boundary and the fold a stable and an unstable cycle coexist with stable sliding
-    amp = {b: np.interp(6.646e5, res.values[res.branch == b], res.amplitude_rad[res.branch == b])
-           for b in (0, 1)}
+    # both sides of the fold at one parameter value: a stable and an unstable cycle coexist with stable
+    # sliding, the stable one larger (the unstable one is the threshold a disturbance must cross)
+    amp = (np.interp(6.646e5, res.values[:i_f + 1], res.amplitude_rad[:i_f + 1]),
+           np.interp(6.646e5, res.values[i_f:][::-1], res.amplitude_rad[i_f:][::-1]))
     assert amp[0] > amp[1] > 0
+
+
+def test_the_tangent_is_the_direction_of_the_branch():
+    # second method for R_s (the parameter derivative of the shooting residual) and the tangent: the chord
+    # between two converged orbits 1e-4 apart in kc, against the tangent from the central difference
+    from leadscrew.orbits import continuation as cont_mod
+    from leadscrew.orbits.continuation import _Branch, _point, _scale_of
+
+    cont = __import__("importlib").import_module(cont_mod.__module__)
+    br = _Branch(Drive(**FIG_7_9), "threads", "kc", "book", None, (float, float), (4e5, 5e5))
+    _, a, sh = br.restart(4.5e5, np.array([0.0, 0.0, -20.0, 0.0]), 1.0, None)
+    pa = _point(br, 4.5e5, br.correct(4.5e5, a.chain, 1, _scale_of(a.chain.x0, a.states))[0], a, sh, None,
+                0.0)
+    ob, b = br.correct(4.5e5 + 10.0, a.chain, 1, pa.sc[:4])
+    chord = np.concatenate([b.chain.x0 - a.chain.x0, b.chain.tau - a.chain.tau, [10.0]]) / pa.sc
+    np.testing.assert_allclose(pa.t, chord / np.linalg.norm(chord), atol=1e-4)
+    # the quadratic through three Shooters (the walk's R_s) against the central difference
+    c_s = 4.5e5 + 20.0
+    oc, c = br.correct(c_s, b.chain, 1, pa.sc[:4])
+    pb = _point(br, 4.5e5 + 10.0, ob, b, br.shooter(br.model(4.5e5 + 10.0)), pa, 1.0)
+    pc = _point(br, c_s, oc, c, br.shooter(br.model(c_s)), pb, 2.0)
+    fd = cont._param_derivative(br, c.chain, c_s, pc.sc[:4])
+    np.testing.assert_allclose(pc.Rs, fd, atol=1e-7 * np.abs(fd).max())
+    assert not pc.exact and pc.t @ pb.t * pb.sc @ pb.sc > 0
 
 
 def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_model):
@@ -244,7 +274,7 @@ def test_the_fig_7_9_branch_ends_by_grazing_at_the_lower_linear_boundary(fig79_m
     # stability (in slip the modes are linear, so the cycle needs stick: no stick-slip below it)
     assert b["shortest_piece"][0] == "stick" and b["shortest_piece"][1] < 1e-5
     assert abs(b["value"] - lower) < 2e-6 * lower
-    assert res.values.min() > lower and res.stable.all()
+    assert res.values.min() > lower * (1 - 1e-7) and res.stable.all()  # the graze is located to ~1e-8
     # along the branch the amplitude grows with kc (Fig. 7.9) and the period matches single orbits
     i = int(np.argmax(res.values))
     one = periodic_orbit(get_model("threads", Drive(**FIG_7_9, kc=float(res.values[i]))), t_end=2.0)
@@ -322,3 +352,65 @@ def test_stick_slip_coexists_with_stable_steady_sliding_beyond_the_fig_7_13_boun
     assert large.success and large.stable and large.residual < 1e-10
     assert large.multipliers[0] == pytest.approx(0.7486385, abs=1e-6)
     assert large.amplitude_rad == pytest.approx(0.0505904479, rel=1e-8)
+
+
+# a family with a period doubling (beyond the chapter: c = 1e-5, cc = 100): the orbit's multiplier goes
+# through -1 near kc = 9.5e5 and a stable period-2 orbit takes over
+PD_FAMILY = dict(m=1.0, c=1e-5, cc=100.0)
+
+
+@pytest.fixture(scope="module")
+def pd_branch():
+    from leadscrew.orbits import continuation
+
+    return continuation(get_model("threads", Drive(**PD_FAMILY)), "kc", 8.5e5, 1.03e6, log=True,
+                        min_points=20)
+
+
+def test_period_doubling_is_located_and_switched_to_the_period_two_branch(pd_branch):
+    res = pd_branch
+    pds = [b for b in res.bifurcations if b["type"] == "period-doubling"]
+    assert len(pds) == 1, res.message
+    pd = pds[0]
+    # second method: the natural-parameter continuation this one replaced (bisection to 1e-6 relative:
+    # 950335.98 and 950335.81 with 20 and 100 points)
+    assert pd["value"] == pytest.approx(950335.9, rel=1e-6)
+    assert abs(pd["multiplier"] + 1) < 1e-3
+    assert pd["branch_switched"] is True
+    two = res.branch == pd["to_branch"]
+    assert np.all(res.period_k[two] == 2) and two.sum() > 10
+    # near the period doubling: period twice the period-1 one there, the halves of the Poincare values
+    # merging into the period-1 values there
+    i = np.flatnonzero(two)[np.argmin(np.abs(res.values[two] - pd["value"]))]
+    assert abs(res.values[i] / pd["value"] - 1) < 1e-5
+    assert res.period_s[i] == pytest.approx(2 * pd["period_s"], rel=1e-4)
+    one = np.flatnonzero(res.branch == 0)
+    j = one[np.argmin(np.abs(res.values[one] - pd["value"]))]
+    p2, p1 = np.array(res.poincare[i]), np.array(res.poincare[j])
+    np.testing.assert_allclose(p2, np.tile(p1, 2), rtol=2e-3)
+    # supercritical: the period-2 orbit lives where the period-1 one is unstable, and is stable
+    assert np.all(res.values[two] > pd["value"] * (1 - 1e-9)) and res.stable[two].all()
+    assert not res.stable[(res.branch == 0) & (res.values > pd["value"])].any()
+
+
+def test_a_long_run_inside_the_period_doubling_interval_lands_on_the_period_two_orbit(pd_branch):
+    res = pd_branch
+    sel = np.flatnonzero(res.period_k == 2)
+    i = sel[np.argmin(np.abs(res.values[sel] - 9.9e5))]
+    run = simulate(get_model("threads", Drive(**PD_FAMILY, kc=float(res.values[i]))), t_end=4.0,
+                   backend="exact")
+    maxima = np.unique(np.round(run.poincare(3.9, direction=-1), 9))
+    minima = np.unique(np.round(run.poincare(3.9, direction=1), 9))
+    p = np.array(res.poincare[i])
+    assert maxima.size == 2 and minima.size == 2
+    np.testing.assert_allclose(maxima, np.sort(p[p > 0]), atol=1e-6)
+    np.testing.assert_allclose(minima, np.sort(p[p < 0]), atol=1e-6)
+
+
+def test_no_switch_leaves_the_period_one_branch_alone():
+    from leadscrew.orbits import continuation
+
+    res = continuation(get_model("threads", Drive(**PD_FAMILY)), "kc", 9.4e5, 9.6e5, min_points=5,
+                       switch_branches=False)
+    pd, = (b for b in res.bifurcations if b["type"] == "period-doubling")
+    assert "branch_switched" not in pd and set(res.branch) == {0} and set(res.period_k) == {1}

@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         The subparsers of the ``leadscrew`` parser.
     """
     p = sub.add_parser("continuation",
-                       help="continue a stick-slip orbit in one parameter: stability, period doubling, folds")
+                       help="continue a stick-slip orbit in one parameter (pseudo-arclength, through folds): "
+                            "stability, period doubling (switching to the period-2 branch), folds")
     add_drive_options(p)
     p.add_argument("--param", required=True, metavar="NAME", help="the continued parameter (SI units)")
     p.add_argument("--range", nargs=2, type=float, required=True, metavar=("LO", "HI"),
@@ -36,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-points", type=int, default=400, metavar="N", help="branch points at most (400)")
     p.add_argument("--min-points", type=int, default=100, metavar="N",
                    help="the largest step is the range over N (default 100)")
+    p.add_argument("--no-switch", action="store_true",
+                   help="do not switch to the period-2 branch at a period doubling")
     add_orbit_start_options(p)
     p.add_argument("--brute", type=int, default=0, metavar="N",
                    help="with --plot: draw the brute-force Poincare points of N simulations underneath")
@@ -57,7 +60,7 @@ def cmd_continuation(args: argparse.Namespace) -> int:
     lo, hi = args.range
     res = continuation(model, args.param, lo, hi, log=args.log, max_points=args.max_points,
                        min_points=args.min_points, t_end=args.t_end, ic=ic, period_k=args.period_k,
-                       friction=args.friction)
+                       friction=args.friction, switch_branches=not args.no_switch)
     if args.plot:
         brute = None
         if args.brute:

@@ -306,7 +306,8 @@ class _Branch:
         t, x, z, mode, switches, start_mode, status, message = shooter.simulate(x0, t_end)
         if status != 0:
             fail = PeriodicOrbit(model=model.name, drive=model.drive, state_names=model.state_names,
-                                 success=False, message=f"the simulated start failed{self.where(s)}: {message}")
+                                 success=False,
+                                 message=f"the simulated start failed{self.where(s)}: {message}")
             return fail, None, shooter
         orbit = orbit_from_run(model, shooter, t, x, mode, switches, start_mode, k_req, self.opts(),
                                where=self.where(s))
@@ -327,7 +328,8 @@ class _Branch:
         idx = shooter.down_crossings(t, x, mode)
         idx = idx[t[idx] > 0.5 * prev.period_s / k]
         fail = PeriodicOrbit(model=model.name, drive=model.drive, state_names=model.state_names,
-                             success=False, message=f"one period of the hybrid driver from the last orbit{self.where(s)} "
+                             success=False,
+                             message=f"one period of the hybrid driver from the last orbit{self.where(s)} "
                                      f"does not return to the section {k} time(s): {message}")
         if status != 0 or idx.size < k:
             return fail, None, shooter
@@ -477,7 +479,8 @@ def _arc_step(br: _Branch, pt: _Point, h: float, k: int, *, pin_s: float | None 
     if pin_s is not None:
         s = float(pin_s)
     fail = (PeriodicOrbit(model=br.model_name, drive=br.base, state_names=pt.orbit.state_names,
-                          success=False, message=f"the arclength Newton diverged (step {h:.3g}){br.where(s)}"),
+                          success=False,
+                          message=f"the arclength Newton diverged (step {h:.3g}){br.where(s)}"),
             None, None, s, 0)
     Rw = pt.Rs * sc[-1]
     it = 0
@@ -593,9 +596,10 @@ def _locate(br: _Branch, pt: _Point, new: _Point, k: int) -> tuple[dict, tuple |
     return bif, (solved_u, s_u, s_st)
 
 
-def _locate_fold(br: _Branch, pt: _Point, h: float, k: int) -> dict:
+def _locate_fold(br: _Branch, pt: _Point, h: float, k: int, d_sigma: float) -> dict:
     """The fold between ``pt`` and the point at arclength ``h``: bisection along the arclength on the
-    sign of det R_u, the fold value the vertex of the parabola through the last three points."""
+    sign of det R_u, the fold value the vertex of the parabola through the last three points. The
+    point closest to the fold joins the branch."""
     sign_a = _det_sign(pt.shooter, pt.solved, pt.sc)
     tried: list[tuple[float, float, PeriodicOrbit]] = [(0.0, pt.s, pt.orbit)]  # (arclength, s, orbit)
     lo, hi, orbit_hi = 0.0, h, None
@@ -625,7 +629,9 @@ def _locate_fold(br: _Branch, pt: _Point, h: float, k: int) -> dict:
     mult = closest[0][2].multipliers
     real = mult[(np.abs(mult.imag) < 1e-9) & (mult.real > 0)]
     z = complex(real[np.argmin(np.abs(real - 1))]) if real.size else complex(mult[0])
-    extreme = max(tried, key=lambda q: q[1] * np.sign(pt.t[-1]))[1]
+    sigma, extreme, orbit = max(tried, key=lambda q: q[1] * np.sign(pt.t[-1]))
+    if orbit is not pt.orbit:
+        br.add(extreme, orbit, pt.sigma + d_sigma * sigma)
     value = br.inv(vertex if vertex is not None else extreme)
     return {"type": "fold", "value": float(value), "multiplier": z}
 
@@ -677,7 +683,8 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
             j = int(np.argmin(prev.durations_s))
             lead = complex(prev.multipliers[0]) if prev.multipliers.size else 0j
             bif = {"type": "sequence-change", "value": inv(s_a), "multiplier": lead,
-                   "from": list(prev.sequence), "reason": last.message, "shortest_piece": (prev.sequence[j], float(prev.durations_s[j]))}
+                   "from": list(prev.sequence), "reason": last.message,
+                   "shortest_piece": (prev.sequence[j], float(prev.durations_s[j]))}
             br.bifurcations.append(bif)
             if restarts >= 20:
                 return False, f"too many sequence changes; last at {param} = {inv(s_a):.9g}: {last.message}"
@@ -693,8 +700,9 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
             if solved_r is None:
                 return False, (f"the branch ends at {param} = {inv(s_a):.9g} (step {h:.3g}): {last.message}; "
                                f"past it at {inv(s_next):.9g}: {orbit_r.message}")
-            bif["to"] = list(orbit_r.sequence)
+            bif["to"], bif["from_branch"] = list(orbit_r.sequence), br.branch
             br.new_branch()
+            bif["to_branch"] = br.branch
             pt = _point(br, s_next, orbit_r, solved_r, shooter_r, None, 0.0, np.sign(s_bad - pt.s))
             k = orbit_r.period_k
             br.add(pt.s, pt.orbit, 0.0)
@@ -704,7 +712,7 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
         new = _point(br, s, orbit, solved, shooter, pt, pt.sigma + d_sigma * float(np.linalg.norm(
             np.concatenate([solved.chain.x0, solved.chain.tau, [s]]) / pt.sc - pt.w())))
         if new.t[-1] * ts < 0:  # the tangent's s-component changed sign: a fold
-            br.bifurcations.append(_locate_fold(br, pt, h, k))
+            br.bifurcations.append(_locate_fold(br, pt, h, k, d_sigma))
         elif _unstable_count(pt.orbit.multipliers) != _unstable_count(orbit.multipliers):
             found = _locate(br, pt, new, k)
             if found is not None:
@@ -722,7 +730,9 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
 
 
 def _doubled(chain: Chain, x0: NDArray) -> Chain:
-    """The chain run twice from ``x0``; its last piece and the first (one segment cut by the section) merge."""
+    """The chain run twice from ``x0``; its last piece and the first (one segment, cut by the section) merge.
+
+    """
     tau = chain.tau
     return Chain(list(chain.modes) + list(chain.modes[1:]), list(chain.rows) * 2, x0,
                  np.concatenate([tau[:-1], [tau[-1] + tau[0]], tau[1:]]))
@@ -765,7 +775,8 @@ def _switch(br: _Branch, solved: Solved, s_u: float, k: int) -> tuple[_Point | N
             if solved_h is not None and _split(orbit) > DISTINCT:
                 return _point(br, s, orbit, solved_h, shooter_h, None, 0.0), pt
     return None, (f"no period-{2 * k} orbit distinct from the doubled period-{k} one found by arclength "
-                  f"steps of {', '.join(f'{h:g}' for h in SWITCH_STEPS)} from the period doubling{br.where(s_u)}")
+                  f"steps of {', '.join(f'{h:g}' for h in SWITCH_STEPS)} from the period "
+                  f"doubling{br.where(s_u)}")
 
 
 def continuation(model: LeadScrewModel, param: str, lo: float, hi: float, *, log: bool = False,

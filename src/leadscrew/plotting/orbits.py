@@ -90,6 +90,23 @@ def plot_orbit(orbit: Any, ax: Any = None) -> PlotHandle:
     return PlotHandle(fig, axes, lines + h.lines)
 
 
+def _switched(result: Any) -> dict[int, int]:
+    """Branch id -> period multiple (2, 4, ...) of the branches switched to at period doublings and of
+    the branches continuing them past sequence changes."""
+    out: dict[int, int] = {}
+    for b in sorted(result.bifurcations, key=lambda b: b.get("to_branch", -1)):
+        if b.get("branch_switched"):
+            out[int(b["to_branch"])] = 2 * out.get(int(b.get("from_branch", 0)), 1)
+        elif b.get("from_branch") in out and "to_branch" in b:
+            out[int(b["to_branch"])] = out[int(b["from_branch"])]
+    return out
+
+
+def _k_colour(k: int) -> str:
+    """Line colour of a branch of period-k orbits (returns to the section per period)."""
+    return {1: "tab:blue", 2: "tab:red", 4: "tab:purple"}.get(k, "tab:brown")
+
+
 def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | None = None) -> PlotHandle:
     """Continuation branch: Poincare points of the orbits (stable solid, unstable dashed), bifurcations.
 
@@ -109,6 +126,12 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
     -------
     PlotHandle
         ``lines``: the branch curves, then the bifurcation markers.
+
+    Notes
+    -----
+    Each branch is drawn in the order of its points (arclength order, through folds),
+    one line per sorted Poincare value; branches of period-k orbits switched to at a
+    period doubling (all their Poincare values per point) in their own colour and key.
     """
     fig, axes = new_axes(ax, nrows=2, figsize=(8.0, 7.0), sharex=True)
     a0, a1 = axes.flat[0], axes.flat[1]
@@ -124,6 +147,7 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
         count = np.array([len(p) for p in result.poincare])
         stable = np.asarray(result.stable, dtype=bool)
         branch = np.asarray(result.branch)
+        switched = _switched(result)
         labelled = set()
         # runs of equal section count (a line per sorted Poincare value) and equal stability; a run is
         # extended by the next point of the same count so that a stability change stays connected
@@ -135,17 +159,19 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
             stop = i + 1 if same_branch and count[i] == count[start] else i
             P = np.array([np.sort(result.poincare[q]) for q in range(start, stop)])
             flag = bool(stable[start])
-            name = "stable orbit" if flag else "unstable orbit"
+            k = switched.get(int(branch[start]), 1)
+            name = ("stable" if flag else "unstable") + (" orbit" if k == 1 else f" period-{k} orbit")
             for j in range(P.shape[1]):
-                lines += a0.plot(values[start:stop], P[:, j], "-" if flag else "--", color="tab:blue", lw=1.4,
-                                 label=name if name not in labelled else None)
+                lines += a0.plot(values[start:stop], P[:, j], "-" if flag else "--", color=_k_colour(k),
+                                 lw=1.4, label=name if name not in labelled else None)
                 labelled.add(name)
             start = i
         rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
         for i, b in enumerate(np.unique(branch)):
             sel = branch == b
-            lines += a1.plot(values[sel], rho[sel], "-" if stable[sel].all() else "--", color="tab:blue",
-                             lw=1.2, label="largest |multiplier|" if i == 0 else None)
+            lines += a1.plot(values[sel], rho[sel], "-" if stable[sel].all() else "--",
+                             color=_k_colour(switched.get(int(b), 1)), lw=1.2,
+                             label="largest |multiplier|" if i == 0 else None)
         a1.axhline(1.0, color="k", lw=0.8)
     colors = {"period-doubling": "tab:red", "fold": "tab:green", "torus": "tab:purple",
               "sequence-change": "tab:orange", "end": "k"}
