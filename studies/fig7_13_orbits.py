@@ -18,6 +18,12 @@ What it states:
 * Fig. 7.13's "period doubling" (the chapter: 1.8e5 < kc < 5.7e5, read as four distinct
   Poincare values): the kc interval where the orbit has four section values, and whether
   any multiplier goes through -1 (a period-doubling bifurcation) anywhere on the branch.
+
+The continuation is pseudo-arclength: it passes the folds and follows the unstable
+cycle beyond them. The fourth panel is a family beyond the chapter with a genuine
+period doubling (m = 1, c = 1e-5, cc = 100; ``PD_FAMILY``): the continuation switches there
+to the period-2 branch (red) and follows it; underneath, brute-force runs of that family
+(exact backend, 4 s, 2 s discarded).
 """
 
 from __future__ import annotations
@@ -31,6 +37,11 @@ from leadscrew import Drive, get_model
 from leadscrew.loci import unstable_intervals
 from leadscrew.orbits import continuation
 from leadscrew.plotting import new_axes
+from leadscrew.sweeps import bifurcation
+
+#: A family with a period doubling on its stick-slip branch (m, c, cc) and its kc range [N/m]
+PD_FAMILY = dict(m=1.0, c=1e-5, cc=100.0)
+PD_RANGE = (8.5e5, 1.03e6)
 
 
 def _family(fig: str) -> dict:
@@ -39,6 +50,17 @@ def _family(fig: str) -> dict:
     (lin_lo, lin_hi), = unstable_intervals(model, "kc", 1e4, 1e6, log=True)
     res = continuation(model, "kc", 0.8 * lin_lo, 1.5 * lin_hi, log=True, min_points=100, max_points=800)
     return {"model": model, "res": res, "linear": (lin_lo, lin_hi), "chapter": chapter, "c": c, "cc": cc}
+
+
+def _runs(res, mask: np.ndarray) -> list[tuple[float, float]]:
+    """kc intervals of the runs of consecutive points (along each branch) where ``mask`` holds."""
+    out = []
+    for b in np.unique(res.branch):
+        idx = np.flatnonzero(res.branch == b)
+        for run in np.split(idx, np.flatnonzero(np.diff(mask[idx].astype(int))) + 1):
+            if mask[run[0]]:
+                out.append((float(res.values[run].min()), float(res.values[run].max())))
+    return out
 
 
 def _analyse(fig: str, fam: dict) -> dict:
@@ -51,7 +73,8 @@ def _analyse(fig: str, fam: dict) -> dict:
         near = [b for b in res.bifurcations if abs(b["value"] - value) <= 1e-5 * value]
         how[side] = near[0]["type"] if near else "range end"
     # stable orbits where steady sliding is stable too (the linear model)
-    outside = stable[(stable < lin_lo) | (stable > lin_hi)]
+    # (beyond the located boundaries and grazes, 1e-6 relative, not at them)
+    outside = stable[(stable < lin_lo * (1 - 1e-6)) | (stable > lin_hi * (1 + 1e-6))]
     coexist = []
     if outside.size:
         below, above = outside[outside < lin_lo], outside[outside > lin_hi]
@@ -62,8 +85,7 @@ def _analyse(fig: str, fam: dict) -> dict:
     npo = np.array([len(p) for p in res.poincare])
     four = v[npo >= 4]
     flips = [b for b in res.bifurcations if b["type"] == "period-doubling"]
-    unstable = v[~res.stable]
-    turned = [b for b in res.bifurcations if b.get("turned")]
+    folds = [b for b in res.bifurcations if b["type"] == "fold"]
     real = np.concatenate([m[(np.abs(m.imag) < 1e-12) & (np.abs(m) > 1e-9)].real for m in res.multipliers])
     # the period where the number of section values changes (a doubled period would jump by 2)
     order = np.argsort(v)
@@ -75,8 +97,8 @@ def _analyse(fig: str, fam: dict) -> dict:
         "branch_kc": ends, "branch_ends": how, "points": int(v.size),
         "stable_kc": (float(stable.min()), float(stable.max())) if stable.size else None,
         "all_stable": bool(res.stable.all()),
-        "unstable_kc": (float(unstable.min()), float(unstable.max())) if unstable.size else None,
-        "turned_folds_kc": [float(b["value"]) for b in turned],
+        "unstable_kc": _runs(res, ~res.stable),
+        "folds_passed_kc": [float(b["value"]) for b in folds],
         "coexistence_kc": coexist,
         "four_poincare_values_kc": (float(four.min()), float(four.max())) if four.size else None,
         "period_doubling_bifurcations": [float(b["value"]) for b in flips],
@@ -89,10 +111,44 @@ def _analyse(fig: str, fam: dict) -> dict:
     }
 
 
+def _period_doubling_family(axes, out_dir: Path, n: int) -> dict:
+    """The family with a period doubling: continuation with the switch to period 2, brute force under it."""
+    model = get_model("threads", Drive(**PD_FAMILY))
+    res = continuation(model, "kc", *PD_RANGE, log=True, min_points=60)
+    brute = bifurcation(model, "kc", np.geomspace(*PD_RANGE, n), t_end=4.0, discard=2.0,
+                        out_dir=out_dir / "fig7_13_orbits_pd_points", options={"backend": "exact"},
+                        timeout_s=120.0)
+    res.plot(ax=axes, brute=brute)
+    for ax in axes:
+        ax.set_xscale("log")
+    # zoomed on the maxima of y1, where the two returns of the period-2 orbit part
+    top = np.concatenate([np.asarray(p)[np.asarray(p) > 0] for p in res.poincare])
+    pad = 0.3 * (top.max() - top.min())
+    axes[0].set_ylim(top.min() - pad, top.max() + pad)
+    axes[0].set_ylabel("y1 at y1' = 0 [rad] (maxima)")
+    axes[0].set_title(f"beyond the chapter: c = {PD_FAMILY['c']:g}, cc = {PD_FAMILY['cc']:g} (period "
+                      "doubling, period-2 branch red)", fontsize="small")
+    pd = [b for b in res.bifurcations if b["type"] == "period-doubling"]
+    two = res.branch == pd[0]["to_branch"] if pd and pd[0].get("branch_switched") else np.zeros(0, bool)
+    ratio = float(res.period_s[two][np.argmin(res.values[two])] / pd[0]["period_s"]) if two.any() else None
+    out = {"period_doubling_kc": [float(b["value"]) for b in pd],
+           "multiplier": [[float(np.real(b["multiplier"])), float(np.imag(b["multiplier"]))] for b in pd],
+           "branch_switched": bool(two.any()), "period_2_points": int(two.sum()),
+           "period_2_stable": bool(res.stable[two].all()) if two.any() else None,
+           "period_ratio_at_the_doubling": ratio}
+    print(f"Beyond the chapter (m = 1, c = {PD_FAMILY['c']:g}, cc = {PD_FAMILY['cc']:g}): period doubling "
+          "at kc = " + ", ".join(f"{v:.9g}" for v in out["period_doubling_kc"])
+          + (f"; the period-2 branch ({out['period_2_points']} orbits, "
+             f"{'stable' if out['period_2_stable'] else 'not all stable'}, period {ratio:.6f} times"
+             " the period-1 one at the doubling) takes over where the period-1 orbit is unstable"
+             if two.any() else "; no period-2 branch found"))
+    return out
+
+
 def main(out_dir: Path, *, full: bool = False) -> dict:
     out_dir = Path(out_dir)
     n = 300 if full else 60
-    fig_, axes = new_axes(nrows=2, ncols=3, figsize=(17.0, 8.5), sharex="col")
+    fig_, axes = new_axes(nrows=2, ncols=4, figsize=(22.0, 8.5), sharex="col")
     summary = {}
     for j, fig in enumerate(CASES):
         tag, c, cc, _ = CASES[fig]
@@ -116,10 +172,10 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
               f"({entry['branch_ends']['upper']}); stable orbits for kc {entry['stable_kc'][0]:.7g} .. "
               f"{entry['stable_kc'][1]:.7g}")
         if entry["unstable_kc"]:
-            u0, u1 = entry["unstable_kc"]
-            folds = ", ".join(f"{x:.7g}" for x in entry["turned_folds_kc"])
-            print(f"  turned at the fold(s) {folds}: an unstable cycle for kc {u0:.7g} .. {u1:.7g} (a real "
-                  "multiplier above 1), the threshold a disturbance must cross to reach the stable one")
+            folds = ", ".join(f"{x:.7g}" for x in entry["folds_passed_kc"])
+            runs = ", ".join(f"{u0:.7g} .. {u1:.7g}" for u0, u1 in entry["unstable_kc"])
+            print(f"  through the fold(s) {folds}: an unstable cycle for kc {runs} (a real multiplier above "
+                  "1), the threshold a disturbance must cross to reach the stable one")
         if entry["coexistence_kc"]:
             for a, b in entry["coexistence_kc"]:
                 print(f"  COEXISTENCE: stable stick-slip and stable steady sliding for kc {a:.7g} .. "
@@ -141,6 +197,7 @@ def main(out_dir: Path, *, full: bool = False) -> dict:
                   + ", ".join(f"{r:.4f}" for r in entry["period_ratio_where_the_section_count_changes"])
                   + " (a doubled period would be 2): the four values are a second loop of the same cycle, "
                   "not a doubled period")
+    summary["period_doubling_family"] = _period_doubling_family(axes[:, 3], out_dir, n)
     png = out_dir / "fig7_13_orbits_continuation.png"
     fig_.suptitle("Stick-slip orbits continued in kc (blue; stable solid, unstable dashed) over brute-force "
                   "Poincare points (grey)")

@@ -163,10 +163,14 @@ def test_fig7_13_orbits_continuation(tmp_path):
     lo, hi = r13["four_poincare_values_kc"]
     assert lo == pytest.approx(2.07e5, rel=0.02) and hi == pytest.approx(5.365e5, rel=1e-3)
     assert r["coexistence_families"] == ["7.9", "7.13"]
-    # the folds are turned: unstable cycles between the linear boundary (7.9) and the fold
-    assert r9["turned_folds_kc"] == [pytest.approx(6.6483e5, rel=1e-4)]
-    u0, u1 = r9["unstable_kc"]
-    assert r9["linear_unstable_kc"][1] < u0 < u1 < r9["branch_kc"][1]
+    # the folds are passed: unstable cycles between the linear boundary (7.9) and the fold
+    assert r9["folds_passed_kc"] == [pytest.approx(6.6483e5, rel=1e-4)]
+    (u0, u1), = r9["unstable_kc"]
+    assert r9["linear_unstable_kc"][1] * (1 - 1e-6) < u0 < u1 <= r9["branch_kc"][1]
+    # beyond the chapter: a period doubling switched to its stable period-2 branch
+    pd = r["period_doubling_family"]
+    assert pd["period_doubling_kc"] == [pytest.approx(950335.9, rel=1e-6)] and pd["branch_switched"]
+    assert pd["period_2_stable"] and pd["period_ratio_at_the_doubling"] == pytest.approx(2.0, rel=1e-4)
 
 def test_fig_stribeck_stick_slip_grows_from_the_negative_slope_into_stick_slip(tmp_path):
     r = run("fig_stribeck_stick_slip", tmp_path)

@@ -486,7 +486,10 @@ def _arc_step(br: _Branch, pt: _Point, h: float, k: int, *, pin_s: float | None 
     it = 0
     while it < MAX_ARC_ITER:
         it += 1
-        if not (np.all(tau > 0) and np.all(np.isfinite(x0)) and np.isfinite(s)):
+        if not np.all(tau > 0):
+            return (replace(fail[0], message=f"a piece of the chain shrinks to nothing (step {h:.3g}): the "
+                            f"sequence changes ahead{br.where(s)}"), *fail[1:])
+        if not (np.all(np.isfinite(x0)) and np.isfinite(s)):
             return fail
         shooter = br.shooter(br.model(s))
         chain = Chain(chain0.modes, chain0.rows, x0, tau)
@@ -671,8 +674,8 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
         if solved is not None and switched and _split(orbit) <= DISTINCT:
             solved = None  # fell onto the doubled period-1 orbit
         if solved is None:
-            if not pt.exact:  # first a tangent from an accurate R_s
-                pt = _refreshed(br, pt)
+            if not pt.exact and not any(w in orbit.message for w in ("admissible", "downward", "shrinks")):
+                pt = _refreshed(br, pt)  # Newton failed, not the sequence: first a tangent from an exact R_s
                 continue
             if h > H_MIN * h_max:
                 h /= 2

@@ -167,11 +167,18 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
                 labelled.add(name)
             start = i
         rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
-        for i, b in enumerate(np.unique(branch)):
-            sel = branch == b
-            lines += a1.plot(values[sel], rho[sel], "-" if stable[sel].all() else "--",
-                             color=_k_colour(switched.get(int(b), 1)), lw=1.2,
-                             label="largest |multiplier|" if i == 0 else None)
+        # per branch, runs of equal stability (each extended by the next point to stay connected)
+        first = True
+        for b in np.unique(branch):
+            idx = np.flatnonzero(branch == b)
+            cut = np.flatnonzero(np.diff(stable[idx].astype(int))) + 1
+            for run in np.split(idx, cut):
+                ext = idx[idx <= min(run[-1] + 1, idx[-1])]
+                ext = ext[ext >= run[0]]
+                lines += a1.plot(values[ext], rho[ext], "-" if stable[run[0]] else "--",
+                                 color=_k_colour(switched.get(int(b), 1)), lw=1.2,
+                                 label="largest |multiplier|" if first else None)
+                first = False
         a1.axhline(1.0, color="k", lw=0.8)
     colors = {"period-doubling": "tab:red", "fold": "tab:green", "torus": "tab:purple",
               "sequence-change": "tab:orange", "end": "k"}
