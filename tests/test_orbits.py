@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from leadscrew import Drive, ParameterError, get_model
 from leadscrew.orbits import periodic_orbit
@@ -414,3 +416,20 @@ def test_no_switch_leaves_the_period_one_branch_alone():
                        switch_branches=False)
     pd, = (b for b in res.bifurcations if b["type"] == "period-doubling")
     assert "branch_switched" not in pd and set(res.branch) == {0} and set(res.period_k) == {1}
+
+
+_ENDS = st.one_of(st.floats(-1e7, 1e7), st.sampled_from([float("nan"), float("inf"), -float("inf")]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(lo=_ENDS, hi=_ENDS, log=st.booleans(), points=st.integers(-3, 1))
+def test_bad_continuation_input_is_refused_naming_it(lo, hi, log, points):
+    # property: a range that is not finite, not increasing, or not positive on a log axis, a value the
+    # drive refuses (kc <= 0), or fewer than 2 points is a ParameterError before anything is computed
+    from leadscrew.orbits import continuation
+
+    model = get_model("threads", Drive(**FIG_7_9))
+    bad_range = not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi)
+    with pytest.raises(ParameterError) as err:
+        continuation(model, "kc", lo, hi, log=log, max_points=points if not bad_range else 400)
+    assert err.value.name in ({"range", "kc"} if bad_range else {"max_points"})
