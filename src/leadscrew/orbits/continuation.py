@@ -7,11 +7,12 @@ scaled (x0 by the orbit's largest deviation per state, tau by the period, s by t
 range). A step from a branch point ``u_k`` with unit tangent ``t_k`` predicts
 ``u_k + h t_k`` and corrects by Newton on the shooting residual plus the arclength
 condition ``t_k . (u - u_pred) = 0``; the tangent is the null vector of ``[R_u | R_s]``,
-its sign kept continuous. ``R_u`` is the shooting's exact Jacobian; ``R_s`` (the drive
-parameter changes the affine maps of the modes) is the secant of the residual between
-the Shooters of the point and of the previous one, evaluated at the point (first order
-in the step, free: both Shooters exist), or where the two parameter values are too
-close for a secant, or at a branch's first point, a central difference with Shooters at
+its sign kept by the orientation ``sign det [R_u R_s; t]``. ``R_u`` is the shooting's
+exact Jacobian; ``R_s`` (the drive parameter changes the affine maps of the modes) is
+the derivative of the quadratic through the residuals, at the point's chain, of the
+Shooters of the point and of the two before it (second order in the steps, and free:
+those Shooters exist), or where their parameter values are too close, at a branch's
+first point and after a failed step, a central difference with Shooters at
 ``p (1 +- 1e-6)`` (relative 1e-6: truncation and rounding errors both near 1e-10
 relative). In the corrector it is held fixed (a chord), and every Newton iterate at a
 new parameter value has the Shooter of that value. Once the Newton update of the
@@ -33,22 +34,24 @@ the unit circle is compared; a change that is not a fold is a bifurcation, class
 on the unstable side by the multiplier that crossed (real negative: period doubling,
 real positive: fold, a complex pair: torus) and located by bisection in the parameter
 with a parameter-fixed Newton to 1e-6 relative. A step that fails even when short, as
-a re-run leaves the fixed sequence or Newton fails, brackets a change of the mode
-sequence (a stick phase appearing or vanishing, a grazing contact): it is located the
-same way; past it a stable orbit's simulated start is re-run (from the last orbit's
-start state) and the continuation goes on on the new sequence, an unstable orbit (which
-a long run would leave) is re-run over one period only and shot on the sequence that
-run follows.
+a piece shrinks to nothing, a re-run leaves the fixed sequence, the start stops being a
+downward crossing of the section (a maximum of y1 vanishing) or Newton fails, brackets a
+change of the mode sequence (a stick phase appearing or vanishing, a grazing contact),
+located by bisection in the parameter with the parameter-fixed Newton; past it a stable
+orbit's simulated start is re-run (from the last orbit's start state) and the
+continuation goes on on the new sequence, an unstable orbit (which a long run would
+leave) is re-run over one period only and shot on the sequence that run follows.
 
 Branch switching: at a located period doubling (a multiplier through -1) the period-1
-chain is doubled, its start moved along the eigenvector of the Poincare map's Jacobian
-for the multiplier nearest -1 (a few amplitudes, both signs) and corrected just past
-the bifurcation, first on the side where the period-1 orbit is unstable (supercritical)
-then on the other; the result is accepted when its two halves differ (relative 1e-6),
-and that period-2 branch is continued both ways until it ends: back at a period
-doubling (its two halves within 1e-3, where it merges into the doubled period-1 orbit),
-at a sequence change or at the end of the range. Period-2 branches are not switched
-again.
+chain is doubled and an arclength step, the parameter free, is taken from it along the
+eigenvector of the Poincare map's Jacobian for the multiplier nearest -1 (a few step
+lengths, both signs; R_s recomputed at every iterate, since at the branch point the
+extended Jacobian is regular only through it). The doubled orbit has no component along
+that direction, so the step cannot fall back on it; the orbit found is accepted when its
+two halves differ (relative 1e-6), and that period-2 branch is continued both ways,
+never across the bifurcation, until it ends: back at the period doubling (its halves
+within 1e-3), at a sequence change or at the end of the range. Period-2 branches are
+not switched again.
 """
 
 from __future__ import annotations
@@ -89,7 +92,7 @@ SECANT_MIN = 1e-7
 #: the parameter is held once its Newton update is below this fraction of its advance over the step
 PIN = 0.1
 #: largest arclength step in units of the largest parameter advance
-ARC_MAX = 4.0
+ARC_MAX = 16.0
 #: smallest step (relative to the largest) before a failure is taken as a change of the sequence
 H_MIN = 1e-3
 #: Newton iterates of the arclength corrector (each at its own parameter value) at most
@@ -257,8 +260,8 @@ class _Branch:
         self.branch = self.last_id = 0
         self.bifurcations: list[dict] = []
         #: located period doublings to switch at: (bifurcation, solved chain on the unstable side, its s,
-        #: the s of the stable side, returns per period)
-        self.flips: list[tuple[dict, Solved, float, float, int]] = []
+        #: returns per period)
+        self.flips: list[tuple[dict, Solved, float, int]] = []
 
     def new_branch(self) -> None:
         self.last_id += 1
@@ -571,9 +574,9 @@ def _bisect_failure(br: _Branch, pt: _Point, s_bad: float, k: int, d_sigma: floa
 def _locate(br: _Branch, pt: _Point, new: _Point, k: int) -> tuple[dict, tuple | None] | None:
     """Bisection in the parameter on the count of multipliers outside the unit circle.
 
-    Returns the bifurcation and, for a period doubling, ``(solved on the unstable side, its s,
-    the s of the stable side)``. The multiplier reported is the one that crossed, on the unstable
-    end of the final bracket (1e-6 relative wide): there its modulus is 1 to about that accuracy.
+    Returns the bifurcation and, for a period doubling, ``(solved on the unstable side, its s)``.
+    The multiplier reported is the one that crossed, on the unstable end of the final bracket
+    (1e-6 relative wide): there its modulus is 1 to about that accuracy.
     """
     hist = _seed(pt)
     s_a, s_b = pt.s, new.s
@@ -590,13 +593,13 @@ def _locate(br: _Branch, pt: _Point, new: _Point, k: int) -> tuple[dict, tuple |
         else:
             s_b, at_b = mid, (orbit, solved)
     b_unstable = _unstable_count(at_b[0].multipliers) > n_a
-    (orbit_u, solved_u), s_u, s_st = (at_b, s_b, s_a) if b_unstable else (at_a, s_a, s_b)
+    (orbit_u, solved_u), s_u = (at_b, s_b) if b_unstable else (at_a, s_a)
     kind, z = _kind(orbit_u.multipliers)
     bif = {"type": kind, "value": 0.5 * (br.inv(s_a) + br.inv(s_b)), "multiplier": z}
     if kind != "period-doubling":
         return bif, None
     bif["period_s"] = float(orbit_u.period_s)
-    return bif, (solved_u, s_u, s_st)
+    return bif, (solved_u, s_u)
 
 
 def _locate_fold(br: _Branch, pt: _Point, h: float, k: int, d_sigma: float) -> dict:
@@ -653,8 +656,9 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
     param, inv = br.param, br.inv
     s_lo, s_hi = br.bounds
     k = pt.orbit.period_k
-    h = h_max / 4
+    h = _first_step(pt, h_max)
     restarts = 0
+    end_failed = False  # the parameter-fixed Newton found no orbit at the end of the range
     switched = origin is not None
 
     def near_origin() -> bool:  # still on the sequence of the doubled orbit
@@ -669,11 +673,15 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
             h = min(h, 0.5 * float(np.linalg.norm(pt.w() - origin.w() * origin.sc / pt.sc)))
         pin_s = None
         if ts and (pt.s + h * ts * br.span - s_end) * np.sign(ts) >= 0:
-            h, pin_s = (s_end - pt.s) / (ts * br.span), s_end
+            to_end = (s_end - pt.s) / (ts * br.span)
+            h, pin_s = (0.5 * to_end, None) if end_failed else (to_end, s_end)
         orbit, solved, shooter, s, iters = _arc_step(br, pt, h, k, pin_s=pin_s)
         if solved is not None and switched and _split(orbit) <= DISTINCT:
             solved = None  # fell onto the doubled period-1 orbit
         if solved is None:
+            if pin_s is not None:  # no orbit at the end of the range: approach it by halves
+                end_failed = True
+                continue
             if not pt.exact and not any(w in orbit.message for w in ("admissible", "downward", "shrinks")):
                 pt = _refreshed(br, pt)  # Newton failed, not the sequence: first a tangent from an exact R_s
                 continue
@@ -710,7 +718,7 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
             k = orbit_r.period_k
             br.add(pt.s, pt.orbit, 0.0)
             budget[0] -= 1
-            h = h_max / 4
+            h, end_failed = _first_step(pt, h_max), False
             continue
         new = _point(br, s, orbit, solved, shooter, pt, pt.sigma + d_sigma * float(np.linalg.norm(
             np.concatenate([solved.chain.x0, solved.chain.tau, [s]]) / pt.sc - pt.w())))
@@ -730,6 +738,11 @@ def _walk(br: _Branch, pt: _Point, d_sigma: float, h_max: float, budget: list, t
         if iters <= 4:
             h *= 1.5
     return False, f"max_points reached at {param} = {inv(pt.s):.9g}"
+
+
+def _first_step(pt: _Point, h_max: float) -> float:
+    """A walk's first step: a quarter of the largest parameter advance along ``pt``'s tangent."""
+    return h_max / 4 / max(abs(float(pt.t[-1])), 1 / ARC_MAX)
 
 
 def _doubled(chain: Chain, x0: NDArray) -> Chain:
