@@ -509,7 +509,15 @@ def _arc_step(br: _Branch, pt: _Point, h: float, k: int, *, pin_s: float | None 
             return fail
         ds = dw[-1] * sc[-1]
         if it == 1 and abs(ds) <= pin * abs(s - pt.s):
-            break  # the parameter is held at its prediction: the parameter-fixed Newton finishes
+            # the parameter is held at its prediction: a parameter-fixed Newton step with this Jacobian,
+            # then the parameter-fixed Newton finishes
+            try:
+                du = -np.linalg.solve(J * sc[None, :-1], r) * sc[:-1]
+            except np.linalg.LinAlgError:
+                break
+            if np.all(tau + du[n2:] > 0):
+                chain = Chain(chain0.modes, chain0.rows, x0 + du[:n2], tau + du[n2:])
+            break
         x0, tau = x0 + dw[:n2] * sc[:n2], tau + dw[n2:-1] * sc[n2:-1]
         if abs(dw[-1]) <= ARC_TOL and np.abs(dw).max() <= 1e3 * ARC_TOL:
             chain = Chain(chain0.modes, chain0.rows, x0, tau)
