@@ -435,3 +435,17 @@ def test_bad_continuation_input_is_refused_naming_it(lo, hi, log, points):
     with pytest.raises(ParameterError) as err:
         continuation(model, "kc", lo, hi, log=log, max_points=points if not bad_range else 400)
     assert err.value.name in ({"range", "kc"} if bad_range else {"max_points"})
+
+
+def test_parameter_derivative_from_nodes_is_exact_on_a_quadratic_and_skips_failed_nodes():
+    import importlib
+
+    nodes_derivative = importlib.import_module("leadscrew.orbits.continuation")._nodes_derivative
+    r = lambda s: np.array([3 * s**2 - s + 1, -2 * s**2])  # noqa: E731
+    dr = lambda s: np.array([6 * s - 1, -4 * s])  # noqa: E731
+    s = [0.7, 0.6, 0.45]
+    np.testing.assert_allclose(nodes_derivative([(v, r(v)) for v in s], 1e-9), dr(0.7), rtol=1e-12)
+    # a node whose residual could not be computed (NaN) is dropped: the secant of the other two
+    got = nodes_derivative([(s[0], r(s[0])), (s[1], r(s[1])), (s[2], np.full(2, np.nan))], 1e-9)
+    np.testing.assert_allclose(got, (r(0.7) - r(0.6)) / 0.1, rtol=1e-12)
+    assert nodes_derivative([(s[0], r(s[0])), (s[1], np.full(2, np.nan))], 1e-9) is None

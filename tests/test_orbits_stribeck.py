@@ -165,10 +165,10 @@ def test_the_normal_force_guard_gradient_with_mu_of_v():
 
 @pytest.mark.slow
 def test_continuation_of_the_stribeck_orbit_in_omega(stribeck):
-    # about 12 s: 13 points, each a Newton on IDAS pieces and a checking re-run
+    # about 20 s: ~18 points, each a Newton on IDAS pieces and a checking re-run
     model, _, orbit = stribeck
-    # mu_s given: the stick law's holding limit is the drive's breakaway coefficient mu(0)
-    res = continuation(model, "Omega", 3.9, 4.1, min_points=10, max_points=14, mu_s=model.drive.mu_s)
+    # mu_s left out: the stick law's holding limit is the drive's breakaway coefficient mu_s = mu(0)
+    res = continuation(model, "Omega", 3.9, 4.1, min_points=10, max_points=30)
     assert res.success, res.message
     values = np.asarray(res.values)
     assert values.size >= 10 and values[0] == pytest.approx(3.9) and values[-1] == pytest.approx(4.1)
@@ -181,12 +181,15 @@ def test_continuation_of_the_stribeck_orbit_in_omega(stribeck):
         fit = np.polyval(np.polyfit(values, part, 2), values)
         assert np.abs(fit - part).max() < 1e-4
     assert np.abs(lead[-1] - lead[0]) > 0.05
-    # the point at Omega = 4 is the orbit found from the simulated start
+    # the point nearest Omega = 4 is the orbit a simulated start finds there (with the drive's mu_s:
+    # the 68 % stick phase holds with mu_s = 0.2834, not with mu = 0.218)
     j = int(np.argmin(np.abs(values - 4.0)))
-    if abs(values[j] - 4.0) < 1e-12:
-        np.testing.assert_allclose(np.sort_complex(res.multipliers[j]), np.sort_complex(orbit.multipliers),
-                                   atol=1e-7)
-        assert res.period_s[j] == pytest.approx(orbit.period_s, rel=1e-9)
+    ref = orbit if values[j] == 4.0 else periodic_orbit(get_model("threads", model.drive.replace(
+        Omega=float(values[j]))), t_end=1.0)
+    assert ref.success, ref.message
+    np.testing.assert_allclose(np.sort_complex(res.multipliers[j]), np.sort_complex(ref.multipliers),
+                               atol=1e-7)
+    assert res.period_s[j] == pytest.approx(ref.period_s, rel=1e-9)
 
 
 def test_orbit_command_on_a_stribeck_drive(cli):

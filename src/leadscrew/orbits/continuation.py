@@ -8,7 +8,7 @@ range). A step from a branch point ``u_k`` with unit tangent ``t_k`` predicts
 ``u_k + h t_k`` and corrects by Newton on the shooting residual plus the arclength
 condition ``t_k . (u - u_pred) = 0``; the tangent is the null vector of ``[R_u | R_s]``,
 its sign kept by the orientation ``sign det [R_u R_s; t]``. ``R_u`` is the shooting's
-exact Jacobian; ``R_s`` (the drive parameter changes the affine maps of the modes) is
+exact Jacobian; ``R_s`` (the drive parameter changes the modes' equations) is
 the derivative of the quadratic through the residuals, at the point's chain, of the
 Shooters of the point and of the two before it (second order in the steps, and free:
 those Shooters exist), or where their parameter values are too close, at a branch's
@@ -274,7 +274,7 @@ class _Branch:
         return get_model(self.model_name, self.base.replace(**{self.param: self.inv(s)}))
 
     def shooter(self, model: LeadScrewModel) -> Shooter:
-        mu_s = float(model.drive.mu) if self.mu_s_opt is None else float(self.mu_s_opt)
+        mu_s = float(model.drive.mu_s) if self.mu_s_opt is None else float(self.mu_s_opt)
         return Shooter(get_system(model, self.friction, 1e-8, 1e-10), mu_s)
 
     def opts(self) -> dict:
@@ -441,7 +441,13 @@ def _refreshed(br: _Branch, pt: _Point) -> _Point:
 
 
 def _nodes_derivative(nodes: list[tuple[float, NDArray]], tol: float) -> NDArray | None:
-    """d r / d s at the first node from the polynomial through the nodes (2 or 3); None if too close."""
+    """d r / d s at the first node from the polynomial through the nodes (2 or 3); None if too close.
+
+    A node whose residual is not finite (the chain cannot be integrated with that
+    node's drive, e.g. an IDAS piece that fails there) ends the list at it.
+    """
+    bad = [i for i, (_, r) in enumerate(nodes) if not np.all(np.isfinite(r))]
+    nodes = nodes[:bad[0]] if bad else nodes
     while len(nodes) >= 2:
         ss = np.array([q[0] for q in nodes])
         gaps = np.abs(ss[:, None] - ss[None, :])[np.triu_indices(len(nodes), 1)]
@@ -822,7 +828,7 @@ def continuation(model: LeadScrewModel, param: str, lo: float, hi: float, *, log
     Parameters
     ----------
     model : LeadScrewModel
-        Model with a single drive (constant friction, T0 = F0 = 0); ``param`` is replaced.
+        Model with a single drive (T0 = F0 = 0; constant friction or mu(v)); ``param`` is replaced.
     param : str
         The continued parameter, one that enters the model.
     lo, hi : float, [unit of param]
@@ -842,7 +848,8 @@ def continuation(model: LeadScrewModel, param: str, lo: float, hi: float, *, log
     friction : {"book", "exact"}
         Sliding direction of the friction law.
     mu_s : float, [-], optional
-        Static friction coefficient, default ``mu``.
+        Static friction coefficient (the stick limit), default the drive's ``mu_s``
+        (which is ``mu`` unless given).
     switch_branches : bool
         At each period doubling of the start's branches, switch to the period-2
         branch and continue it.
@@ -856,8 +863,8 @@ def continuation(model: LeadScrewModel, param: str, lo: float, hi: float, *, log
     ------
     ParameterError
         For a parameter that does not enter the model, an invalid range (a value of the
-        parameter the drive refuses included), period_k outside 1 .. 8, and drives whose
-        modes are not affine.
+        parameter the drive refuses included), period_k outside 1 .. 8, and drives with
+        T0 or F0 nonzero.
     """
     start_wall = time.perf_counter()
     check_parameter(model, param)
