@@ -63,3 +63,28 @@ def root_bracketed(f0: float, f1: float, d0: float, d1: float, tol: float) -> fl
         if done:
             break
     return s
+
+
+def minimum(f0: float, f1: float, d0: float, d1: float) -> tuple[float, float]:
+    """``(s, value)``: the interior local minimum of the interpolant on (0, 1), or ``(nan, inf)`` if none.
+
+    ``d0``, ``d1`` are the end rates times the interval length. The interpolant's
+    derivative is the quadratic ``a s^2 + b s + c`` below; its root with a positive
+    second derivative, if inside, is the minimum. Plain floats.
+    """
+    f0, f1, d0, d1 = float(f0), float(f1), float(d0), float(d1)
+    a = 6 * (f0 - f1) + 3 * d0 + 3 * d1
+    b = -6 * (f0 - f1) - 4 * d0 - 2 * d1
+    c = d0
+    if a == 0:
+        roots_ = [-c / b] if b > 0 else []  # linear derivative rising through zero
+    else:
+        disc = b * b - 4 * a * c
+        if disc <= 0:
+            return np.nan, np.inf
+        q = -0.5 * (b + np.copysign(np.sqrt(disc), b))
+        roots_ = [r for r in (q / a, c / q if q != 0 else np.nan) if 2 * a * r + b > 0]
+    for s in roots_:
+        if 0 < s < 1:
+            return s, interpolate(s, 1.0, f0, f1, d0, d1)
+    return np.nan, np.inf

@@ -443,32 +443,85 @@ class IdasPropagator:
         h = H / K
         tg = t + h * np.arange(1, K + 1)
         Gv = flow.guards(X, Z)
+        g0 = flow.guards(x[:, None], z[:, None])[:, 0]
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
-        if bad.size == 0:
+        k_neg = int(bad[0]) if bad.size else K
+        dip = _first_dip(flow, x, f, g0, X, Gv, h, k_neg)
+        if dip is None and not bad.size:
             trace.add(tg, X.T, Z.T, mode.code)
             return None
-        k = int(bad[0])
-        # bracket [k-1, k] (k = 0: the segment start)
+        # bracket [k-1, k] (k = 0: the segment start); the zero is in its fraction [0, s_end]
+        k, row, s_end, g_end = (k_neg, -1, 1.0, 0.0) if dip is None else dip
         if k == 0:
-            xa, ta, fa, ga = x, t, f, flow.guards(x[:, None], z[:, None])[:, 0]
+            xa, ta, fa, ga = x, t, f, g0
         else:
             xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
             fa = flow.rate(xa)
         xb, gb = X[:, k], Gv[:, k]
         fb = flow.rate(xb)
-        # the guard that crosses first (linear estimate)
-        rows = [r for r in (0, 1) if gb[r] < 0]
-        row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
+        if row < 0:  # a sign change: the guard that crosses first (linear estimate)
+            rows = [r for r in (0, 1) if gb[r] < 0]
+            row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
         # the affine guard along the cubic Hermite interpolant of the state is the Hermite
         # interpolant of its values and rates: locate its root there (for N with mu(v), the
-        # Hermite interpolant of its values and rates, within the interpolation error)
+        # Hermite interpolant of its values and rates, within the interpolation error). For a
+        # dip, the interpolant on [0, s_end] (s_end its minimum, g_end < 0 there, zero slope)
         ra, rb = flow.guard_gradient(xa)[row] @ fa, flow.guard_gradient(xb)[row] @ fb
-        s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], ra * h, rb * h, 1e-14 / h)
+        if dip is None:
+            s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], ra * h, rb * h, 1e-14 / h)
+        else:
+            s = s_end * hermite.root_bracketed(ga[row], g_end, ra * h * s_end, 0.0, 1e-14 / (h * s_end))
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
         ze = flow.z(xe)
         trace.add(np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), mode.code)
         return row
+
+
+#: a guard's Hermite interpolant dipping below zero between non-negative samples is a double crossing
+#: when its minimum is below -DIP_RTOL times the interval's guard data (values and rates times h)
+DIP_RTOL = 1e-12
+
+
+def _first_dip(flow, x: NDArray, f: NDArray, g0: NDArray, X: NDArray, Gv: NDArray, h: float,
+               k_neg: int) -> tuple[int, int, float, float] | None:
+    """The first double crossing of a guard between two non-negative grid samples before ``k_neg``.
+
+    A guard that dips below zero and comes back within one output interval changes
+    no sign on the grid (a short stick phase or a grazing contact, which the exact
+    backend's search finds). Candidates: the intervals next to a discrete local
+    minimum of a guard's samples (a smooth guard's interior minimum lies in one of
+    those), tested with the cubic Hermite interpolant of its values and rates
+    (:func:`._hermite.minimum`). Returns ``(k, row, s_min, g_min)``: the interval
+    ``[k - 1, k]`` of the samples (k = 0: from the start ``x``), the guard, the
+    fraction of the interval at the interpolant's minimum and its value there; or None.
+    """
+    if k_neg == 0:
+        return None
+    best = None
+    for r in (0, 1):
+        g = np.concatenate([[g0[r]], Gv[r, :k_neg]])  # sample i + 1 is X[:, i]
+        low = np.ones(g.size, dtype=bool)
+        low[1:] &= g[1:] <= g[:-1]
+        low[:-1] &= g[:-1] <= g[1:]
+        ends = np.unique(np.concatenate([np.flatnonzero(low), np.flatnonzero(low) + 1]))
+        for j in ends[(ends >= 1) & (ends < g.size)]:  # interval [j - 1, j] of g = [X index j - 2, j - 1]
+            if best is not None and j - 1 >= best[0]:
+                break
+            ga, gb = g[j - 1], g[j]
+            if not (ga > 0 and gb >= 0):
+                continue
+            xa = x if j == 1 else X[:, j - 2]
+            fa = f if j == 1 else flow.rate(xa)
+            xb = X[:, j - 1]
+            fb = flow.rate(xb)
+            da = float(flow.guard_gradient(xa)[r] @ fa) * h
+            db = float(flow.guard_gradient(xb)[r] @ fb) * h
+            s, gmin = hermite.minimum(ga, gb, da, db)
+            if gmin < -DIP_RTOL * (abs(ga) + abs(gb) + abs(da) + abs(db)):
+                best = (j - 1, r, s, gmin)
+                break
+    return best
 
 
 def _consistent(maps: tuple[NDArray, ...] | VelocitySlip, x: NDArray) -> NDArray:
