@@ -231,6 +231,65 @@ def test_exact_agrees_with_idas_on_random_drives(name, reverse, drive):
     _assert_agree(exact, idas)
 
 
+#: a support-model drive (Omega = -1 rad/s, kc = 3e4 N/m; a random search near the random-drive test's
+#: failure): the sliding velocity of its slip- phase at 3.08 ms comes back up to zero, and past it or
+#: not as the start rate y1' = reverse |Omega| is set (bisected: the contact grazes at GRAZE_REVERSE)
+GRAZING = dict(rm=0.012632283088748567, R=-18.769945647720593, m1=0.2684333763897254, c=1.70835516358966e-05,
+               cc=23.518191881596888, c1=1148.5917640328034, kc=3e4, k1=88990967.22956684,
+               mu=0.1812037509818265, lam_deg=6.016287657793977, I=6.929986689930091e-06,
+               m=4.774540596520736, k=2.6794345983429806, Omega=-1.0)
+GRAZE_REVERSE = 1.4057909370464838
+
+
+def test_a_stick_phase_between_two_idas_samples_is_found():
+    # reverse 1.40578: w rises through zero and back within 1.3e-6 s, inside one IDAS output interval
+    # (7.6e-6 s): a stick phase, which IDAS used to skip (21 events against the exact backend's 23);
+    # IDAS at a 16 times finer output spacing found it before, at 3.0837756 ms for 1.2905e-6 s
+    model = get_model("supports", Drive(**GRAZING))
+    exact, idas = _compare(model, 0.01, ic={"y1dot": 1.40578})
+    _assert_agree(exact, idas)
+    stick = [(a.time, b.time - a.time) for a, b in zip(exact.events[:-1], exact.events[1:], strict=True)
+             if a.to_mode == "stick" and 3.0e-3 < a.time < 3.1e-3]
+    assert len(exact.events) == 23 and len(stick) == 1
+    assert abs(stick[0][0] - 3.0837756e-3) < 1e-10 and abs(stick[0][1] - 1.2905e-6) < 1e-9
+    assert exact.stats["grazes"] == idas.stats["grazes"] == 0
+
+
+def test_a_grazing_contact_is_one_graze_not_two_events_on_either_backend():
+    # at GRAZE_REVERSE w touches zero at 3.0850 ms (a double zero): the exact backend resolves a stick
+    # phase of 9e-11 s, IDAS none. A phase shorter than GRAZE / |lambda|_max (6.1e-7 s here) between
+    # two switches back to the same mode is a grazing contact: counted, its samples slip-, no events
+    model = get_model("supports", Drive(**GRAZING))
+    exact, idas = _compare(model, 0.01, ic={"y1dot": GRAZE_REVERSE})
+    _assert_agree(exact, idas)
+    assert len(exact.events) == 21 and exact.stats["grazes"] == 1 and idas.stats["grazes"] in (0, 1)
+    assert abs(exact.stats["graze_times_s"][0] - 3.0850365e-3) < 1e-9
+    for res in (exact, idas):
+        assert np.all(res.mode[(res.t > 3.08e-3) & (res.t < 3.09e-3)] == -1)
+
+
+def test_fold_grazes_removes_short_returns_only():
+    from leadscrew.simulation._hybrid import fold_grazes
+
+    events = [(1.0, "slip+", "stick"), (1.0 + 1e-8, "stick", "slip+"), (2.0, "slip+", "stick"),
+              (2.5, "stick", "slip+"), (3.0, "slip+", "slip-"), (3.0 + 1e-8, "slip-", "stick")]
+    t = np.array([1.0, 1.0, 1.0 + 1e-8, 1.0 + 1e-8, 2.0, 2.0, 2.2])
+    mode = np.array([1, 0, 0, 1, 1, 0, 0], dtype=np.int8)
+    kept, grazes = fold_grazes(events, t, mode, 1e-6)
+    # the stick of 1e-8 s is folded; a long stick, and a short phase into another mode, are not
+    assert kept == events[2:] and grazes == [1.0]
+    np.testing.assert_array_equal(mode, [1, 1, 1, 1, 1, 0, 0])
+
+
+def test_hermite_minimum_of_a_dip():
+    from leadscrew.simulation import _hermite as hermite
+
+    # (s - 0.4)^2 - 0.01 from its end values and slopes: the minimum -0.01 at 0.4; a monotone cubic has none
+    s, g = hermite.minimum(0.15, 0.35, -0.8, 1.2)
+    assert s == pytest.approx(0.4, abs=1e-14) and g == pytest.approx(-0.01, abs=1e-14)
+    assert np.isnan(hermite.minimum(1.0, 0.0, -1.0, -1.0)[0])
+
+
 def test_long_decayed_run_follows_the_linear_model():
     # kc = 1e4 (stable: below 2.18e5, docs/physics.rst "Checks against the chapter"): no switch in 4 s;
     # the closed form is exp(A t) y0 of the chapter's linear model, down to the ~1e-17 rad it decays to

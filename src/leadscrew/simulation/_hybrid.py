@@ -20,7 +20,9 @@ unknowns, the state rate and the guards are exact affine maps of ``x`` taken onc
 from the DAE (``System.affine_z``) and evaluated in NumPy; a slip mode with a
 velocity-dependent friction coefficient mu(v) is not, and is evaluated at each state
 (``_dae.VelocitySlip``, IDAS only). On IDAS, the first sign change of a
-guard on the grid is located by safeguarded Newton iteration on the cubic Hermite
+guard on the grid, or an earlier dip below zero between two non-negative samples (the
+interior minimum of the guard's interpolant, :func:`_first_dip`), is located by
+safeguarded Newton iteration on the cubic Hermite
 interpolant of the states (values and rates at the grid points); an affine guard
 along that interpolant is the Hermite interpolant of its own values and rates. The
 interpolation error in time is about ``(omega h)^4 / (384 omega)``, below 1e-10 s, so
@@ -35,7 +37,9 @@ stick law (stick while ``|F_f*| <= mu_s |N|``, else slip in the direction in whi
 the state accelerates); a switch with no consistent mode or with two consistent slip
 modes (the kinematic-constraint paradox) stops the run, as does a slip mode whose
 accelerations are not determined by the state, an accumulation of
-switches, a solver failure and the step or wall-time budget.
+switches, a solver failure and the step or wall-time budget. A phase shorter than
+``GRAZE / |lambda|_max`` between two switches back to the mode it left is a grazing
+contact, not two events (:func:`fold_grazes`), on both propagators alike.
 """
 
 from __future__ import annotations
@@ -549,5 +553,57 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, max_events: i
     trace = Trace(system.n)
     status, message = run.run(x0, t_end, trace)
     t, x, z, mode = trace.arrays()
-    return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
+    events, grazes = fold_grazes(run.events, t, mode, GRAZE / system.lam_max)
+    stats = {**run.stats, "grazes": len(grazes), "graze_times_s": grazes}
+    return {"t": t, "x": x, "z": z, "mode": mode, "events": events, "stats": stats,
             "status": status, "message": message, "wall_s": time.perf_counter() - start}
+
+
+#: a phase shorter than GRAZE / |lambda|_max [s] (1/50 of the output spacing) between two switches back
+#: to the mode it left is a grazing contact (:func:`fold_grazes`)
+GRAZE = 1e-3
+
+
+def fold_grazes(events: list[tuple[float, str, str]], t: NDArray, mode: NDArray,
+                graze_s: float) -> tuple[list[tuple[float, str, str]], list[float]]:
+    """The events with grazing contacts folded: a phase shorter than ``graze_s`` [s] between two switches.
+
+    A guard that touches zero (a double zero: the sliding velocity just reaching
+    zero, the stick limit just reached) or dips below it by less than the backends
+    resolve gives a phase, entered and left again, of a length that depends on
+    rounding and on the integrator's interpolation error: the exact backend may
+    find a stick phase of 1e-10 s where IDAS finds none. Such a phase (mode A ->
+    B -> A within ``graze_s``) is one grazing contact on both backends: its two
+    switches are no events and its samples carry the code of A (``mode``, changed
+    in place); the start time of each is listed. The driver's own record of the
+    switches (``HybridRun.switches``, for the flow's derivatives) keeps them.
+
+    Parameters
+    ----------
+    events : list of (time [s], mode left, mode entered)
+    t : ndarray (M,), [s]
+        Sample times.
+    mode : ndarray (M,)
+        Sample mode codes (:data:`.result.MODE_NAMES`).
+    graze_s : float, [s]
+        Longest phase folded.
+
+    Returns
+    -------
+    events : list
+        The events without the folded pairs.
+    grazes : list of float, [s]
+        Start times of the folded phases.
+    """
+    codes = {name: code for code, name in MODE_NAMES.items()}
+    kept: list[tuple[float, str, str]] = []
+    grazes: list[float] = []
+    for ev in events:
+        if kept and ev[2] == kept[-1][1] and ev[1] == kept[-1][2] and ev[0] - kept[-1][0] < graze_s:
+            t0 = kept.pop()[0]
+            inside = (t >= t0) & (t <= ev[0]) & (mode == codes[ev[1]])
+            mode[inside] = codes[ev[2]]
+            grazes.append(t0)
+        else:
+            kept.append(ev)
+    return kept, sorted(grazes)

@@ -97,7 +97,10 @@ class SimulationResult:
     stats : dict
         Solver statistics (``backend``, integrator calls, steps: IDAS steps or
         closed-form output intervals, segments, samples) and the options of the run
-        (friction, mu_s, rtol, atol).
+        (friction, mu_s, rtol, atol); on the exact and IDAS backends also ``grazes``
+        and ``graze_times_s`` [s], the grazing contacts (phases too short to be
+        events, see docs/physics.rst "Grazing contacts in a simulation") and when
+        they begin.
     success : bool
         True when the run reached ``t_end``.
     status : int
