@@ -178,18 +178,37 @@ def test_flow_jacobian_through_many_switches_matches_finite_differences():
 
 # ------------------------------------------------------------------ exact against IDAS
 def _compare(model, t_end, ic=None):
-    """The exact run and the IDAS reference (rtol 1e-11, output spacing a quarter of the default).
+    """The exact run and the IDAS reference (rtol 1e-12, output spacing a quarter of the default).
 
     IDAS's Poincare points are cubic Hermite interpolants between its samples, in error by
     ~(omega h)^4 / 384 of the amplitude: 1.5e-8 rad in the support model's run at the default
     spacing h, 256 times less at h / 4. The exact backend's are values of the closed form.
+    At rtol 1e-11 IDAS's own error moved a switch of a support-model run by 1.02e-9 s (2.7e-10 s
+    at 1e-12, the exact backend's time).
     """
     exact = simulate(model, t_end=t_end, ic=ic, backend="exact")
-    system = get_system(model, "book", 1e-11, 1e-13)
+    system = get_system(model, "book", 1e-12, 1e-14)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(system, "h_out", system.h_out / 4)
-        idas = simulate(model, t_end=t_end, ic=ic, backend="idas", rtol=1e-11, atol=1e-13)
+        idas = simulate(model, t_end=t_end, ic=ic, backend="idas", rtol=1e-12, atol=1e-14)
     return exact, idas
+
+
+def _horizon(model, t_end, ic):
+    """How long [s] a run is determined to 1e-10 s by its start to 1e-11 (relative), at most ``t_end``.
+
+    Some stick-slip runs amplify a change of their start by ~10 per switch (a support-model
+    drive: 1e-14 moves its last switches by 5e-8 s); past the first exact-backend switch that a
+    start changed by 1e-11 moves by more than 1e-10 s (or removes), no integrator can agree with
+    another to 1e-9 s. The horizon ends halfway between that switch and the one before.
+    """
+    base = simulate(model, t_end=t_end, ic=ic, backend="exact").events
+    start = {k: v * (1 + 1e-11) for k, v in ic.items()}
+    moved = simulate(model, t_end=t_end, ic=start, backend="exact").events
+    for i, e in enumerate(base):
+        if i >= len(moved) or moved[i][1:] != e[1:] or abs(moved[i].time - e.time) > 1e-10:
+            return 0.5 * (e.time + (base[i - 1].time if i else 0.0))
+    return t_end
 
 
 def _assert_agree(exact, idas):
@@ -222,9 +241,9 @@ def test_exact_agrees_with_idas_on_random_drives(name, reverse, drive):
     # the screw starts turning backwards (theta' = -(reverse - 1) Omega): its sliding velocity must come
     # back through zero, so every run has mode switches (1 to ~40 in 0.05 s)
     model = get_model(name, drive)
-    rate = "y2" if name == "3dof" else "y1dot"
+    ic = {"y2" if name == "3dof" else "y1dot": -reverse * drive.Omega}
     try:
-        exact, idas = _compare(model, 0.05, ic={rate: -reverse * drive.Omega})
+        exact, idas = _compare(model, _horizon(model, 0.05, ic), ic=ic)
     except ParameterError:  # e.g. the supports model's kinematic constraint at steady sliding
         assume(False)
     assume(idas.success)

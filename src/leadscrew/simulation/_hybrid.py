@@ -26,7 +26,9 @@ safeguarded Newton iteration on the cubic Hermite
 interpolant of the states (values and rates at the grid points); an affine guard
 along that interpolant is the Hermite interpolant of its own values and rates. The
 interpolation error in time is about ``(omega h)^4 / (384 omega)``, below 1e-10 s, so
-no extra integrator call is needed; the run restarts from the located state.
+no extra integrator call is needed, except where a guard crosses at a shallow angle (near
+a tangency the error is that over the guard's relative slope: ``IdasPropagator._refine``
+then re-locates the zero on IDAS's solution); the run restarts from the located state.
 CasADi's own integrator events are not used.
 
 Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) N``
@@ -477,11 +479,52 @@ class IdasPropagator:
             s = s_end * hermite.root_bracketed(ga[row], g_end, ra * h * s_end, 0.0, 1e-14 / (h * s_end))
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
+        if isinstance(flow, AffineMode):
+            za = z if k == 0 else Z[:, k - 1]
+            te, xe = self._refine(mode, flow, row, ta, xa, za, fa, te, xe, h, stats)
         ze = flow.z(xe)
         trace.add(np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), mode.code)
         return row
 
+    def _refine(self, mode: Mode, flow: AffineMode, row: int, ta: float, xa: NDArray, za: NDArray,
+                fa: NDArray, te: float, xe: NDArray, h: float, stats: dict) -> tuple[float, NDArray]:
+        """A switch located on the interpolant, re-located on IDAS's solution where it is shallow.
 
+        The guard's interpolation error, ``|G A^3 f| h^4 / 384`` (the fourth derivative
+        of an affine mode's state is ``A^3 f``), over its rate ``G f`` is the error in
+        time of the located zero: ~(omega h)^4 / 384 / |lambda|_max unless the guard
+        crosses at a shallow angle, near a tangency. Where it exceeds
+        ``max(REFINE, REFINE_RTOL rtol) / |lambda|_max`` (far above IDAS's own error in
+        time, so ordinary crossings are left alone), Newton steps on the guard of the state integrated
+        from the bracket's start (one short IDAS call each) move the zero onto IDAS's
+        solution.
+        """
+        G, g0, A = flow.G[row], flow.g0[row], flow.A
+        fe = flow.rate(xe)
+        slope = float(G @ fe)
+        err = abs(float(G @ (A @ (A @ (A @ fe))))) * h ** 4 / 384
+        limit = max(REFINE, REFINE_RTOL * self.sys.rtol) / self.sys.lam_max  # [s]
+        if not err > limit * abs(slope):
+            return te, xe
+        for _ in range(4):
+            if te <= ta:
+                break
+            X, _, steps = self.sys.solve(mode.kind, 1, xa, za, te - ta, mode.sigma, fa)
+            stats["integrator_calls"] += 1
+            stats["steps"] += steps
+            xe = X[:, 0]
+            fe = flow.rate(xe)
+            slope = float(G @ fe)
+            step = -(float(G @ xe) + g0) / slope if slope != 0 else 0.0
+            if abs(step) < 1e-3 * limit:
+                break
+            te += step
+        return te, xe
+
+
+#: a switch located on the interpolant is re-located on IDAS's solution when its time error is estimated
+#: above max(REFINE, REFINE_RTOL rtol) / |lambda|_max [s] (IdasPropagator._refine)
+REFINE, REFINE_RTOL = 1e-9, 100.0
 #: a guard's Hermite interpolant dipping below zero between non-negative samples is a double crossing
 #: when its minimum is below -DIP_RTOL times the interval's guard data (values and rates times h)
 DIP_RTOL = 1e-12
