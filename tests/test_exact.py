@@ -287,6 +287,22 @@ def test_a_grazing_contact_is_one_graze_not_two_events_on_either_backend():
         assert np.all(res.mode[(res.t > 3.08e-3) & (res.t < 3.09e-3)] == -1)
 
 
+def test_a_shallow_crossing_is_located_on_idas_solution():
+    # another support drive (Omega = -1 rad/s, kc = 3e4 N/m): its slip+ -> stick switch at 42.66 ms
+    # crosses at a shallow angle, and the Hermite interpolant put it 6.7e-9 s off the exact backend's
+    # time (1.6e-10 s at a 4 times finer spacing); re-located on IDAS's solution it is within 1e-10 s
+    drive = Drive(rm=0.015617323205533605, R=-331.9644112917131, m1=0.05902152202061242,
+                  c=3.533441178196026e-05, cc=804.3148495111107, c1=2971.8079811383204,
+                  kc=3e4, k1=6294852.6854191795,
+                  mu=0.3305859591599332, lam_deg=9.493320694434672, I=8.957305663419733e-06,
+                  m=1.1890958196988564, k=1.9490775898656032, Omega=-1.0)
+    model = get_model("supports", drive)
+    exact, idas = _compare(model, 0.05, ic={"y1dot": 1.4675861937822248})
+    _assert_agree(exact, idas)
+    assert len(exact.events) == 22
+    assert max(abs(a.time - b.time) for a, b in zip(exact.events, idas.events, strict=True)) < 1e-10
+
+
 def test_fold_grazes_removes_short_returns_only():
     from leadscrew.simulation._hybrid import fold_grazes
 
