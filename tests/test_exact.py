@@ -178,19 +178,18 @@ def test_flow_jacobian_through_many_switches_matches_finite_differences():
 
 # ------------------------------------------------------------------ exact against IDAS
 def _compare(model, t_end, ic=None):
-    """The exact run and the IDAS reference (rtol 1e-12, output spacing a quarter of the default).
+    """The exact run and the IDAS reference (rtol 1e-11, output spacing a quarter of the default).
 
     IDAS's Poincare points are cubic Hermite interpolants between its samples, in error by
     ~(omega h)^4 / 384 of the amplitude: 1.5e-8 rad in the support model's run at the default
     spacing h, 256 times less at h / 4. The exact backend's are values of the closed form.
-    At rtol 1e-11 IDAS's own error moved a switch of a support-model run by 1.02e-9 s (2.7e-10 s
-    at 1e-12, the exact backend's time).
+    (IDAS at rtol 1e-12 fails, IDA_ERR_FAIL, on the support-model drive SUPPORTS.)
     """
     exact = simulate(model, t_end=t_end, ic=ic, backend="exact")
-    system = get_system(model, "book", 1e-12, 1e-14)
+    system = get_system(model, "book", 1e-11, 1e-13)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(system, "h_out", system.h_out / 4)
-        idas = simulate(model, t_end=t_end, ic=ic, backend="idas", rtol=1e-12, atol=1e-14)
+        idas = simulate(model, t_end=t_end, ic=ic, backend="idas", rtol=1e-11, atol=1e-13)
     return exact, idas
 
 
