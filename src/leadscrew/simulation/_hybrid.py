@@ -20,11 +20,15 @@ unknowns, the state rate and the guards are exact affine maps of ``x`` taken onc
 from the DAE (``System.affine_z``) and evaluated in NumPy; a slip mode with a
 velocity-dependent friction coefficient mu(v) is not, and is evaluated at each state
 (``_dae.VelocitySlip``, IDAS only). On IDAS, the first sign change of a
-guard on the grid is located by safeguarded Newton iteration on the cubic Hermite
+guard on the grid, or an earlier dip below zero between two non-negative samples (the
+interior minimum of the guard's interpolant, :func:`_first_dip`), is located by
+safeguarded Newton iteration on the cubic Hermite
 interpolant of the states (values and rates at the grid points); an affine guard
 along that interpolant is the Hermite interpolant of its own values and rates. The
 interpolation error in time is about ``(omega h)^4 / (384 omega)``, below 1e-10 s, so
-no extra integrator call is needed; the run restarts from the located state.
+no extra integrator call is needed, except where a guard crosses at a shallow angle (near
+a tangency the error is that over the guard's relative slope: ``IdasPropagator._refine``
+then re-locates the zero on IDAS's solution); the run restarts from the located state.
 CasADi's own integrator events are not used.
 
 Guards: in slip ``sgn(w0) w`` (the sliding velocity reaches zero) and ``sgn(N0) N``
@@ -35,7 +39,9 @@ stick law (stick while ``|F_f*| <= mu_s |N|``, else slip in the direction in whi
 the state accelerates); a switch with no consistent mode or with two consistent slip
 modes (the kinematic-constraint paradox) stops the run, as does a slip mode whose
 accelerations are not determined by the state, an accumulation of
-switches, a solver failure and the step or wall-time budget.
+switches, a solver failure and the step or wall-time budget. A phase shorter than
+``GRAZE / |lambda|_max`` between two switches back to the mode it left is a grazing
+contact, not two events (:func:`fold_grazes`), on both propagators alike.
 """
 
 from __future__ import annotations
@@ -443,32 +449,126 @@ class IdasPropagator:
         h = H / K
         tg = t + h * np.arange(1, K + 1)
         Gv = flow.guards(X, Z)
+        g0 = flow.guards(x[:, None], z[:, None])[:, 0]
         bad = np.flatnonzero(Gv.min(axis=0) < 0)
-        if bad.size == 0:
+        k_neg = int(bad[0]) if bad.size else K
+        dip = _first_dip(flow, x, f, g0, X, Gv, h, k_neg)
+        if dip is None and not bad.size:
             trace.add(tg, X.T, Z.T, mode.code)
             return None
-        k = int(bad[0])
-        # bracket [k-1, k] (k = 0: the segment start)
+        # bracket [k-1, k] (k = 0: the segment start); the zero is in its fraction [0, s_end]
+        k, row, s_end, g_end = (k_neg, -1, 1.0, 0.0) if dip is None else dip
         if k == 0:
-            xa, ta, fa, ga = x, t, f, flow.guards(x[:, None], z[:, None])[:, 0]
+            xa, ta, fa, ga = x, t, f, g0
         else:
             xa, ta, ga = X[:, k - 1], float(tg[k - 1]), Gv[:, k - 1]
             fa = flow.rate(xa)
         xb, gb = X[:, k], Gv[:, k]
         fb = flow.rate(xb)
-        # the guard that crosses first (linear estimate)
-        rows = [r for r in (0, 1) if gb[r] < 0]
-        row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
+        if row < 0:  # a sign change: the guard that crosses first (linear estimate)
+            rows = [r for r in (0, 1) if gb[r] < 0]
+            row = min(rows, key=lambda r: ga[r] / (ga[r] - gb[r]) if ga[r] > gb[r] else 0.0)
         # the affine guard along the cubic Hermite interpolant of the state is the Hermite
         # interpolant of its values and rates: locate its root there (for N with mu(v), the
-        # Hermite interpolant of its values and rates, within the interpolation error)
+        # Hermite interpolant of its values and rates, within the interpolation error). For a
+        # dip, the interpolant on [0, s_end] (s_end its minimum, g_end < 0 there, zero slope)
         ra, rb = flow.guard_gradient(xa)[row] @ fa, flow.guard_gradient(xb)[row] @ fb
-        s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], ra * h, rb * h, 1e-14 / h)
+        if dip is None:
+            s = hermite.root_bracketed(max(ga[row], 0.0), gb[row], ra * h, rb * h, 1e-14 / h)
+        else:
+            s = s_end * hermite.root_bracketed(ga[row], g_end, ra * h * s_end, 0.0, 1e-14 / (h * s_end))
         te = ta + s * h
         xe = hermite.interpolate(s, h, xa, xb, fa, fb)
+        if isinstance(flow, AffineMode):
+            za = z if k == 0 else Z[:, k - 1]
+            te, xe = self._refine(mode, flow, row, ta, xa, za, fa, te, xe, h, stats)
         ze = flow.z(xe)
         trace.add(np.append(tg[:k], te), np.vstack([X[:, :k].T, xe]), np.vstack([Z[:, :k].T, ze]), mode.code)
         return row
+
+    def _refine(self, mode: Mode, flow: AffineMode, row: int, ta: float, xa: NDArray, za: NDArray,
+                fa: NDArray, te: float, xe: NDArray, h: float, stats: dict) -> tuple[float, NDArray]:
+        """A switch located on the interpolant, re-located on IDAS's solution where it is shallow.
+
+        The guard's interpolation error, ``|G A^3 f| h^4 / 384`` (the fourth derivative
+        of an affine mode's state is ``A^3 f``), over its rate ``G f`` is the error in
+        time of the located zero: ~(omega h)^4 / 384 / |lambda|_max unless the guard
+        crosses at a shallow angle, near a tangency. Where it exceeds
+        ``max(REFINE, REFINE_RTOL rtol) / |lambda|_max`` (far above IDAS's own error in
+        time, so ordinary crossings are left alone), Newton steps on the guard of the state integrated
+        from the bracket's start (one short IDAS call each) move the zero onto IDAS's
+        solution.
+        """
+        G, g0, A = flow.G[row], flow.g0[row], flow.A
+        fe = flow.rate(xe)
+        slope = float(G @ fe)
+        err = abs(float(G @ (A @ (A @ (A @ fe))))) * h ** 4 / 384
+        limit = max(REFINE, REFINE_RTOL * self.sys.rtol) / self.sys.lam_max  # [s]
+        if not err > limit * abs(slope):
+            return te, xe
+        for _ in range(4):
+            if te <= ta:
+                break
+            X, _, steps = self.sys.solve(mode.kind, 1, xa, za, te - ta, mode.sigma, fa)
+            stats["integrator_calls"] += 1
+            stats["steps"] += steps
+            xe = X[:, 0]
+            fe = flow.rate(xe)
+            slope = float(G @ fe)
+            step = -(float(G @ xe) + g0) / slope if slope != 0 else 0.0
+            if abs(step) < 1e-3 * limit:
+                break
+            te += step
+        return te, xe
+
+
+#: a switch located on the interpolant is re-located on IDAS's solution when its time error is estimated
+#: above max(REFINE, REFINE_RTOL rtol) / |lambda|_max [s] (IdasPropagator._refine)
+REFINE, REFINE_RTOL = 1e-9, 100.0
+#: a guard's Hermite interpolant dipping below zero between non-negative samples is a double crossing
+#: when its minimum is below -DIP_RTOL times the interval's guard data (values and rates times h)
+DIP_RTOL = 1e-12
+
+
+def _first_dip(flow, x: NDArray, f: NDArray, g0: NDArray, X: NDArray, Gv: NDArray, h: float,
+               k_neg: int) -> tuple[int, int, float, float] | None:
+    """The first double crossing of a guard between two non-negative grid samples before ``k_neg``.
+
+    A guard that dips below zero and comes back within one output interval changes
+    no sign on the grid (a short stick phase or a grazing contact, which the exact
+    backend's search finds). Candidates: the intervals next to a discrete local
+    minimum of a guard's samples (a smooth guard's interior minimum lies in one of
+    those), tested with the cubic Hermite interpolant of its values and rates
+    (:func:`._hermite.minimum`). Returns ``(k, row, s_min, g_min)``: the interval
+    ``[k - 1, k]`` of the samples (k = 0: from the start ``x``), the guard, the
+    fraction of the interval at the interpolant's minimum and its value there; or None.
+    """
+    if k_neg == 0:
+        return None
+    best = None
+    for r in (0, 1):
+        g = np.concatenate([[g0[r]], Gv[r, :k_neg]])  # sample i + 1 is X[:, i]
+        low = np.ones(g.size, dtype=bool)
+        low[1:] &= g[1:] <= g[:-1]
+        low[:-1] &= g[:-1] <= g[1:]
+        ends = np.unique(np.concatenate([np.flatnonzero(low), np.flatnonzero(low) + 1]))
+        for j in ends[(ends >= 1) & (ends < g.size)]:  # interval [j - 1, j] of g = [X index j - 2, j - 1]
+            if best is not None and j - 1 >= best[0]:
+                break
+            ga, gb = g[j - 1], g[j]
+            if not (ga > 0 and gb >= 0):
+                continue
+            xa = x if j == 1 else X[:, j - 2]
+            fa = f if j == 1 else flow.rate(xa)
+            xb = X[:, j - 1]
+            fb = flow.rate(xb)
+            da = float(flow.guard_gradient(xa)[r] @ fa) * h
+            db = float(flow.guard_gradient(xb)[r] @ fb) * h
+            s, gmin = hermite.minimum(ga, gb, da, db)
+            if gmin < -DIP_RTOL * (abs(ga) + abs(gb) + abs(da) + abs(db)):
+                best = (j - 1, r, s, gmin)
+                break
+    return best
 
 
 def _consistent(maps: tuple[NDArray, ...] | VelocitySlip, x: NDArray) -> NDArray:
@@ -496,5 +596,57 @@ def integrate_hybrid(system: System, x0: NDArray, t_end: float, *, max_events: i
     trace = Trace(system.n)
     status, message = run.run(x0, t_end, trace)
     t, x, z, mode = trace.arrays()
-    return {"t": t, "x": x, "z": z, "mode": mode, "events": run.events, "stats": run.stats,
+    events, grazes = fold_grazes(run.events, t, mode, GRAZE / system.lam_max)
+    stats = {**run.stats, "grazes": len(grazes), "graze_times_s": grazes}
+    return {"t": t, "x": x, "z": z, "mode": mode, "events": events, "stats": stats,
             "status": status, "message": message, "wall_s": time.perf_counter() - start}
+
+
+#: a phase shorter than GRAZE / |lambda|_max [s] (1/50 of the output spacing) between two switches back
+#: to the mode it left is a grazing contact (:func:`fold_grazes`)
+GRAZE = 1e-3
+
+
+def fold_grazes(events: list[tuple[float, str, str]], t: NDArray, mode: NDArray,
+                graze_s: float) -> tuple[list[tuple[float, str, str]], list[float]]:
+    """The events with grazing contacts folded: a phase shorter than ``graze_s`` [s] between two switches.
+
+    A guard that touches zero (a double zero: the sliding velocity just reaching
+    zero, the stick limit just reached) or dips below it by less than the backends
+    resolve gives a phase, entered and left again, of a length that depends on
+    rounding and on the integrator's interpolation error: the exact backend may
+    find a stick phase of 1e-10 s where IDAS finds none. Such a phase (mode A ->
+    B -> A within ``graze_s``) is one grazing contact on both backends: its two
+    switches are no events and its samples carry the code of A (``mode``, changed
+    in place); the start time of each is listed. The driver's own record of the
+    switches (``HybridRun.switches``, for the flow's derivatives) keeps them.
+
+    Parameters
+    ----------
+    events : list of (time [s], mode left, mode entered)
+    t : ndarray (M,), [s]
+        Sample times.
+    mode : ndarray (M,)
+        Sample mode codes (:data:`.result.MODE_NAMES`).
+    graze_s : float, [s]
+        Longest phase folded.
+
+    Returns
+    -------
+    events : list
+        The events without the folded pairs.
+    grazes : list of float, [s]
+        Start times of the folded phases.
+    """
+    codes = {name: code for code, name in MODE_NAMES.items()}
+    kept: list[tuple[float, str, str]] = []
+    grazes: list[float] = []
+    for ev in events:
+        if kept and ev[2] == kept[-1][1] and ev[1] == kept[-1][2] and ev[0] - kept[-1][0] < graze_s:
+            t0 = kept.pop()[0]
+            inside = (t >= t0) & (t <= ev[0]) & (mode == codes[ev[1]])
+            mode[inside] = codes[ev[2]]
+            grazes.append(t0)
+        else:
+            kept.append(ev)
+    return kept, sorted(grazes)
