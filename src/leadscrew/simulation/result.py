@@ -326,10 +326,8 @@ class SimulationResult:
         Returns
         -------
         dict
-            ``dominant_frequency_hz`` [Hz] (NaN when :meth:`decayed`),
-            ``amplitude_rad``, ``mean_amplitude_rad`` [rad], ``poincare`` (list of y1
-            [rad] at y1' = 0), ``stick_fraction`` [-], ``decayed``, ``n_events``,
-            ``wall_s`` [s], ``success``, ``status``, ``message``; then
+            The keys of :meth:`motion_summary`, then ``n_events``, ``wall_s`` [s],
+            ``success``, ``status``, ``message``; then
             ``contact_force_min_N``, ``contact_force_max_N`` [N],
             ``flank_reversal_fraction`` [-] (:meth:`contact_force_range`,
             :meth:`flank_reversal_fraction`), ``amplitude_about_mean_rad`` [rad],
