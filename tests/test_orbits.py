@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from leadscrew import Drive, ParameterError, get_model
@@ -424,14 +424,17 @@ _ENDS = st.one_of(st.floats(-1e7, 1e7), st.sampled_from([float("nan"), float("in
 
 
 @settings(max_examples=40, deadline=None)
+@example(lo=6.52057e-49, hi=1.0, log=False, points=1)  # below the drive's smallest magnitude
 @given(lo=_ENDS, hi=_ENDS, log=st.booleans(), points=st.integers(-3, 1))
 def test_bad_continuation_input_is_refused_naming_it(lo, hi, log, points):
     # property: a range that is not finite, not increasing, or not positive on a log axis, a value the
-    # drive refuses (kc <= 0), or fewer than 2 points is a ParameterError before anything is computed
+    # drive refuses (kc <= 0, or below MIN_MAGNITUDE), or fewer than 2 points is a ParameterError before
+    # anything is computed
     from leadscrew.orbits import continuation
+    from leadscrew.params import MIN_MAGNITUDE
 
     model = get_model("threads", Drive(**FIG_7_9))
-    bad_range = not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi)
+    bad_range = not (np.isfinite(lo) and np.isfinite(hi) and MIN_MAGNITUDE <= lo < hi)
     with pytest.raises(ParameterError) as err:
         continuation(model, "kc", lo, hi, log=log, max_points=points if not bad_range else 400)
     assert err.value.name in ({"range", "kc"} if bad_range else {"max_points"})
