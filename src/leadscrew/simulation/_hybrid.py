@@ -546,13 +546,25 @@ def _first_dip(flow, x: NDArray, f: NDArray, g0: NDArray, X: NDArray, Gv: NDArra
     if k_neg == 0:
         return None
     best = None
+    rates = None
+    if isinstance(flow, AffineMode):  # the guards' rates at every sample at once, for the bound below
+        S = np.hstack([x[:, None], X[:, :k_neg]])
+        rates = np.abs(flow.G @ (flow.A @ S + flow.b[:, None])) * h
     for r in (0, 1):
         g = np.concatenate([[g0[r]], Gv[r, :k_neg]])  # sample i + 1 is X[:, i]
         low = np.ones(g.size, dtype=bool)
         low[1:] &= g[1:] <= g[:-1]
         low[:-1] &= g[:-1] <= g[1:]
         ends = np.unique(np.concatenate([np.flatnonzero(low), np.flatnonzero(low) + 1]))
-        for j in ends[(ends >= 1) & (ends < g.size)]:  # interval [j - 1, j] of g = [X index j - 2, j - 1]
+        ends = ends[(ends >= 1) & (ends < g.size)]
+        if rates is not None:
+            # the interpolant on [j - 1, j] is at least min(g) - 4/27 (|d_a| + |d_b|) (its rate weights
+            # s (1 - s)^2 and s^2 (1 - s) are at most 4/27): only there can it dip below zero (twice the
+            # bound, so that the rates' rounding here cannot drop an interval the test below keeps)
+            d = rates[r]
+            near = np.minimum(g[ends - 1], g[ends]) <= 2 * (4 / 27) * (d[ends - 1] + d[ends])
+            ends = ends[near]
+        for j in ends:  # interval [j - 1, j] of g = [X index j - 2, j - 1]
             if best is not None and j - 1 >= best[0]:
                 break
             ga, gb = g[j - 1], g[j]
