@@ -328,6 +328,24 @@ def test_hermite_minimum_of_a_dip():
     assert np.isnan(hermite.minimum(1.0, 0.0, -1.0, -1.0)[0])
 
 
+def test_dip_search_tests_only_intervals_where_the_interpolant_can_reach_zero(monkeypatch):
+    # a decaying IDAS run (kc = 1e4, no switch in 1 s): its guards oscillate far from zero, so the
+    # bound min(g) - 4/27 (|d_a| + |d_b|) > 0 rules out every local minimum without the cubic's minimum
+    # (testing each one made a 4 s decaying run 35 times slower); the constructed dip is still found
+    from leadscrew.simulation import _hermite as hermite
+    from leadscrew.simulation import _hybrid as hybrid
+
+    calls = []
+    real = hermite.minimum
+    monkeypatch.setattr(hermite, "minimum", lambda *a: calls.append(a) or real(*a))
+    model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e4))
+    res = simulate(model, t_end=1.0, backend="idas")
+    assert res.success and not res.events and len(calls) == 0
+    exact, idas = _compare(get_model("supports", Drive(**GRAZING)), 0.01, ic={"y1dot": 1.40578})
+    assert len(idas.events) == len(exact.events) == 23 and len(calls) > 0
+    assert hybrid.hermite.minimum is not real  # the propagator looked it up through the patched module
+
+
 def test_long_decayed_run_follows_the_linear_model():
     # kc = 1e4 (stable: below 2.18e5, docs/physics.rst "Checks against the chapter"): no switch in 4 s;
     # the closed form is exp(A t) y0 of the chapter's linear model, down to the ~1e-17 rad it decays to
