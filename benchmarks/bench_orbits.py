@@ -43,14 +43,18 @@ def _clear() -> None:
     _exact.mode_flow.cache_clear()
 
 
-def orbit(repeats: int = 5) -> dict:
-    """One orbit (start included) against the 4 s brute-force run, same process, exact backend."""
+def orbit_against_run(model, backend: str, repeats: int):
+    """Best wall times [s] of one orbit (1 s start included) and of the 4 s run, interleaved.
+
+    The cached systems and mode closed forms are cleared before every timing, after one
+    warm-up of each. Returns ``(orbit, orbit_s, run, run_s)`` with the last results.
+    """
     from leadscrew.orbits import periodic_orbit
     from leadscrew.simulation import simulate
 
-    model = get_model("threads", Drive(**FIG_7_10))
-    simulate(model, t_end=0.05, backend="exact")  # warm-up: the compiled kernels
-    t_orbit, t_brute, res = [], [], None
+    periodic_orbit(model, t_end=1.0)  # warm-up: imports and compiled kernels
+    simulate(model, t_end=0.05, backend=backend)
+    t_orbit, t_run, res, run = [], [], None, None
     for _ in range(repeats):
         _clear()
         t0 = time.perf_counter()
@@ -58,9 +62,14 @@ def orbit(repeats: int = 5) -> dict:
         t_orbit.append(time.perf_counter() - t0)
         _clear()
         t0 = time.perf_counter()
-        run = simulate(model, t_end=4.0, backend="exact")
-        t_brute.append(time.perf_counter() - t0)
-    to, tb = min(t_orbit), min(t_brute)
+        run = simulate(model, t_end=4.0, backend=backend)
+        t_run.append(time.perf_counter() - t0)
+    return res, min(t_orbit), run, min(t_run)
+
+
+def orbit(repeats: int = 5) -> dict:
+    """One orbit (start included) against the 4 s brute-force run, same process, exact backend."""
+    res, to, run, tb = orbit_against_run(get_model("threads", Drive(**FIG_7_10)), "exact", repeats)
     return {"orbit_s": round(to, 4), "brute_force_4s_run_s": round(tb, 4), "ratio": round(tb / to, 2),
             "target_ratio": 1.0, "residual": res.residual, "success": res.success,
             "period_s": res.period_s, "brute_force_success": run.success}

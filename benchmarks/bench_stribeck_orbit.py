@@ -6,46 +6,22 @@ slip modes are not affine, so both run on IDAS: :func:`leadscrew.orbits.periodic
 (its 1 s simulated start at rtol 1e-8, Newton on pieces with IDAS forward sensitivities
 at rtol 1e-12, the checking re-run at rtol 1e-12) against
 :func:`leadscrew.simulation.simulate` over 4 s (rtol 1e-8, the brute-force answer of the
-chapter's Sect. 7.4). The cached systems are cleared before every timing (each builds
-its CasADi functions; the orbit's sensitivity integrators are built per call); best of
-interleaved repeats after one warm-up of each.
+chapter's Sect. 7.4), timed by :func:`benchmarks.bench_orbits.orbit_against_run` (the
+orbit's sensitivity integrators are built per call).
 """
 
 from __future__ import annotations
 
-import time
-
+from benchmarks.bench_orbits import orbit_against_run
 from leadscrew import Drive, get_model
 
 MU = 0.218
 STRIBECK = dict(mu=MU, mu_s=1.3 * MU, v_s=1e-2, mu_v=0.05, kc=1e5, Omega=4.0)
 
 
-def _clear() -> None:
-    from leadscrew.simulation import _dae
-
-    _dae._SYSTEMS.clear()
-
-
 def run(repeats: int = 5) -> dict:
     """The orbit (start included) against the 4 s IDAS run of the same drive."""
-    from leadscrew.orbits import periodic_orbit
-    from leadscrew.simulation import simulate
-
-    model = get_model("threads", Drive(**STRIBECK))
-    periodic_orbit(model, t_end=1.0)  # warm-up: imports and compiled kernels
-    simulate(model, t_end=0.1)
-    t_orbit, t_brute, orbit, brute = [], [], None, None
-    for _ in range(repeats):
-        _clear()
-        t0 = time.perf_counter()
-        orbit = periodic_orbit(model, t_end=1.0)
-        t_orbit.append(time.perf_counter() - t0)
-        _clear()
-        t0 = time.perf_counter()
-        brute = simulate(model, t_end=4.0)
-        t_brute.append(time.perf_counter() - t0)
-    to, tb = min(t_orbit), min(t_brute)
+    orbit, to, brute, tb = orbit_against_run(get_model("threads", Drive(**STRIBECK)), "idas", repeats)
     return {"orbit_s": round(to, 4), "brute_force_4s_run_s": round(tb, 4), "ratio": round(tb / to, 2),
             "engine": orbit.parameters["engine"], "residual": orbit.residual, "success": orbit.success,
             "period_s": orbit.period_s, "multipliers": [[z.real, z.imag] for z in orbit.multipliers[:2]],
