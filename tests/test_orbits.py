@@ -16,6 +16,7 @@ from leadscrew.orbits.orbit import check_orbit_model
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
 from leadscrew.simulation._exact import mode_flow
+from poincare import return_map_jacobian, section_returns
 
 FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
 
@@ -28,14 +29,6 @@ def fig710():
 
 def _shooter(model):
     return Shooter(get_system(model, "book", 1e-8, 1e-10), float(model.drive.mu))
-
-
-def _returns(shooter, x0, t_end):
-    """States at the downward crossings of y1' = 0 of an exact run from x0 (stacked order)."""
-    t, x, _, mode, _, _, status, message = shooter.simulate(x0, t_end)
-    assert status == 0, message
-    i = shooter.down_crossings(t, x, mode)
-    return x[i[t[i] > 1e-6]]  # not the start (on the section)
 
 
 def test_fig_7_10_orbit_matches_the_long_run(fig710):
@@ -67,18 +60,8 @@ def test_multipliers_match_finite_differences_of_the_simulated_poincare_map(fig7
     # locates the switches itself), in the section coordinates y1, y2, y2'
     model, orbit = fig710
     shooter = _shooter(model)
-    x0 = orbit.x0[np.argsort(model.state_order)]
-    keep = shooter.keep
-    scale = np.abs(orbit.y).max(axis=0)[np.argsort(model.state_order)]
-    J = np.zeros((len(keep), len(keep)))
-    for j, i in enumerate(keep):
-        h = 1e-6 * scale[i]
-        ends = []
-        for s in (1, -1):
-            x = x0.copy()
-            x[i] += s * h
-            ends.append(_returns(shooter, x, 1.5 * orbit.period_s)[0][keep])
-        J[:, j] = (ends[0] - ends[1]) / (2 * h)
+    inv = np.argsort(model.state_order)
+    J = return_map_jacobian(shooter, orbit.x0[inv], orbit.period_s, np.abs(orbit.y).max(axis=0)[inv], 1e-6)
     fd = np.linalg.eigvals(J)
     fd = fd[np.argsort(-np.abs(fd))]
     np.testing.assert_allclose(fd, orbit.multipliers, atol=1e-6)
@@ -117,7 +100,7 @@ def test_a_perturbed_run_is_attracted_at_the_rate_of_the_largest_multiplier(fig7
     v[shooter.keep] = np.real(V[:, np.argmin(np.abs(w - lam1))])
     scale = np.abs(orbit.y).max(axis=0)[inv]
     v *= 1e-5 / np.max(np.abs(v) / scale)
-    ret = _returns(shooter, x0 + v, 12.5 * orbit.period_s)
+    ret = section_returns(shooter, x0 + v, 12.5 * orbit.period_s)
     d = np.max(np.abs(ret - x0) / scale, axis=1)
     rates = d[1:] / d[:-1]
     np.testing.assert_allclose(rates[:8], abs(lam1), rtol=1e-3)

@@ -13,6 +13,7 @@ from leadscrew.orbits._shooting import Chain, Shooter
 from leadscrew.orbits.orbit import RESIDUAL_OK
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
+from poincare import return_map_jacobian
 
 FIG_7_10 = dict(m=1.0, c=4e-4, cc=1e2, kc=5e5)
 MU = 0.218
@@ -89,25 +90,8 @@ def test_stribeck_multipliers_match_finite_differences_of_the_simulated_poincare
     # locates the switches itself), in the section coordinates
     model, shooter, orbit = stribeck
     inv = np.argsort(model.state_order)
-    x0 = orbit.x0[inv]
-    keep = shooter.keep
-    scale = np.abs(orbit.y).max(axis=0)[inv]
-
-    def section_return(x):
-        t, xs, _, mode, _, _, status, message = shooter.simulate(x, 1.5 * orbit.period_s, reference=True)
-        assert status == 0, message
-        i = shooter.down_crossings(t, xs, mode)
-        return xs[i[t[i] > 1e-6][0]][keep]
-
-    J = np.zeros((len(keep), len(keep)))
-    for j, i in enumerate(keep):
-        h = 1e-5 * scale[i]
-        ends = []
-        for s in (1, -1):
-            x = x0.copy()
-            x[i] += s * h
-            ends.append(section_return(x))
-        J[:, j] = (ends[0] - ends[1]) / (2 * h)
+    J = return_map_jacobian(shooter, orbit.x0[inv], orbit.period_s, np.abs(orbit.y).max(axis=0)[inv], 1e-5,
+                            reference=True)
     fd = np.linalg.eigvals(J)
     fd = fd[np.argsort(-np.abs(fd), kind="stable")]
     np.testing.assert_allclose(np.sort_complex(fd), np.sort_complex(orbit.multipliers), rtol=0, atol=1e-4)
