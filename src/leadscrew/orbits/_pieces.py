@@ -86,10 +86,6 @@ class IdasPieces:
         self.sys, self.rtol, self.atol = system, rtol, atol
         self._functions: dict[tuple[str, float], tuple[ca.Function, ca.Function, ca.Function]] = {}
 
-    def rate_function(self, mode: Mode) -> ca.Function:
-        """CasADi function ``x -> f(x)`` of a mode: the state rate with ``z`` eliminated."""
-        return self._mode(mode)[2]
-
     def _mode(self, mode: Mode) -> tuple[ca.Function, ca.Function, ca.Function]:
         """``(sensitivities, plain, rate)`` functions of a mode, built once."""
         key = (mode.kind, float(mode.sigma))
