@@ -278,14 +278,17 @@ def test_a_stick_phase_between_two_idas_samples_is_found():
 
 
 def test_a_grazing_contact_is_one_graze_not_two_events_on_either_backend():
-    # at GRAZE_REVERSE w touches zero at 3.0850 ms (a double zero): the exact backend resolves a stick
-    # phase of 9e-11 s, IDAS none. A phase shorter than GRAZE / |lambda|_max (6.1e-7 s here) between
-    # two switches back to the same mode is a grazing contact: counted, its samples slip-, no events
+    # at GRAZE_REVERSE w touches zero at 3.0850 ms (a double zero, its minimum within rounding of 0):
+    # the exact backend finds the touch and, as rounding has the state there, either resolves a stick
+    # phase of ~1e-10 s or stays in slip-; IDAS sees none or a short phase. A phase shorter than
+    # GRAZE / |lambda|_max (6.1e-7 s here) between two switches back to the same mode is a grazing
+    # contact: counted, its samples slip-, no events. Either way: the same 21 events
     model = get_model("supports", Drive(**GRAZING))
     exact, idas = _compare(model, 0.01, ic={"y1dot": GRAZE_REVERSE})
     _assert_agree(exact, idas)
-    assert len(exact.events) == 21 and exact.stats["grazes"] == 1 and idas.stats["grazes"] in (0, 1)
-    assert abs(exact.stats["graze_times_s"][0] - 3.0850365e-3) < 1e-9
+    assert len(exact.events) == 21 and exact.stats["grazes"] in (0, 1) and idas.stats["grazes"] in (0, 1)
+    assert all(abs(t - 3.0850365e-3) < 1e-9 for t in exact.stats["graze_times_s"] + idas.stats["graze_times_s"])
+    assert np.min(np.abs(exact.t - 3.0850365e-3)) < 1e-9  # the touch is a sample of the exact run
     for res in (exact, idas):
         assert np.all(res.mode[(res.t > 3.08e-3) & (res.t < 3.09e-3)] == -1)
 

@@ -74,12 +74,42 @@ def spectral_terms(M: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     if close.sum() == N and np.linalg.cond(V) <= COND_MAX:
         W = np.linalg.inv(V)
         E = V.T[:, :, None] * W[:, None, :]
-        return lam, np.zeros(N, dtype=np.int64), E * d[None, :, None] / d[None, None, :]
+        return _conjugates_folded(lam, np.zeros(N, dtype=np.int64), E * d[None, :, None] / d[None, None, :],
+                                  tol)
     terms: list[tuple[complex, int, NDArray]] = []
     _split(Mb.astype(complex), np.eye(N, dtype=complex), np.eye(N, dtype=complex), tol, terms)
     mu = np.array([t[0] for t in terms])
     E = np.array([t[2] for t in terms]) * d[None, :, None] / d[None, None, :]
-    return mu, np.array([t[1] for t in terms], dtype=np.int64), E
+    return _conjugates_folded(mu, np.array([t[1] for t in terms], dtype=np.int64), E, tol)
+
+
+def _conjugates_folded(mu: NDArray, pw: NDArray, E: NDArray, tol: float) -> tuple[NDArray, NDArray, NDArray]:
+    """The terms with each conjugate pair folded into one: ``Re(E e + conj(E) conj(e)) = Re(2 E e)``.
+
+    ``M`` is real, so its terms come in conjugate pairs up to rounding; a pair (exponents
+    within ``tol``, same power, coefficient matrices conjugate to 1e-9 of the largest) is
+    kept once, with the exponent of positive imaginary part and twice the mean
+    coefficient. Every use of the terms takes the real part of their sum, which halves the
+    work of evaluating a guard or a state along a segment.
+    """
+    scale = np.abs(E).max()
+    keep, used = [], np.zeros(mu.size, dtype=bool)
+    for i in np.argsort(-mu.imag, kind="stable"):
+        if used[i]:
+            continue
+        used[i] = True
+        if mu[i].imag > tol:
+            partner = [j for j in range(mu.size) if not used[j] and pw[j] == pw[i]
+                       and abs(mu[j] - np.conj(mu[i])) <= tol
+                       and np.abs(E[j] - np.conj(E[i])).max() <= 1e-9 * scale]
+            if partner:
+                j = partner[0]
+                used[j] = True
+                keep.append((0.5 * (mu[i] + np.conj(mu[j])), pw[i], E[i] + np.conj(E[j])))
+                continue
+        keep.append((mu[i], pw[i], E[i]))
+    return (np.array([k[0] for k in keep]), np.array([k[1] for k in keep], dtype=np.int64),
+            np.array([k[2] for k in keep]))
 
 
 def _split(T: NDArray, V: NDArray, W: NDArray, tol: float, terms: list) -> None:
@@ -253,10 +283,11 @@ class ExactPropagator:
         self.section = n + system.model.coordinates.index("theta")
         self._cross = np.empty(MAX_CROSSINGS)
         # per mode number (_law.MODE_INDEX), filled when the mode is first entered (per run: the stick
-        # guards depend on mu_s); zero terms pad a closed form with fewer (they add exact zeros)
+        # guards depend on mu_s); a closed form with fewer terms uses the first ``_nt`` of them
         self._Ec = np.zeros((6, T, 3 + N, N + 1), dtype=complex)
         self._Mza = np.zeros((6, N + 1, n + 2))
         self._nz = np.zeros(6, dtype=np.int64)
+        self._nt = np.zeros(6, dtype=np.int64)
         self._mu = np.zeros((6, T), dtype=complex)
         self._pw = np.zeros((6, T), dtype=np.int64)
         self._ready = np.zeros(6, dtype=np.bool_)
@@ -277,7 +308,7 @@ class ExactPropagator:
         self._Ec[i, :k] = np.einsum("ij,kjl->kil", rows, flow.E)
         self._mu[i, :k], self._pw[i, :k] = flow.mu, flow.pw
         self._Mza[i, :, : cz.size] = np.vstack([Mz.T, cz])
-        self._nz[i] = cz.size
+        self._nz[i], self._nt[i] = cz.size, k
         self._ready[i] = True
 
     def chain(self, run, mode, t: float, H: float, seg_start: float, t_end: float, H_pred: NDArray,
@@ -306,7 +337,7 @@ class ExactPropagator:
         left = max(run.max_events - len(run.events) - 1, 0)  # the last switch allowed is the driver's
         status, m, t, H, seg_start, size, n_sw, steps, row, t_prev = guards.chain(
             mode.index, t, H, seg_start, t_end, run.h_out, MAX_OUTPUTS * run.h_out, H_pred, self._ready,
-            self._Ec, self._Mza, self._nz, self._mu, self._pw, R, r0, run.slip_ok, run.mu_s,
+            self._Ec, self._Mza, self._nz, self._nt, self._mu, self._pw, R, r0, run.slip_ok, run.mu_s,
             TIME_RTOL, self.section, self._cross, trace.buf, trace.size, self.CALLS, min(left, self.CALLS),
             run.max_steps - run.stats["steps"], self._switches)
         trace.size = size

@@ -430,7 +430,7 @@ DONE, PENDING, CALLS, ROOM, BUDGET = 0, 1, 2, 3, 4
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def chain(m, t, H, seg_start, t_end, h_out, H_max, H_pred, ready, Ec, Mza, nz, mu, pw, R, r0,
+def chain(m, t, H, seg_start, t_end, h_out, H_max, H_pred, ready, Ec, Mza, nz, nt, mu, pw, R, r0,
           det_ok, mu_s, rtol, section, cross, buf, size, max_calls, max_switches, max_steps, switches):
     """Segments of the exact backend one after the other, with the driver's decisions (:mod:`._law`).
 
@@ -456,11 +456,11 @@ def chain(m, t, H, seg_start, t_end, h_out, H_max, H_pred, ready, Ec, Mza, nz, m
     ready : bool ndarray (6,)
         Modes whose tables are filled.
     Ec, Mza, mu, pw : ndarray
-        Per mode the arguments of :func:`segment`, ``Ec[m]``, ``Mza[m]``, ``mu[m]``,
-        ``pw[m]``, padded with zeros (terms with coefficient 0, a column of zero
+        Per mode the arguments of :func:`segment`, ``Ec[m, :nt[m]]``, ``Mza[m]``,
+        ``mu[m, :nt[m]]``, ``pw[m, :nt[m]]`` (``Mza`` padded with a column of zero
         algebraic unknowns: F_f in slip).
-    nz : int ndarray (6,)
-        The algebraic unknowns of each mode (n + 1 in slip, n + 2 in stick).
+    nz, nt : int ndarray (6,)
+        The algebraic unknowns (n + 1 in slip, n + 2 in stick) and the terms of each mode.
     R, r0 : float ndarray (6, N), (6,)
         The values of :func:`._law.stick_law` at zero sliding velocity, ``R x + r0``.
     det_ok : bool ndarray (2,)
@@ -508,8 +508,9 @@ def chain(m, t, H, seg_start, t_end, h_out, H_max, H_pred, ready, Ec, Mza, nz, m
         H, K = law.grid(H, t, t_end, H_max, h_out)
         if size + K + cross.size + 2 > buf.shape[0]:
             return ROOM, m, t, H, seg_start, size, n_sw, steps, -1, t_prev
-        count, row = segment(buf[size - 1, 1:N + 1], Ec[m], Mza[m], mu[m], pw[m], t, H, K, rtol, section,
-                             cross, buf, size, law.MODE_CODE[m])
+        k = nt[m]
+        count, row = segment(buf[size - 1, 1:N + 1], Ec[m, :k], Mza[m], mu[m, :k], pw[m, :k], t, H, K, rtol,
+                             section, cross, buf, size, law.MODE_CODE[m])
         size += count
         steps += K
         t_prev = t
