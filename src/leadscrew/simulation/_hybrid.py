@@ -49,7 +49,7 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 
 import numpy as np
@@ -83,16 +83,15 @@ class Mode:
     kind: str
     sigma: float
     sN: float
+    #: the mode code stored per sample (+1, -1, 0)
+    code: int = field(init=False, compare=False, repr=False)
+    #: "slip+", "slip-" or "stick"
+    name: str = field(init=False, compare=False, repr=False)
 
-    @property
-    def code(self) -> int:
-        """The mode code stored per sample (+1, -1, 0)."""
-        return int(self.sigma)
-
-    @property
-    def name(self) -> str:
-        """"slip+", "slip-" or "stick"."""
-        return MODE_NAMES[self.code]
+    def __post_init__(self) -> None:
+        # attributes, not properties: the driver books their values at every switch
+        object.__setattr__(self, "code", int(self.sigma))
+        object.__setattr__(self, "name", MODE_NAMES[self.code])
 
     @property
     def index(self) -> int:
