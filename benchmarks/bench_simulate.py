@@ -14,7 +14,8 @@ both Poincare errors <= 1e-4 rad at the same tolerance pair.
 
 ``exact`` (the issue-13 targets): the exact backend against the IDAS backend at rtol 1e-8,
 atol 1e-10 and against DOP853 at rtol 1e-8, best of ``repeats`` rounds in which the three
-alternate, with the Poincare errors of exact and IDAS against the reference.
+alternate (each timed right after an untimed run of its own), with the Poincare errors of
+exact and IDAS against the reference.
 """
 
 from __future__ import annotations
@@ -137,16 +138,22 @@ def _hybrid(model, rtol: float, atol: float, backend: str = "idas", t_end: float
     return res, res.poincare(discard)
 
 
-def _exact_targets(model, dop: Dop853Run, ref: np.ndarray, repeats: int) -> dict:
+def _exact_targets(model, ref: np.ndarray, dop: Dop853Run, repeats: int) -> dict:
     """Exact against IDAS (rtol 1e-8, atol 1e-10) and DOP853 (rtol 1e-8): best wall times and ratios."""
     rtol, atol = 1e-8, 1e-10
     simulate(model, t_end=0.1, rtol=rtol, atol=atol, backend="exact")  # load the compiled kernels
     best = {"exact": np.inf, "idas": np.inf, "dop853": np.inf}
     for _ in range(repeats):
+        # each method is timed warm, right after an untimed run of its own: a run that follows another
+        # method's finds the caches filled with that method's data (the exact run, 30 times shorter than
+        # the IDAS one it follows, measured 10-15 % slower that way)
+        _hybrid(model, rtol, atol, "exact")
         (res_e, p_e), w, _ = _timed(_hybrid, model, rtol, atol, "exact")
         best["exact"] = min(best["exact"], w)
+        _hybrid(model, rtol, atol, "idas")
         (res_i, p_i), w, _ = _timed(_hybrid, model, rtol, atol, "idas")
         best["idas"] = min(best["idas"], w)
+        dop.run(rtol, atol)
         (p_d, _), w, _ = _timed(dop.run, rtol, atol)
         best["dop853"] = min(best["dop853"], w)
     return {
@@ -161,14 +168,24 @@ def _exact_targets(model, dop: Dop853Run, ref: np.ndarray, repeats: int) -> dict
     }
 
 
-def run(repeats: int = 3) -> dict:
+def _setup():
+    """The Fig. 7.10 model, the IDAS reference Poincare points and the DOP853 baseline (not timed)."""
     model = get_model("threads", Drive(**CASE))
     ref = simulate(model, t_end=T_END, rtol=1e-11, atol=1e-13, backend="idas").poincare(DISCARD)
-    dop = Dop853Run(model)
+    return model, ref, Dop853Run(model)
+
+
+def exact(repeats: int = 3) -> dict:
+    """The issue-13 targets alone (``python -m benchmarks simulate:exact``)."""
+    return _exact_targets(*_setup(), repeats)
+
+
+def run(repeats: int = 3) -> dict:
+    model, ref, dop = _setup()
     out = {"case": CASE, "t_end_s": T_END, "discard_s": DISCARD,
            "reference": "idas, rtol 1e-11, atol 1e-13", "reference_poincare_points": int(ref.size),
            "poincare_tolerance_rad": POINCARE_TOL}
-    out["exact"] = _exact_targets(model, dop, ref, repeats)
+    out["exact"] = _exact_targets(model, ref, dop, repeats)
     out.update(idas_against_dop853(model, dop, ref, repeats))
     return out
 
