@@ -179,7 +179,10 @@ def test_answer_in_plain_language(summary):
     assert a["chatter"].startswith("Yes:") and "201 Hz" in a["chatter"] and "91.7 1/s" in a["chatter"]
     assert "irregular stick-slip at 100 Hz (half the mode's)" in a["chatter"]
     assert "nut +-48 um" in a["chatter"] and "contact force up to 351 N" in a["chatter"]
-    assert "negative 31 % of the time" in a["chatter"]
+    # the default drive's run is irregular (its period-1 cycle is unstable): the share of the time the
+    # contact force is negative moves with the rounding of the run, the amplitudes above do not
+    share = re.search(r"negative (\d+) % of the time", a["chatter"])
+    assert share and 28 <= int(share.group(1)) <= 35
     assert a["why"].startswith("Friction in the self-locking threads") and "(142 and 201 Hz)" in a["why"]
     least = summary["least_damping"]["damping"]
     assert f"c = {fmt(least['c'])} N m s/rad" in a["fix"] and "cc = 5e3 N s/m (upper bound)" in a["fix"]

@@ -33,7 +33,10 @@ axial screw displacement ``x1`` [m], all as deviations from steady sliding.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -42,7 +45,7 @@ from numpy.typing import NDArray
 from . import criteria, polynomials
 from .errors import ParameterError
 from .linear import LinearModel
-from .params import Drive
+from .params import PARAMETER_NAMES, Drive
 
 if TYPE_CHECKING:  # pragma: no cover
     import casadi as ca
@@ -439,6 +442,45 @@ class LeadScrewModel(ABC):
             ["t", "q", "v", "a", "N", "u", "sigma"], ["res"],
         )
 
+    @classmethod
+    def residual_in_parameters(cls, *, friction: str = "book",
+                               fixed: Mapping[str, float] | None = None) -> ca.Function:
+        """:meth:`residual` of the model class with the drive parameters as an input, built once for a family.
+
+        The same equations as :meth:`residual` with constant friction (``mu(v) = mu``):
+        ``res(t, q, v, a, N, u, sigma, p)`` with ``p`` the drive parameters in
+        :data:`~leadscrew.params.PARAMETER_NAMES` order (their units as in
+        :class:`~leadscrew.params.Drive`). A family of drives (a sweep, a continuation)
+        evaluates one function instead of building a residual per drive.
+
+        Parameters
+        ----------
+        friction : {"book", "exact"}, optional
+            Sliding law of the friction (:data:`FRICTION_LAWS`).
+        fixed : mapping, optional
+            Parameters held at a value (e.g. ``{"T0": 0.0, "F0": 0.0}``, which makes the
+            residual affine in the rates); their entries of ``p`` are ignored.
+
+        Returns
+        -------
+        casadi.Function
+        """
+        import casadi as ca
+
+        p = ca.SX.sym("p", len(PARAMETER_NAMES))
+        values = {name: p[i] for i, name in enumerate(PARAMETER_NAMES)}
+        values.update(fixed or {})
+        model = cls(_SymbolicDrive(**values), friction=friction)  # type: ignore[arg-type]
+        n = model.dof
+        t, sigma, N = ca.SX.sym("t"), ca.SX.sym("sigma"), ca.SX.sym("N")
+        q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
+        u = ca.SX.sym("u", 3)
+        res = ca.vertcat(*model._residual(t, q, v, a, N, u, sigma))
+        return ca.Function(
+            "residual_in_parameters", [t, q, v, a, N, u, sigma, p], [res],
+            ["t", "q", "v", "a", "N", "u", "sigma", "p"], ["res"],
+        )
+
     def equations_of_motion(self) -> ca.Function:
         """Explicit form of :meth:`residual` in a slip mode.
 
@@ -536,18 +578,39 @@ def _friction(d: Drive, N, sigma, v):
     return d.mu_at(ca.fabs(v), exp=ca.exp) * sigma * N
 
 
+class _SymbolicDrive(SimpleNamespace):
+    """The drive of :meth:`LeadScrewModel.residual_in_parameters`: parameters as CasADi symbols."""
+
+    velocity_dependent = False
+
+
+def _lead_trig(d: Drive) -> tuple[Any, Any]:
+    """``(sin(lam), cos(lam))`` for the CasADi residuals: Python floats, or expressions of a symbol.
+
+    A NumPy scalar times a CasADi expression goes through NumPy's array conversion first,
+    slower than a float.
+    """
+    if isinstance(d.lam_deg, float | int):
+        lam = math.radians(d.lam_deg)
+        return math.sin(lam), math.cos(lam)
+    import casadi as ca
+
+    lam = d.lam_deg * (math.pi / 180.0)
+    return ca.sin(lam), ca.cos(lam)
+
+
 def _screw_equation(d: Drive, t, theta, omega, alpha, N, u, sigma, vs):
     """Residual of the screw's rotational equation (all three models); vs the sliding velocity."""
     import casadi as ca
 
-    lam = np.radians(d.lam_deg)
+    sl, cl = _lead_trig(d)
     Ff = _friction(d, N, sigma, vs)
     torque = (
         d.k * (d.Omega * t + u[0] - theta)
         - d.c * omega
         - d.T0 * ca.sign(omega)
         + u[2]
-        + d.rm * (N * np.sin(lam) - Ff * np.cos(lam))
+        + d.rm * (N * sl - Ff * cl)
     )
     return d.I * alpha - torque
 
@@ -556,16 +619,16 @@ def _nut_equation(d: Drive, omega, ax, N, u, sigma, vs):
     """Residual of the nut's axial equation (all three models); vs the sliding velocity."""
     import casadi as ca
 
-    lam = np.radians(d.lam_deg)
+    sl, cl = _lead_trig(d)
     Ff = _friction(d, N, sigma, vs)
-    return d.m * ax - (d.R + u[1] - d.F0 * ca.sign(omega) - N * np.cos(lam) - Ff * np.sin(lam))
+    return d.m * ax - (d.R + u[1] - d.F0 * ca.sign(omega) - N * cl - Ff * sl)
 
 
 def _support_equation(d: Drive, x1, v1, a1, N, sigma, vs):
     """Residual of the screw's axial equation (support and 3-DOF models); vs the sliding velocity."""
-    lam = np.radians(d.lam_deg)
+    sl, cl = _lead_trig(d)
     Ff = _friction(d, N, sigma, vs)
-    return d.m1 * a1 - (-d.k1 * x1 - d.c1 * v1 + N * np.cos(lam) + Ff * np.sin(lam))
+    return d.m1 * a1 - (-d.k1 * x1 - d.c1 * v1 + N * cl + Ff * sl)
 
 
 class CompliantThreads(LeadScrewModel):
@@ -649,10 +712,10 @@ class CompliantThreads(LeadScrewModel):
 
     def _residual(self, t, q, v, a, N, u, sigma):
         d = self.drive
-        lam = np.radians(d.lam_deg)
-        delta = q[1] * np.cos(lam) - d.rm * q[0] * np.sin(lam)
-        ddelta = v[1] * np.cos(lam) - d.rm * v[0] * np.sin(lam)
-        vs = self._sliding_velocity(v)
+        sl, cl = _lead_trig(d)
+        delta = q[1] * cl - d.rm * q[0] * sl
+        ddelta = v[1] * cl - d.rm * v[0] * sl
+        vs = self._sliding_velocity(v) if d.velocity_dependent else None
         return [
             _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
             _nut_equation(d, v[0], a[1], N, u, sigma, vs),
@@ -746,9 +809,10 @@ class CompliantSupports(LeadScrewModel):
 
     def _residual(self, t, q, v, a, N, u, sigma):
         d = self.drive
-        rt = d.rm * np.tan(np.radians(d.lam_deg))
+        sl, cl = _lead_trig(d)
+        rt = d.rm * sl / cl
         ax = a[1] + rt * a[0]
-        vs = self._sliding_velocity(v)
+        vs = self._sliding_velocity(v) if d.velocity_dependent else None
         return [
             _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
             _nut_equation(d, v[0], ax, N, u, sigma, vs),
@@ -832,10 +896,10 @@ class ThreeDOF(LeadScrewModel):
 
     def _residual(self, t, q, v, a, N, u, sigma):
         d = self.drive
-        lam = np.radians(d.lam_deg)
-        delta = (q[1] - q[2]) * np.cos(lam) - d.rm * q[0] * np.sin(lam)
-        ddelta = (v[1] - v[2]) * np.cos(lam) - d.rm * v[0] * np.sin(lam)
-        vs = self._sliding_velocity(v)
+        sl, cl = _lead_trig(d)
+        delta = (q[1] - q[2]) * cl - d.rm * q[0] * sl
+        ddelta = (v[1] - v[2]) * cl - d.rm * v[0] * sl
+        vs = self._sliding_velocity(v) if d.velocity_dependent else None
         return [
             _screw_equation(d, t, q[0], v[0], a[0], N, u, sigma, vs),
             _nut_equation(d, v[0], a[1], N, u, sigma, vs),

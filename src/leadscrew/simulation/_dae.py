@@ -1,7 +1,9 @@
 """The models' equations of motion as CasADi DAEs in deviation coordinates, per friction mode.
 
 Internal module (nothing here is public API). Everything is built from
-:meth:`LeadScrewModel.residual` (the equations are never rewritten). The differential
+:meth:`LeadScrewModel.residual` (the equations are never rewritten); the NumPy side's
+coefficients from :meth:`LeadScrewModel.residual_in_parameters`, the same equations with
+the drive parameters as an input, once per model class. The differential
 states are the deviations from steady sliding stacked as ``x = (y_q, y_v)``
 (positions, then rates; ``q = q_ss(t) + T y_q``), so that tolerances act on the
 chapter's coordinates. The algebraic unknowns ``z`` are the accelerations ``a`` and
@@ -45,6 +47,7 @@ from __future__ import annotations
 import contextlib
 import io
 import sys
+from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -52,6 +55,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..models import LeadScrewModel
+from ..params import PARAMETER_NAMES
 
 __all__: list[str] = []
 
@@ -80,12 +84,41 @@ def _velocity_map(model: LeadScrewModel, friction: str) -> NDArray:
     return d.rm * np.cos(lam) * J[names.index("theta")] + np.sin(lam) * (J[names.index("x")] - x1)
 
 
-def _numeric(expr: ca.SX, wrt: ca.SX) -> tuple[NDArray, NDArray]:
-    """Jacobian of an affine expression and its value at zero, as arrays."""
-    zero = ca.DM.zeros(wrt.shape[0])
-    J = np.array(ca.evalf(ca.substitute(ca.jacobian(expr, wrt), wrt, zero)))
-    c = np.array(ca.evalf(ca.substitute(expr, wrt, zero))).ravel()
-    return J, c
+@cache
+def _coefficient_function(model_type: type[LeadScrewModel], friction: str) -> ca.Function:
+    """``(p, q0, v_ss, T) -> (J, r_c, Jf, cf, Jp)``: the exact coefficients of a model class's residual.
+
+    Built once per model class and friction law from
+    :meth:`~leadscrew.models.LeadScrewModel.residual_in_parameters` at T0 = F0 = 0 (the
+    drive parameters ``p`` in ``PARAMETER_NAMES`` order, the steady sliding ``q0``,
+    ``v_ss`` and the scale ``T`` inputs), so that a drive's coefficients are one
+    evaluation, not a new CasADi graph (~3 ms each: a sweep builds one per point). On
+    ``q = q0 + v_ss t + T x[:n]``, ``v = v_ss + T x[n:]`` the residual ``r`` is affine
+    in ``w = (x, t, a, N)`` at ``sigma = 0`` (``r0``) and linear in ``sigma``:
+    ``J = d r0/d w``, ``r_c = r0(w = 0)``, ``Jf = d(d r/d sigma)/d w``,
+    ``cf = d r/d sigma (w = 0)``, and ``Jp`` the derivative of the residual in the
+    physical ``(t, q)`` (the scale of the time-invariance check).
+    """
+    res = model_type.residual_in_parameters(friction=friction, fixed={"T0": 0.0, "F0": 0.0})
+    n = len(model_type.coordinates)
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    q0, v_ss, T = ca.SX.sym("q0", n), ca.SX.sym("v_ss", n), ca.SX.sym("T", n)
+    x, t, sigma = ca.SX.sym("x", 2 * n), ca.SX.sym("t"), ca.SX.sym("sigma")
+    a, N = ca.SX.sym("a", n), ca.SX.sym("N")
+    r = res(t, q0 + v_ss * t + T * x[:n], v_ss + T * x[n:], a, N, ca.DM.zeros(3), sigma, p)
+    r0 = ca.substitute(r, sigma, ca.SX(0.0))  # frictionless; friction enters as g F_f, F_f = mu sigma N
+    w = ca.vertcat(x, t, a, N)
+    if not (ca.is_linear(r0, w) and ca.is_linear(r, sigma)):
+        raise ParameterError("model", f"the {model_type.name!r} residual must be affine in the state and "
+                             "bilinear in (sigma, N) for simulate() (T0 = F0 = 0)")
+    zero = ca.SX.zeros(w.shape[0])
+    dr = ca.jacobian(r, sigma)  # mu N g
+    qp, vp = ca.SX.sym("qp", n), ca.SX.sym("vp", n)
+    rp = res(t, qp, vp, a, N, ca.DM.zeros(3), 0.0, p)
+    outputs = [ca.substitute(ca.jacobian(r0, w), w, zero), ca.substitute(r0, w, zero),
+               ca.substitute(ca.jacobian(dr, w), w, zero), ca.substitute(dr, w, zero),
+               ca.jacobian(rp, ca.vertcat(t, qp))]
+    return ca.Function("coefficients", [p, q0, v_ss, T], outputs)
 
 
 class System:
@@ -139,28 +172,19 @@ class System:
 
     def _coefficients(self, model: LeadScrewModel) -> None:
         """Exact coefficients ``Rx, Rz, g`` and the steady-sliding reference ``z_ss`` of the residual."""
-        n, mu = self.n, self.mu
-        res = model.residual()
-        x, t, sigma = ca.SX.sym("x", 2 * n), ca.SX.sym("t"), ca.SX.sym("sigma")
-        a, N = ca.SX.sym("a", n), ca.SX.sym("N")
-        q = ca.DM(self.q0) + ca.DM(self.v_ss) * t + ca.DM(self.T) * x[:n]
-        v = ca.DM(self.v_ss) + ca.DM(self.T) * x[n:]
-        r = res(t, q, v, a, N, ca.DM.zeros(3), sigma)
-        r0 = ca.substitute(r, sigma, ca.SX(0.0))  # frictionless; friction enters as g F_f, F_f = mu sigma N
-        w = ca.vertcat(x, t, a, N)
-        if not (ca.is_linear(r0, w) and ca.is_linear(r, sigma)):
+        n, mu, d = self.n, self.mu, model.drive
+        if d.T0 != 0 or d.F0 != 0:
             raise ParameterError("model", f"the {model.name!r} residual must be affine in the state and "
                                  "bilinear in (sigma, N) for simulate() (T0 = F0 = 0)")
-        J, r_c = _numeric(r0, w)
-        Jf, cf = _numeric(ca.jacobian(r, sigma), w)  # d r/d sigma = mu N g
+        p = np.array([float(getattr(d, name)) for name in PARAMETER_NAMES])
+        J, r_c, Jf, cf, Jp = (np.array(v) for v in _coefficient_function(type(model), model.friction)(
+            p, self.q0, self.v_ss, self.T))
+        r_c, cf = r_c.ravel(), cf.ravel()
         if np.any(Jf[:, :-1] != 0) or np.any(cf != 0):
             raise ParameterError("model", f"the {model.name!r} friction force must be mu sigma N")
         g = Jf[:, -1] / mu if mu > 0 else np.zeros(n + 1)
         Rx, Rt, Rz = J[:, : 2 * n], J[:, 2 * n], J[:, 2 * n + 1:]
         # time invariance in deviation coordinates: d r/dt = (explicit) + (d r/d q) v_ss cancels
-        qp, vp = ca.SX.sym("qp", n), ca.SX.sym("vp", n)
-        rp = res(t, qp, vp, a, N, ca.DM.zeros(3), 0.0)
-        Jp = np.array(ca.evalf(ca.jacobian(rp, ca.vertcat(t, qp))))
         scale = np.abs(Jp) @ np.concatenate([[1.0], np.abs(self.v_ss)])
         if np.any(np.abs(Rt) > 1e-9 * scale + 1e-300):
             raise ParameterError("model", f"steady sliding of the {model.name!r} model is not a solution at "
