@@ -288,8 +288,9 @@ def test_the_manifest_is_created_exclusively(tmp_path):
 
 
 def test_failed_points_make_the_sweep_exit_1_and_say_how_many(cli, tmp_path):
-    # 5 and 6: timed-out points are stored as timeouts, counted, and the exit status says so
-    code, out, err = cli(*BIF, "--t-end", "2", "--out", str(tmp_path / "t"), "--point-timeout", "0.01", "--json")
+    # 5 and 6: timed-out points are stored as timeouts, counted, and the exit status says so (a 20 s run
+    # takes ~50 ms on the exact backend: far beyond the 0.01 s timeout)
+    code, out, err = cli(*BIF, "--t-end", "20", "--out", str(tmp_path / "t"), "--point-timeout", "0.01", "--json")
     assert code == 1
     assert "2 of 2 points failed (2 timed out)" in err
     failed = json.loads(out)["failed"]

@@ -14,6 +14,7 @@ import difflib
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -363,7 +364,7 @@ class Drive:
             )
 
     # ------------------------------------------------------------------ basics
-    @property
+    @cached_property
     def shape(self) -> tuple[int, ...]:
         """Broadcast shape of the parameters (``()`` for a single drive)."""
         return np.broadcast_shapes(*(np.shape(getattr(self, n)) for n in PARAMETER_NAMES))
@@ -594,8 +595,12 @@ class Drive:
         """Sliding velocity along the thread at steady sliding, rm Omega / cos(lam) [m/s]."""
         return self.rm * self.Omega / np.cos(self.lam)
 
+    @cached_property
     def _constant_friction(self) -> bool:
-        """Whether v_s = 0 and mu_v = 0 everywhere: then mu(v) is the constant mu, exactly."""
+        """Whether v_s = 0 and mu_v = 0 everywhere: then mu(v) is the constant mu, exactly.
+
+        Cached, as :attr:`shape` (the drive does not change): every steady-sliding formula asks.
+        """
         try:
             return not (np.any(np.asarray(self.v_s, dtype=float) > 0)
                         or np.any(np.asarray(self.mu_v, dtype=float) > 0))
@@ -605,7 +610,7 @@ class Drive:
     @property
     def mu_ss(self) -> Any:
         """Friction coefficient at steady sliding, mu(|v_ss|) [-]; equals mu with the defaults."""
-        return self.mu if self._constant_friction() else self.mu_at(np.abs(self.v_ss))
+        return self.mu if self._constant_friction else self.mu_at(np.abs(self.v_ss))
 
     @property
     def dmu_ss(self) -> Any:
@@ -613,7 +618,7 @@ class Drive:
 
         Negative on the falling (Stribeck) branch: negative damping.
         """
-        return 0.0 if self._constant_friction() else self.dmu_at(np.abs(self.v_ss))
+        return 0.0 if self._constant_friction else self.dmu_at(np.abs(self.v_ss))
 
     @property
     def has_slope(self) -> bool:
