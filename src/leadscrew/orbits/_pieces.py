@@ -65,8 +65,10 @@ class ClosedFormPieces:
               jacobian: bool = True) -> tuple[NDArray, NDArray | None, NDArray]:
         """End state (2n,), transition matrix (2n, 2n) and end rate (2n,) after ``tau`` [s] from ``x``."""
         flow = mode_flow(self.sys, mode.kind, float(mode.sigma))
-        xe = flow.states(x, np.array([tau]))[0]
-        return xe, flow.transition(tau) if jacobian else None, flow.A @ xe + flow.b
+        Phi = flow.exponential(tau)  # one evaluation of the closed form gives the state and its derivative
+        nx = flow.nx
+        xe = Phi[:nx, :nx] @ x + Phi[:nx, nx]
+        return xe, Phi[:nx, :nx] if jacobian else None, flow.A @ xe + flow.b
 
 
 class IdasPieces:

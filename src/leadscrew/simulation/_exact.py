@@ -165,10 +165,17 @@ class ModeFlow:
         guards.evaluate(U, self.mu, self.pw, np.ascontiguousarray(tau, dtype=float), out)
         return out
 
+    def exponential(self, tau: float) -> NDArray:
+        """``exp(M tau)`` (2n + 1, 2n + 1) of the augmented ``M = [[A, b], [0, 0]]`` after ``tau`` [s].
+
+        ``(x(tau), 1) = exp(M tau) (x0, 1)``: its upper left block is :meth:`transition`.
+        """
+        phi = np.exp(self.mu * tau) * tau ** self.pw.astype(float)
+        return np.real(np.tensordot(phi, self.E, axes=1))
+
     def transition(self, tau: float) -> NDArray:
         """State transition matrix ``d x(tau) / d x0 = exp(A tau)`` (2n, 2n) after ``tau`` [s] in the mode."""
-        phi = np.exp(self.mu * tau) * tau ** self.pw.astype(float)
-        return np.real(np.tensordot(phi, self.E, axes=1))[: self.nx, : self.nx]
+        return self.exponential(tau)[: self.nx, : self.nx]
 
 
 @lru_cache(maxsize=256)
