@@ -430,17 +430,7 @@ class LeadScrewModel(ABC):
             on a motion; they are linear in ``(a, N)``. The bearing torque T0 and
             the guide force F0 act against sgn(theta').
         """
-        import casadi as ca
-
-        n = self.dof
-        t, sigma, N = ca.SX.sym("t"), ca.SX.sym("sigma"), ca.SX.sym("N")
-        q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
-        u = ca.SX.sym("u", 3)
-        res = ca.vertcat(*self._residual(t, q, v, a, N, u, sigma))
-        return ca.Function(
-            "residual", [t, q, v, a, N, u, sigma], [res],
-            ["t", "q", "v", "a", "N", "u", "sigma"], ["res"],
-        )
+        return self._residual_function("residual")
 
     @classmethod
     def residual_in_parameters(cls, *, friction: str = "book",
@@ -471,15 +461,21 @@ class LeadScrewModel(ABC):
         values = {name: p[i] for i, name in enumerate(PARAMETER_NAMES)}
         values.update(fixed or {})
         model = cls(_SymbolicDrive(**values), friction=friction)  # type: ignore[arg-type]
-        n = model.dof
+        return model._residual_function("residual_in_parameters", p)
+
+    def _residual_function(self, name: str, p: Any = None) -> ca.Function:
+        """The CasADi function of :meth:`_residual`; the parameter symbols ``p`` a last input if given."""
+        import casadi as ca
+
+        n = self.dof
         t, sigma, N = ca.SX.sym("t"), ca.SX.sym("sigma"), ca.SX.sym("N")
         q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
         u = ca.SX.sym("u", 3)
-        res = ca.vertcat(*model._residual(t, q, v, a, N, u, sigma))
-        return ca.Function(
-            "residual_in_parameters", [t, q, v, a, N, u, sigma, p], [res],
-            ["t", "q", "v", "a", "N", "u", "sigma", "p"], ["res"],
-        )
+        res = ca.vertcat(*self._residual(t, q, v, a, N, u, sigma))
+        inputs, names = [t, q, v, a, N, u, sigma], ["t", "q", "v", "a", "N", "u", "sigma"]
+        if p is not None:
+            inputs, names = [*inputs, p], [*names, "p"]
+        return ca.Function(name, inputs, [res], names, ["res"])
 
     def equations_of_motion(self) -> ca.Function:
         """Explicit form of :meth:`residual` in a slip mode.
