@@ -287,7 +287,8 @@ def test_a_grazing_contact_is_one_graze_not_two_events_on_either_backend():
     exact, idas = _compare(model, 0.01, ic={"y1dot": GRAZE_REVERSE})
     _assert_agree(exact, idas)
     assert len(exact.events) == 21 and exact.stats["grazes"] in (0, 1) and idas.stats["grazes"] in (0, 1)
-    assert all(abs(t - 3.0850365e-3) < 1e-9 for t in exact.stats["graze_times_s"] + idas.stats["graze_times_s"])
+    grazes = exact.stats["graze_times_s"] + idas.stats["graze_times_s"]
+    assert all(abs(t - 3.0850365e-3) < 1e-9 for t in grazes)
     assert np.min(np.abs(exact.t - 3.0850365e-3)) < 1e-9  # the touch is a sample of the exact run
     for res in (exact, idas):
         assert np.all(res.mode[(res.t > 3.08e-3) & (res.t < 3.09e-3)] == -1)
