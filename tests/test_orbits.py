@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from leadscrew import Drive, ParameterError, get_model
 from leadscrew.orbits import periodic_orbit
 from leadscrew.orbits._shooting import Shooter
-from leadscrew.orbits.orbit import check_orbit_model
+from leadscrew.orbits.orbit import RETURN_TOL, check_orbit_model, detect_period
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
 from leadscrew.simulation._exact import mode_flow
@@ -105,6 +105,28 @@ def test_a_perturbed_run_is_attracted_at_the_rate_of_the_largest_multiplier(fig7
     rates = d[1:] / d[:-1]
     np.testing.assert_allclose(rates[:8], abs(lam1), rtol=1e-3)
     assert d[-1] < 2e-6 * abs(lam1) ** 6
+
+
+def test_an_irregular_run_tries_every_period_nearest_return_first():
+    # last return 1.0; the returns 1, 2, 3, 4 crossings before it are 0.5, 0.2, 0.05, 0.3 away: none within
+    # RETURN_TOL, so every k is a candidate, nearest first; a return within RETURN_TOL is the only one
+    x, idx, scale = np.array([[1.3], [1.05], [1.2], [1.5], [1.0]]), np.arange(5), np.ones(1)
+    got = detect_period(None, x, idx, scale, None)
+    assert [k for k, _ in got] == [3, 2, 4, 1]
+    np.testing.assert_allclose([d for _, d in got], [0.05, 0.2, 0.3, 0.5])
+    x[2] = 1.0 + RETURN_TOL / 10
+    assert detect_period(None, x, idx, scale, None) == [(2, pytest.approx(RETURN_TOL / 10))]
+    assert [k for k, _ in detect_period(None, x, idx, scale, 4)] == [4]
+
+
+def test_the_default_drives_irregular_motion_wanders_near_an_unstable_orbit():
+    # the default drive's run is irregular: no return within RETURN_TOL. The nearest return's period
+    # need not converge; a farther one does, an unstable cycle (a multiplier outside the unit circle)
+    # with the stick phase's collapsed direction, periodic to 1e-10 on the re-run
+    orbit = periodic_orbit(get_model("threads"))
+    assert orbit.success and orbit.residual < 1e-10 and not orbit.stable
+    assert abs(orbit.multipliers[0]) > 1 and orbit.stick_collapsed >= 1
+    assert float(orbit.message.split("return distance ")[1].split()[0]) > RETURN_TOL
 
 
 def test_period_two_orbit_of_the_fig_7_13_family():

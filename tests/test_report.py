@@ -269,7 +269,13 @@ def test_contact_force_and_regularity_in_the_summary(report, summary):
     orbit = summary["orbit"]
     if orbit["success"]:
         assert not orbit["stable"] and np.hypot(*orbit["multipliers"][0]) > 1
-        assert "unstable" in html._orbit_text(report.orbit)
+        text = html._orbit_text(report.orbit)
+        assert "unstable" in text
+        # the multiplier a stick phase collapses to ~0 is named as such, not listed as a number
+        k = report.orbit.stick_collapsed
+        assert (f"and {k} of modulus ~0 (the stick phase collapses" in text) == (k > 0)
+        assert text.count(",", text.index("modulus"), text.index(":", text.index("modulus"))) \
+            == report.orbit.multipliers.size - k - 1
     else:
         assert orbit["period_s"] is None and "none found" in html._orbit_text(report.orbit)
 

@@ -273,19 +273,23 @@ def _failure(model: LeadScrewModel, opts: dict):
 
 
 def detect_period(shooter: Shooter, x: NDArray, idx: NDArray, scale: NDArray,
-                  k_req: int | None) -> tuple[int | None, float]:
-    """The period in returns from the last down-crossings ``idx`` of a run, and its return distance."""
-    best, best_d = None, np.inf
-    ks = [k_req] if k_req else range(1, MAX_PERIOD_K + 1)
-    for k in ks:
+                  k_req: int | None) -> list[tuple[int, float]]:
+    """Periods to try, in returns, from the last down-crossings ``idx`` of a run, with their return distances.
+
+    The requested ``k_req``; else the smallest ``k`` whose return comes back within
+    :data:`RETURN_TOL`; else (an irregular run) every ``k`` up to :data:`MAX_PERIOD_K`,
+    nearest return first: an irregular motion wanders near unstable cycles, which
+    Newton may find from a rougher start.
+    """
+    tried = []
+    for k in [k_req] if k_req else range(1, MAX_PERIOD_K + 1):
         if idx.size < k + 1:
             break
         d = float(np.max(np.abs(x[idx[-1]] - x[idx[-1 - k]]) / scale))
-        if d < best_d:
-            best, best_d = k, d
         if k_req is None and d < RETURN_TOL:
-            return k, d
-    return best, best_d
+            return [(k, d)]
+        tried.append((k, d))
+    return sorted(tried, key=lambda kd: kd[1])
 
 
 def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches, start_mode,
@@ -306,24 +310,42 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
     if idx.size < 2:
         return fail(f"fewer than two returns to the section y1' = 0 in the start{where}; run a longer start")
     scale = shooter.scale(x[tail])
-    k, d = detect_period(shooter, x, idx, scale, k_req)
-    if k is None:
+    candidates = detect_period(shooter, x, idx, scale, k_req)
+    if not candidates:
         return fail(f"not enough returns to the section for period {k_req}{where}; run a longer start")
-    # the latest pair of crossings k returns apart in the same mode (a run with two loops per cycle
-    # crosses the section in slip+ and in slip-: a requested k = 1 starts where the modes agree)
-    chain = None
+    first = None
+    for k, d in candidates:
+        chain, i1 = _latest_chain(shooter, t, x, mode, switches, start_mode, idx, k)
+        if chain is None:
+            orbit = fail(f"no two returns to the section {k} apart in the same mode in the start{where}; "
+                         f"the run does not look like an orbit of {k} returns "
+                         "(leave period_k out to detect it)")
+        else:
+            orbit = finish(model, shooter, chain, k, scale, opts, where=where,
+                           note=f" (start: return distance {d:.2g} after {k} crossings at t = {t[i1]:.6g} s)")
+        if orbit.success:
+            return orbit
+        first = first or orbit
+    if len(candidates) > 1:  # the nearest return's failure, and what else was tried
+        others = ", ".join(str(k) for k, _ in candidates[1:])
+        first.message += f"; periods {others} (farther returns) did not converge either"
+    return first
+
+
+def _latest_chain(shooter: Shooter, t, x, mode, switches, start_mode, idx: NDArray,
+                  k: int) -> tuple[Chain | None, int]:
+    """The chain of the latest pair of down-crossings ``idx`` k returns apart in the same mode, and its end.
+
+    A run with two loops per cycle crosses the section in slip+ and in slip-: a
+    requested k = 1 starts where the modes agree.
+    """
     for j in range(idx.size - 1, k - 1, -1):
         i0, i1 = int(idx[j - k]), int(idx[j])
         try:
-            chain = shooter.chain_from_run(t, x, mode, switches, start_mode, i0, i1)
-            break
+            return shooter.chain_from_run(t, x, mode, switches, start_mode, i0, i1), i1
         except ValueError:
             continue
-    if chain is None:
-        return fail(f"no two returns to the section {k} apart in the same mode in the start{where}; the run "
-                    f"does not look like an orbit of {k} returns (leave period_k out to detect it)")
-    return finish(model, shooter, chain, k, scale, opts, where=where,
-                  note=f" (start: return distance {d:.2g} after {k} crossings at t = {t[i1]:.6g} s)")
+    return None, -1
 
 
 def finish(model: LeadScrewModel, shooter: Shooter, chain: Chain, k: int, scale: NDArray, opts: dict, *,

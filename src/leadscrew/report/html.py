@@ -160,7 +160,13 @@ def _orbit_text(orbit: Any) -> str:
     if not orbit.success:
         return ("As a periodic orbit (shooting on y1' = 0, up to 8 returns per period): none found, "
                 f"so the motion is not periodic to solver precision ({orbit.message}).")
-    mults = ", ".join(f"{abs(m):.3g}" for m in orbit.multipliers)
+    # the last stick_collapsed multipliers (smallest first out) are the directions a stick phase collapses:
+    # zero up to rounding, not a measure of how strongly the cycle attracts
+    k = orbit.stick_collapsed
+    mults = ", ".join(f"{abs(m):.3g}" for m in orbit.multipliers[: orbit.multipliers.size - k])
+    if k:
+        mults += (f" and {k} of modulus ~0 (the stick phase collapses "
+                  f"{'that direction' if k == 1 else 'those directions'})")
     state = ("stable: a disturbed cycle returns to it" if orbit.stable else
              "unstable: the motion only passes near it, one reason it need not be periodic")
     return (f"As a periodic orbit: period {_f(1e3 * orbit.period_s, 4)} ms ({_f(orbit.frequency_hz, 4)} Hz), "
