@@ -205,8 +205,9 @@ def periodic_orbit(model: LeadScrewModel, *, t_end: float = 1.0, ic: dict[str, f
     A run of the hybrid driver (the exact backend where every mode is affine, else
     IDAS) from ``ic`` over ``t_end`` gives the start: its last
     downward crossings of the section y1' = 0, the period (the smallest ``k`` whose
-    return comes back within 1e-3 relative, or ``period_k``) and the mode sequence
-    between them. Newton's method on the periodicity condition (the start state on
+    return comes back within 1e-3 relative, or ``period_k``; where none does, every
+    ``k`` nearest return first until Newton converges) and the mode sequence between
+    them. Newton's method on the periodicity condition (the start state on
     the section, each switch on its guard, the end state equal to the start; exact
     derivatives from the closed form of each affine mode, or from IDAS forward
     sensitivities where the friction coefficient mu(v) depends on the speed) refines
