@@ -12,9 +12,10 @@ repeats is reported.
 the IDAS backend, in the same run (target: at least 10 times faster), with the share of
 the exact sweep that is start-up: a fresh process's imports, and what two workers cost
 before their first point (the pool's fork server importing and loading the compiled
-kernels, the first small simulation) measured by a sweep of two points. The exact sweep
-is also timed a second time in the same process (``exact_again_s``: the fork server is
-running, so this is the sweep without start-up), the digests of the results are shown
+kernels, the first small simulation) measured by a sweep of two points. Both sweeps
+are also timed a second time in their process (``exact_again_s``, ``idas_again_s``: the
+fork server is running, so these are the sweeps without start-up, and
+``speedup_again`` their ratio), the digests of the results are shown
 (they must not change with the code's speed) and the load average of the machine is
 reported before and after (other load only slows a run; best of the repeats).
 """
@@ -66,7 +67,7 @@ def backends(repeats: int = 3) -> dict:
     exact, idas, startup = [], [], []
     for _ in range(repeats):
         exact.append(_timed_fresh(2, "exact", again=True))
-        idas.append(_timed_fresh(2, "idas"))
+        idas.append(_timed_fresh(2, "idas", again=True))
         startup.append(_timed_fresh(2, "exact", 2))
     te, ti = min(r["wall_s"] for r in exact), min(r["wall_s"] for r in idas)
     ts = min(r["wall_s"] for r in startup)
@@ -78,11 +79,14 @@ def backends(repeats: int = 3) -> dict:
         "two_point_sweep_s": round(ts, 3),
         "startup_share_of_exact": round((imports + ts) / (imports + te), 3),
         "exact_again_s": round(min(r["again"]["wall_s"] for r in exact), 3),
+        "idas_again_s": round(min(r["again"]["wall_s"] for r in idas), 3),
+        "speedup_again": round(min(r["again"]["wall_s"] for r in idas)
+                               / min(r["again"]["wall_s"] for r in exact), 2),
         "all_exact_s": [round(r["wall_s"], 2) for r in exact],
         "all_idas_s": [round(r["wall_s"], 2) for r in idas],
         "failed_points": {"exact": exact[0]["failed"], "idas": idas[0]["failed"]},
         "digests": {"exact": sorted({r["digest"] for r in exact} | {r["again"]["digest"] for r in exact}),
-                    "idas": sorted({r["digest"] for r in idas})},
+                    "idas": sorted({r["digest"] for r in idas} | {r["again"]["digest"] for r in idas})},
         "load_average_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
     }
 
