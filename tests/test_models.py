@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from leadscrew import MODELS, CompliantSupports, CompliantThreads, Drive, ParameterError, ThreeDOF, get_model
 from strategies import drives
@@ -142,3 +143,35 @@ def test_unknown_model_and_method():
         get_model("4dof")
     with pytest.raises(ParameterError, match="method"):
         CompliantThreads().linearize(method="numeric")
+
+
+@settings(max_examples=30, deadline=None)
+@given(drive=drives(), data=st.data())
+def test_residual_in_parameters_is_each_drives_residual(drive, data):
+    # second method: the per-drive residual (numbers built into the graph) at random arguments; the
+    # parametric one takes the drive's parameters as an input (T0, F0 held at 0 as the simulator does)
+    from leadscrew.params import PARAMETER_NAMES
+
+    name = data.draw(st.sampled_from(sorted(MODELS)))
+    friction = data.draw(st.sampled_from(["book", "exact"]))
+    model = get_model(name, drive, friction=friction)
+    res = model.residual()
+    par = type(model).residual_in_parameters(friction=friction, fixed={"T0": 0.0, "F0": 0.0})
+    p = [float(getattr(drive, k)) for k in PARAMETER_NAMES]
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    n = model.dof
+    for _ in range(3):
+        t, q, v, a = rng.normal(), rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+        N, u = 100 * rng.normal(), rng.normal(size=3)
+        sigma = float(rng.choice([-1.0, 1.0]))
+        want = np.array(res(t, q, v, a, N, u, sigma)).ravel()
+        got = np.array(par(t, q, v, a, N, u, sigma, p)).ravel()
+        scale = np.abs(want).max() + 1.0
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * scale)
+    # and a drive's parameters do enter: another kc changes the contact equation
+    p2 = list(p)
+    p2[PARAMETER_NAMES.index("kc")] *= 2
+    if name != "supports":  # the support model has rigid threads: no kc
+        z = np.zeros(n)
+        assert not np.allclose(np.array(par(0.0, np.ones(n), z, z, 0.0, np.zeros(3), 1.0, p2)),
+                               np.array(par(0.0, np.ones(n), z, z, 0.0, np.zeros(3), 1.0, p)))
