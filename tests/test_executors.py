@@ -124,6 +124,25 @@ def test_a_hanging_point_times_out_and_the_sweep_goes_on(tmp_path, workers):
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)  # no alarm left behind in this process
 
 
+def test_a_timeout_swallowed_once_comes_again():
+    # the alarm's exception is lost where Python only prints it (a gc callback, a __del__): as if so,
+    # this point catches the first one and sleeps on; the re-armed alarm ends it within REALARM_S
+    from leadscrew.sweeps.executors import REALARM_S, PointTimeout, evaluate
+
+    def swallows_the_first(inputs):
+        try:
+            time.sleep(10)
+        except PointTimeout:
+            pass
+        time.sleep(10)
+        return {}
+
+    result, error, wall = evaluate(swallows_the_first, {}, 0.2)
+    assert result is None and error.startswith("timeout: the point ran longer than the point timeout of 0.2")
+    assert wall < 0.2 + 10 * REALARM_S  # not the 10 s of the second sleep
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
 def test_interrupt_keeps_finished_points(tmp_path):
     store = SweepStore(tmp_path, SPEC)
     with pytest.raises(KeyboardInterrupt):

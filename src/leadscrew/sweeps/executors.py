@@ -48,6 +48,10 @@ class PointTimeout(Exception):
     """A point ran longer than the sweep's ``timeout_s``."""
 
 
+#: Interval [s] after which a point timeout's alarm comes again, should the first be swallowed
+#: (raised inside a gc callback or a __del__, where Python only prints an exception).
+REALARM_S = 0.05
+
 #: ``deadline``: perf_counter() time by which the point running in this thread must end.
 _LOCAL = threading.local()
 
@@ -76,7 +80,14 @@ def _deadline(seconds: float | None) -> Iterator[None]:
         yield
         return
 
+    active = True
+
     def on_alarm(signum: int, frame: Any) -> None:
+        if not active:  # a late alarm, after the point's end
+            return
+        # the exception surfaces wherever Python runs next; in a gc callback or a __del__ it is only
+        # printed ("Exception ignored in ..."): the alarm is re-armed, so that it comes again
+        signal.setitimer(signal.ITIMER_REAL, REALARM_S)
         raise PointTimeout(f"the point ran longer than {seconds:g} s")
 
     previous = signal.signal(signal.SIGALRM, on_alarm)
@@ -84,8 +95,14 @@ def _deadline(seconds: float | None) -> Iterator[None]:
     try:
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+        while True:  # a re-armed alarm may still strike here, before the first line: then again
+            try:
+                active = False
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, previous)
+                break
+            except PointTimeout:
+                continue
 
 
 def evaluate(fn: PointFunction, inputs: dict, timeout_s: float | None = None
