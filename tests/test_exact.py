@@ -104,8 +104,8 @@ def test_closed_form_equals_the_matrix_exponential(name, friction):
         M[:-1, :-1], M[:-1, -1] = A, b
         x0 = rng.normal(size=A.shape[0])
         tau = np.array([1e-4, 3e-3, 2e-2])
-        got = flow.states(x0, tau)
-        for t, g in zip(tau, got, strict=True):
+        for t in tau:
+            g = (flow.exponential(t) @ np.append(x0, 1.0))[:-1]
             ref = (expm(M * t) @ np.append(x0, 1.0))[:-1]
             scale = np.abs(ref).max() + np.abs(b).max() * t
             np.testing.assert_allclose(g, ref, rtol=0, atol=1e-9 * scale)
@@ -148,7 +148,7 @@ def test_transition_and_saltation_matrices_match_finite_differences():
         return out
 
     slip, stick = mode_flow(system, "slip", 1.0), mode_flow(system, "stick", 0.0)
-    xe = slip.states(x0, np.array([te]))[0]
+    xe = (slip.exponential(te) @ np.append(x0, 1.0))[:-1]
     Lw, _ = system.sliding_map()
     S = saltation(slip.A @ xe + slip.b, stick.A @ xe + stick.b, Lw)
     D = stick.transition(T - te) @ S @ slip.transition(te)

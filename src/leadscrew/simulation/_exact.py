@@ -158,13 +158,6 @@ class ModeFlow:
         self.A, self.b, self.nx = A, b, nx
         self.mu, self.pw, self.E = spectral_terms(M)
 
-    def states(self, x0: NDArray, tau: NDArray) -> NDArray:
-        """Dense output: the states (M, 2n) at times ``tau`` (M,) [s] after the start at ``x0``."""
-        U = np.ascontiguousarray(self.E[:, : self.nx] @ np.append(x0, 1.0))
-        out = np.empty((tau.size, self.nx))
-        guards.evaluate(U, self.mu, self.pw, np.ascontiguousarray(tau, dtype=float), out)
-        return out
-
     def exponential(self, tau: float) -> NDArray:
         """``exp(M tau)`` (2n + 1, 2n + 1) of the augmented ``M = [[A, b], [0, 0]]`` after ``tau`` [s].
 

@@ -283,22 +283,6 @@ def crossings(c, mu, pw, a0, b0, h, tol, out):
 
 
 @njit(nogil=True, cache=True, error_model="numpy")
-def evaluate(U, mu, pw, tau, out):
-    """States ``out[i] = Re sum_k U[k] exp(mu_k tau_i) tau_i^p_k`` for times ``tau`` (M,); U (K, N)."""
-    K, N = U.shape
-    for i in range(tau.size):
-        t = tau[i]
-        for j in range(N):
-            out[i, j] = 0.0
-        for k in range(K):
-            e = np.exp(mu[k] * t)
-            if pw[k] > 0:
-                e *= t ** pw[k]
-            for j in range(N):
-                out[i, j] += (U[k, j] * e).real
-
-
-@njit(nogil=True, cache=True, error_model="numpy")
 def segment(x, Ec, Mza, mu, pw, t0, H, K, rtol, section, cross, buf, start, code):
     """One segment call of the exact backend: guard zeros, section crossings and the samples.
 
