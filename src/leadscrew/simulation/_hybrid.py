@@ -503,19 +503,16 @@ class IdasPropagator:
         slope = float(G @ fe)
         err = abs(float(G @ (A @ (A @ (A @ fe))))) * h ** 4 / 384
         limit = max(REFINE, REFINE_RTOL * self.sys.rtol) / self.sys.lam_max  # [s]
-        if not err > limit * abs(slope):
+        if not (err > limit * abs(slope) and te > ta):
             return te, xe
-        for _ in range(4):
-            if te <= ta:
-                break
+        for i in range(REFINE_STEPS):
             X, _, steps = self.sys.solve(mode.kind, 1, xa, za, te - ta, mode.sigma, fa)
             stats["integrator_calls"] += 1
             stats["steps"] += steps
-            xe = X[:, 0]
-            fe = flow.rate(xe)
-            slope = float(G @ fe)
+            xe = X[:, 0]  # the state at te: (te, xe) stay a pair whatever ends the loop
+            slope = float(G @ flow.rate(xe))
             step = -(float(G @ xe) + g0) / slope if slope != 0 else 0.0
-            if abs(step) < 1e-3 * limit:
+            if abs(step) < 1e-3 * limit or i == REFINE_STEPS - 1 or te + step <= ta:
                 break
             te += step
         return te, xe
@@ -524,6 +521,8 @@ class IdasPropagator:
 #: a switch located on the interpolant is re-located on IDAS's solution when its time error is estimated
 #: above max(REFINE, REFINE_RTOL rtol) / |lambda|_max [s] (IdasPropagator._refine)
 REFINE, REFINE_RTOL = 1e-9, 100.0
+#: IDAS calls of that re-location at most (Newton from the interpolant's zero: 2-3 suffice)
+REFINE_STEPS = 5
 #: a guard's Hermite interpolant dipping below zero between non-negative samples is a double crossing
 #: when its minimum is below -DIP_RTOL times the interval's guard data (values and rates times h)
 DIP_RTOL = 1e-12
