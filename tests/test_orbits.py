@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from leadscrew import Drive, ParameterError, get_model
 from leadscrew.orbits import periodic_orbit
 from leadscrew.orbits._shooting import Shooter
-from leadscrew.orbits.orbit import RETURN_TOL, check_orbit_model, detect_period
+from leadscrew.orbits.orbit import MAX_PERIOD_K, RETURN_TOL, check_orbit_model, detect_period
 from leadscrew.simulation import simulate
 from leadscrew.simulation._dae import get_system
 from leadscrew.simulation._exact import mode_flow
@@ -111,12 +111,12 @@ def test_an_irregular_run_tries_every_period_nearest_return_first():
     # last return 1.0; the returns 1, 2, 3, 4 crossings before it are 0.5, 0.2, 0.05, 0.3 away: none within
     # RETURN_TOL, so every k is a candidate, nearest first; a return within RETURN_TOL is the only one
     x, idx, scale = np.array([[1.3], [1.05], [1.2], [1.5], [1.0]]), np.arange(5), np.ones(1)
-    got = detect_period(None, x, idx, scale, None)
+    got = detect_period(x, idx, scale, None)
     assert [k for k, _ in got] == [3, 2, 4, 1]
     np.testing.assert_allclose([d for _, d in got], [0.05, 0.2, 0.3, 0.5])
     x[2] = 1.0 + RETURN_TOL / 10
-    assert detect_period(None, x, idx, scale, None) == [(2, pytest.approx(RETURN_TOL / 10))]
-    assert [k for k, _ in detect_period(None, x, idx, scale, 4)] == [4]
+    assert detect_period(x, idx, scale, None) == [(2, pytest.approx(RETURN_TOL / 10))]
+    assert [k for k, _ in detect_period(x, idx, scale, 4)] == [4]
 
 
 def test_the_default_drives_irregular_motion_wanders_near_an_unstable_orbit():
@@ -127,6 +127,19 @@ def test_the_default_drives_irregular_motion_wanders_near_an_unstable_orbit():
     assert orbit.success and orbit.residual < 1e-10 and not orbit.stable
     assert abs(orbit.multipliers[0]) > 1 and orbit.stick_collapsed >= 1
     assert float(orbit.message.split("return distance ")[1].split()[0]) > RETURN_TOL
+
+
+def test_an_irregular_run_whose_every_period_fails_says_which_were_tried(monkeypatch):
+    # every Newton made to fail on the default drive's irregular start: the message is the nearest
+    # return's, and names the seven other periods tried after it
+    from leadscrew.orbits import orbit as orbit_module
+
+    monkeypatch.setattr(orbit_module, "finish", lambda model, *a, **kw: orbit_module._failure(model, {})(
+        "Newton did not converge (forced)"))
+    res = periodic_orbit(get_model("threads"))
+    assert not res.success and res.message.startswith("Newton did not converge (forced); periods ")
+    tried = [int(k) for k in res.message.split("; periods ")[1].split(" (farther")[0].split(", ")]
+    assert len(set(tried)) == MAX_PERIOD_K - 1 and set(tried) <= set(range(1, MAX_PERIOD_K + 1))
 
 
 def test_period_two_orbit_of_the_fig_7_13_family():

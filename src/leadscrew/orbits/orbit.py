@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -273,8 +273,7 @@ def _failure(model: LeadScrewModel, opts: dict):
     return fail
 
 
-def detect_period(shooter: Shooter, x: NDArray, idx: NDArray, scale: NDArray,
-                  k_req: int | None) -> list[tuple[int, float]]:
+def detect_period(x: NDArray, idx: NDArray, scale: NDArray, k_req: int | None) -> list[tuple[int, float]]:
     """Periods to try, in returns, from the last down-crossings ``idx`` of a run, with their return distances.
 
     The requested ``k_req``; else the smallest ``k`` whose return comes back within
@@ -311,7 +310,7 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
     if idx.size < 2:
         return fail(f"fewer than two returns to the section y1' = 0 in the start{where}; run a longer start")
     scale = shooter.scale(x[tail])
-    candidates = detect_period(shooter, x, idx, scale, k_req)
+    candidates = detect_period(x, idx, scale, k_req)
     if not candidates:
         return fail(f"not enough returns to the section for period {k_req}{where}; run a longer start")
     first = None
@@ -329,7 +328,8 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
         first = first or orbit
     if len(candidates) > 1:  # the nearest return's failure, and what else was tried
         others = ", ".join(str(k) for k, _ in candidates[1:])
-        first.message += f"; periods {others} (farther returns) did not converge either"
+        first = replace(first, message=f"{first.message}; periods {others} (farther returns) did not "
+                                       "converge either")
     return first
 
 
