@@ -58,8 +58,8 @@ def test_idas_sensitivities_match_the_closed_form_on_an_affine_drive():
     assert abs(b.trivial - 1) < 1e-8
     # and a single piece's transition matrix, IDAS against exp(A tau)
     mode = chain.modes[-1]
-    xe_a, Phi_a, f_a = exact._piece(mode, a.states[-2], float(a.chain.tau[-1]))
-    xe_b, Phi_b, f_b = idas._piece(mode, a.states[-2], float(a.chain.tau[-1]))
+    xe_a, Phi_a, f_a = exact.pieces.piece(mode, a.states[-2], float(a.chain.tau[-1]))
+    xe_b, Phi_b, f_b = idas.pieces.piece(mode, a.states[-2], float(a.chain.tau[-1]))
     np.testing.assert_allclose(xe_b / scale, xe_a / scale, rtol=0, atol=1e-9)
     np.testing.assert_allclose(Phi_b, Phi_a, rtol=0, atol=1e-9 * np.abs(Phi_a).max())
     np.testing.assert_allclose(f_b, f_a, rtol=0, atol=1e-9 * np.abs(f_a).max())
@@ -103,23 +103,23 @@ def test_a_slip_piece_transition_matrix_matches_central_differences(stribeck):
     mode = shooter.run.initial_mode(orbit.x0[np.argsort(model.state_order)], 0.0)
     x = orbit.x0[np.argsort(model.state_order)]
     tau = float(orbit.durations_s[-1])  # the last slip piece (about 7 ms, mu(v) along its falling branch)
-    xe, Phi, f = shooter._piece(mode, x, tau)
+    xe, Phi, f = shooter.pieces.piece(mode, x, tau)
     scale = np.abs(orbit.y).max(axis=0)[np.argsort(model.state_order)]
     fd = np.zeros_like(Phi)
     for j in range(x.size):
         h = 1e-4 * scale[j]
         e = np.zeros(x.size)
         e[j] = h
-        fd[:, j] = (shooter._piece(mode, x + e, tau, jacobian=False)[0]
-                    - shooter._piece(mode, x - e, tau, jacobian=False)[0]) / (2 * h)
+        fd[:, j] = (shooter.pieces.piece(mode, x + e, tau, jacobian=False)[0]
+                    - shooter.pieces.piece(mode, x - e, tau, jacobian=False)[0]) / (2 * h)
     # per column, relative to the column's size in the scaled coordinates
     Ps, Fs = Phi * scale[None, :] / scale[:, None], fd * scale[None, :] / scale[:, None]
     np.testing.assert_allclose(Fs, Ps, rtol=0, atol=1e-6 * np.abs(Ps).max())
     # d x(tau) / d tau is the end rate, the rate of the mode at the end state
     np.testing.assert_allclose(f, shooter.rate(mode, xe), rtol=1e-9, atol=1e-9 * np.abs(f).max())
     dt = 1e-4 * tau
-    ft = (shooter._piece(mode, x, tau + dt, jacobian=False)[0]
-          - shooter._piece(mode, x, tau - dt, jacobian=False)[0]) / (2 * dt)
+    ft = (shooter.pieces.piece(mode, x, tau + dt, jacobian=False)[0]
+          - shooter.pieces.piece(mode, x, tau - dt, jacobian=False)[0]) / (2 * dt)
     np.testing.assert_allclose(ft, f, rtol=0, atol=1e-6 * np.abs(f).max())
 
 

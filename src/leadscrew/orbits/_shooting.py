@@ -197,11 +197,6 @@ class Shooter:
         return i + 1
 
     # ------------------------------------------------------------ pieces
-    def _piece(self, mode: Mode, x: NDArray, tau: float, *,
-               jacobian: bool = True) -> tuple[NDArray, NDArray | None, NDArray]:
-        """End state, transition matrix and end rate of a piece (by the engine, :mod:`._pieces`)."""
-        return self.pieces.piece(mode, x, tau, jacobian=jacobian)
-
     def _guard(self, mode: Mode, row: int, x: NDArray) -> tuple[float, NDArray]:
         """Value and gradient (2n,) of guard ``row`` of ``mode`` at ``x`` (nonlinear for slip with mu(v))."""
         maps = self.run._maps(mode)
@@ -212,7 +207,8 @@ class Shooter:
         return float(G[row] @ x + g0[row]), G[row]
 
     def residual(self, chain: Chain, scale: NDArray, *, jacobian: bool = True):
-        """Scaled residual (1 + m + 2n,), its Jacobian in the unknowns (x0, tau), and the states."""
+        """Scaled residual (1 + m + 2n,), its Jacobian in the unknowns (x0, tau) (None without
+        ``jacobian``), and the states."""
         n2, m = 2 * self.n, len(chain.modes) - 1
         nu = n2 + m + 1
         x = chain.x0.copy()
@@ -224,7 +220,7 @@ class Shooter:
         r[0] = x[self.sec] / scale[self.sec]
         J[0, self.sec] = 1.0 / scale[self.sec]
         for p, mode in enumerate(chain.modes):
-            xe, Phi, f = self._piece(mode, x, float(chain.tau[p]), jacobian=jacobian)
+            xe, Phi, f = self.pieces.piece(mode, x, float(chain.tau[p]), jacobian=jacobian)
             if jacobian:
                 Dx = Phi @ Dx
                 Dx[:, n2 + p] += f
@@ -236,6 +232,8 @@ class Shooter:
                 r[1 + p] = value / gs
                 J[1 + p] = g @ Dx / gs
         r[1 + m:] = (x - chain.x0) / scale
+        if not jacobian:
+            return r, None, states
         J[1 + m:] = (Dx - np.hstack([np.eye(n2), np.zeros((n2, m + 1))])) / scale[:, None]
         return r, J, states
 
@@ -279,7 +277,7 @@ class Shooter:
         n2, m = 2 * self.n, len(chain.modes) - 1
         M = np.eye(n2)
         for p, mode in enumerate(chain.modes):
-            M = self._piece(mode, states[p], float(chain.tau[p]))[1] @ M
+            M = self.pieces.piece(mode, states[p], float(chain.tau[p]))[1] @ M
             if p < m:
                 xe = states[p + 1]
                 g = self._guard(mode, chain.rows[p], xe)[1]
