@@ -581,11 +581,8 @@ class _SymbolicDrive(SimpleNamespace):
 
 
 def _lead_trig(d: Drive) -> tuple[Any, Any]:
-    """``(sin(lam), cos(lam))`` for the CasADi residuals: Python floats, or expressions of a symbol.
-
-    A NumPy scalar times a CasADi expression goes through NumPy's array conversion first,
-    slower than a float.
-    """
+    """``(sin(lam), cos(lam))`` for the CasADi residuals: floats of a drive, or CasADi expressions of
+    the lead angle symbol of :meth:`LeadScrewModel.residual_in_parameters`."""
     if isinstance(d.lam_deg, float | int):
         lam = math.radians(d.lam_deg)
         return math.sin(lam), math.cos(lam)

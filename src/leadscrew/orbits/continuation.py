@@ -760,9 +760,7 @@ def _first_step(pt: _Point, h_max: float) -> float:
 
 
 def _doubled(chain: Chain, x0: NDArray) -> Chain:
-    """The chain run twice from ``x0``; its last piece and the first (one segment, cut by the section) merge.
-
-    """
+    """The chain run twice from ``x0``; its last piece and the first (one segment, cut) merge."""
     tau = chain.tau
     return Chain(list(chain.modes) + list(chain.modes[1:]), list(chain.rows) * 2, x0,
                  np.concatenate([tau[:-1], [tau[-1] + tau[0]], tau[1:]]))
