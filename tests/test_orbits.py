@@ -429,6 +429,16 @@ def test_a_long_run_inside_the_period_doubling_interval_lands_on_the_period_two_
     np.testing.assert_allclose(minima, np.sort(p[p < 0]), atol=1e-6)
 
 
+def test_the_branch_plot_keys_the_period_two_branch_in_both_panels(pd_branch):
+    # every colour keyed: the period-2 branch (red) in the Poincare panel and in the multiplier panel
+    h = pd_branch.plot()
+    for ax, key in zip(h.axes.flat, ("stable period-2 orbit", "largest |multiplier|, period-2 orbit"),
+                       strict=True):
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        colours = {line.get_label(): line.get_color() for line in ax.get_lines()}
+        assert key in labels and colours[key] == "tab:red"
+
+
 def test_no_switch_leaves_the_period_one_branch_alone():
     from leadscrew.orbits import continuation
 

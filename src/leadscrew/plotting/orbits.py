@@ -167,18 +167,19 @@ def plot_branch(result: Any, ax: Any = None, *, brute: Any = None, title: str | 
                 labelled.add(name)
             start = i
         rho = np.array([abs(m[0]) if len(m) else np.nan for m in result.multipliers])
-        # per branch, runs of equal stability (each extended by the next point to stay connected)
-        first = True
+        # per branch, runs of equal stability (each extended by the next point to stay connected), keyed
+        # once per period multiple (its colour)
         for b in np.unique(branch):
             idx = np.flatnonzero(branch == b)
             cut = np.flatnonzero(np.diff(stable[idx].astype(int))) + 1
+            k = switched.get(int(b), 1)
+            name = "largest |multiplier|" + ("" if k == 1 else f", period-{k} orbit")
             for run in np.split(idx, cut):
                 ext = idx[idx <= min(run[-1] + 1, idx[-1])]
                 ext = ext[ext >= run[0]]
-                lines += a1.plot(values[ext], rho[ext], "-" if stable[run[0]] else "--",
-                                 color=_k_colour(switched.get(int(b), 1)), lw=1.2,
-                                 label="largest |multiplier|" if first else None)
-                first = False
+                lines += a1.plot(values[ext], rho[ext], "-" if stable[run[0]] else "--", color=_k_colour(k),
+                                 lw=1.2, label=name if name not in labelled else None)
+                labelled.add(name)
         a1.axhline(1.0, color="k", lw=0.8)
     colors = {"period-doubling": "tab:red", "fold": "tab:green", "torus": "tab:purple",
               "sequence-change": "tab:orange", "end": "k"}
