@@ -354,7 +354,7 @@ class SimulationResult:
         Parameters
         ----------
         discard : float, [s]
-            Start of the kept window (the transient before it is left out).
+            Start of the kept window, as in :meth:`summary`.
 
         Returns
         -------
