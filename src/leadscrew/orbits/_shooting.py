@@ -100,6 +100,16 @@ class Chain:
 
 
 @dataclass
+class Propagation:
+    """A chain's pieces from its start: states ``x_0 .. x_{m+1}``, transition matrices (None
+    when not asked for) and the rates at the pieces' ends."""
+
+    states: list[NDArray]
+    transitions: list[NDArray] | None
+    rates: list[NDArray]
+
+
+@dataclass
 class Solved:
     """A converged chain with its switch states, monodromy and multipliers."""
 
@@ -135,6 +145,8 @@ class Shooter:
         #: index of y1' (the screw rate deviation) in the stacked state
         self.sec = system.n + system.model.coordinates.index("theta")
         self.keep = [i for i in range(2 * self.n) if i != self.sec]
+        #: (key, Propagation) of the last chain propagated (:meth:`propagate`)
+        self._last: tuple[tuple, Propagation] | None = None
 
     # ------------------------------------------------------------ runs
     @staticmethod
@@ -206,32 +218,53 @@ class Shooter:
         G, g0 = maps[4:6]
         return float(G[row] @ x + g0[row]), G[row]
 
+    def propagate(self, chain: Chain, *, jacobian: bool = True) -> Propagation:
+        """The chain's pieces from ``x0``: switch states, transition matrices and end rates.
+
+        The last chain propagated is kept (by value): a converged chain is used by the
+        states and multipliers of :meth:`solve`, then by the continuation's tangent and
+        fold test, each of which would otherwise propagate it again. Without ``jacobian``
+        the transition matrices may be absent (IDAS pieces then skip their
+        sensitivities).
+        """
+        key = (tuple(chain.modes), tuple(chain.rows), chain.x0.tobytes(), chain.tau.tobytes())
+        last = self._last
+        if last is not None and last[0] == key and (last[1].transitions is not None or not jacobian):
+            return last[1]
+        x = chain.x0.copy()
+        states, transitions, rates = [x], [], []
+        for p, mode in enumerate(chain.modes):
+            x, Phi, f = self.pieces.piece(mode, x, float(chain.tau[p]), jacobian=jacobian)
+            states.append(x)
+            transitions.append(Phi)
+            rates.append(f)
+        prop = Propagation(states, transitions if jacobian else None, rates)
+        self._last = (key, prop)
+        return prop
+
     def residual(self, chain: Chain, scale: NDArray, *, jacobian: bool = True):
         """Scaled residual (1 + m + 2n,), its Jacobian in the unknowns (x0, tau) (None without
         ``jacobian``), and the states."""
         n2, m = 2 * self.n, len(chain.modes) - 1
         nu = n2 + m + 1
-        x = chain.x0.copy()
-        states = [x]
+        prop = self.propagate(chain, jacobian=jacobian)
+        states = prop.states
         Dx = np.zeros((n2, nu))
         Dx[:, :n2] = np.eye(n2)
         r = np.zeros(1 + m + n2)
         J = np.zeros((1 + m + n2, nu))
-        r[0] = x[self.sec] / scale[self.sec]
+        r[0] = chain.x0[self.sec] / scale[self.sec]
         J[0, self.sec] = 1.0 / scale[self.sec]
         for p, mode in enumerate(chain.modes):
-            xe, Phi, f = self.pieces.piece(mode, x, float(chain.tau[p]), jacobian=jacobian)
             if jacobian:
-                Dx = Phi @ Dx
-                Dx[:, n2 + p] += f
-            x = xe
-            states.append(x)
+                Dx = prop.transitions[p] @ Dx
+                Dx[:, n2 + p] += prop.rates[p]
             if p < m:
-                value, g = self._guard(mode, chain.rows[p], x)
+                value, g = self._guard(mode, chain.rows[p], states[p + 1])
                 gs = float(np.abs(g * scale).sum()) or 1.0
                 r[1 + p] = value / gs
                 J[1 + p] = g @ Dx / gs
-        r[1 + m:] = (x - chain.x0) / scale
+        r[1 + m:] = (states[-1] - chain.x0) / scale
         if not jacobian:
             return r, None, states
         J[1 + m:] = (Dx - np.hstack([np.eye(n2), np.zeros((n2, m + 1))])) / scale[:, None]
@@ -271,13 +304,15 @@ class Shooter:
         return chain, max_iter, norm, f"Newton did not converge in {max_iter} steps (residual {norm:.3g})"
 
     # ------------------------------------------------------------ Floquet
-    def floquet(self, chain: Chain, states: list[NDArray]) -> tuple[NDArray, NDArray, NDArray, complex]:
+    def floquet(self, chain: Chain) -> tuple[NDArray, NDArray, NDArray, complex]:
         """Monodromy (product of transition and saltation matrices), Poincare Jacobian,
         nontrivial multipliers (largest modulus first) and the trivial multiplier."""
         n2, m = 2 * self.n, len(chain.modes) - 1
         M = np.eye(n2)
+        prop = self.propagate(chain)
+        states, transitions = prop.states, prop.transitions
         for p, mode in enumerate(chain.modes):
-            M = self.pieces.piece(mode, states[p], float(chain.tau[p]))[1] @ M
+            M = transitions[p] @ M
             if p < m:
                 xe = states[p + 1]
                 g = self._guard(mode, chain.rows[p], xe)[1]
@@ -299,8 +334,8 @@ class Shooter:
         if not msg.startswith("converged"):
             return None, msg
         chain.x0[self.sec] = 0.0  # on the section exactly (Newton leaves ~1e-16 relative)
-        _, _, states = self.residual(chain, scale, jacobian=False)
-        M, P, mult, trivial = self.floquet(chain, states)
+        states = self.propagate(chain).states
+        M, P, mult, trivial = self.floquet(chain)
         return Solved(chain, states, M, P, mult, trivial, it, norm), msg
 
     # ------------------------------------------------------------ start
