@@ -142,6 +142,17 @@ def unknown_name_error(name: str, valid: tuple[str, ...], what: str = "parameter
     return ParameterError(name, f"unknown {what}{hint}")
 
 
+def _some(cond: Any) -> bool:
+    """Whether any entry of a NumPy condition holds (a 0-d one is tested directly: ``np.any`` costs
+    ~3 us through its Python wrapper, and a drive's rules test ~70 conditions)."""
+    return bool(cond.any()) if cond.ndim else bool(cond)
+
+
+def _every(cond: Any) -> bool:
+    """Whether every entry of a NumPy condition holds (see :func:`_some`)."""
+    return bool(cond.all()) if cond.ndim else bool(cond)
+
+
 def _as_real_array(name: str, value: Any) -> np.ndarray:
     """``value`` as a non-empty float array, or ParameterError naming ``name`` and the rule."""
     if isinstance(value, (bool, np.bool_, str, bytes, Mapping)) or value is None:
@@ -302,31 +313,31 @@ class Drive:
             ) from None
         for name in PARAMETER_NAMES:
             v = np.asarray(getattr(self, name))
-            if not np.all(np.isfinite(v)):
+            if not _every(np.isfinite(v)):
                 raise ParameterError(name, "must be finite (NaN and infinity are not valid)")
             mag = np.abs(v)
-            if np.any(mag > MAX_MAGNITUDE):
+            if _some(mag > MAX_MAGNITUDE):
                 raise ParameterError(
                     name, f"magnitude must be at most {MAX_MAGNITUDE:g}, got {float(mag.max()):g}: beyond, "
                     "the models' coefficients overflow double precision")
-            if name in _SCALES and np.any((mag < MIN_MAGNITUDE) & (mag > 0)):
+            if name in _SCALES and _some((mag < MIN_MAGNITUDE) & (mag > 0)):
                 raise ParameterError(
                     name, f"magnitude must be at least {MIN_MAGNITUDE:g}, got {float(mag[mag > 0].min()):g}: "
                     "below, the models' coefficients underflow double precision")
         for name in _POSITIVE:
             v = np.asarray(getattr(self, name))
-            if np.any(v <= 0):
+            if _some(v <= 0):
                 raise ParameterError(name, f"must be positive, got {_describe(v)}")
         for name in _NON_NEGATIVE:
             v = np.asarray(getattr(self, name))
-            if np.any(v < 0):
+            if _some(v < 0):
                 raise ParameterError(name, f"must be non-negative, got {_describe(v)}")
         lam = np.asarray(self.lam_deg)
-        if np.any((lam <= 0) | (lam >= 90)):
+        if _some((lam <= 0) | (lam >= 90)):
             raise ParameterError("lam_deg", f"must lie in (0, 90) degrees, got {_describe(lam)}")
         for name in _NONZERO:
             v = np.asarray(getattr(self, name))
-            if np.any(v == 0):
+            if _some(v == 0):
                 raise ParameterError(
                     name,
                     "must be nonzero: the sliding direction s = sgn(R*Omega) is undefined "
@@ -335,7 +346,7 @@ class Drive:
         cot = 1.0 / np.tan(np.radians(lam))
         mu = np.asarray(self.mu)
         bad = mu >= cot
-        if np.any(bad):
+        if _some(bad):
             mu_b = float(np.broadcast_to(mu, bad.shape)[bad].flat[0]) if bad.ndim else float(mu)
             cot_b = float(np.broadcast_to(cot, bad.shape)[bad].flat[0]) if bad.ndim else float(cot)
             raise ParameterError(
@@ -343,20 +354,20 @@ class Drive:
                 f"mu={mu_b:g} violates mu < cot(lam) = {cot_b:.4g}; the chapter's models "
                 "assume it (det K changes sign beyond)",
             )
-        if np.any(np.asarray(self.mu_s) < mu):
+        if _some(np.asarray(self.mu_s) < mu):
             raise ParameterError(
                 "mu_s", f"must be >= mu (the breakaway coefficient is not below the sliding one), "
                 f"got {_describe(np.asarray(self.mu_s))} with mu {_describe(mu)}"
             )
         bad = np.asarray(self.mu_ss) >= cot
-        if np.any(bad):
-            name = "mu_v" if np.any(np.asarray(self.mu_v) > 0) else "mu_s"
+        if _some(bad):
+            name = "mu_v" if _some(np.asarray(self.mu_v) > 0) else "mu_s"
             raise ParameterError(
                 name, f"the steady-sliding coefficient mu_ss = mu(v_ss) reaches cot(lam) "
                 f"(min {float(np.min(cot)):.4g}); the models assume mu_ss < cot(lam)"
             )
         F0, R = np.asarray(self.F0), np.asarray(self.R)
-        if np.any(F0 >= np.abs(R)):
+        if _some(F0 >= np.abs(R)):
             raise ParameterError(
                 "F0",
                 f"must be smaller than |R| = {_describe(np.abs(R))}: otherwise the load cannot "
