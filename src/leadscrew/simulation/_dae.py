@@ -159,7 +159,7 @@ class System:
         self.Lm_x, self.v0 = np.concatenate([np.zeros(self.n), Lm * self.T]), float(Lm @ self.v_ss)
         # mu(v) enters only the friction column: the other coefficients are those at mu_ss
         self._coefficients(model.with_drive(d.without_slope()) if self.velocity_dependent else model)
-        lam = self.lam_max = float(np.max(np.abs(model.linearize().eigenvalues)))
+        lam = self.lam_max = float(np.max(np.abs(np.linalg.eigvals(model.state_matrix()))))
         #: output spacing [s]: 0.05 / (largest |eigenvalue| at steady sliding), at most 1e-4 s
         self.h_out = min(0.05 / lam, 1e-4)
         #: IDAS's first step [s]: a tenth of the BDF1 estimate sqrt(2 rtol) / |lambda|_max (the
