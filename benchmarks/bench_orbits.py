@@ -13,10 +13,13 @@ its unstable range 2.18e5 .. 6.64e5 N/m (at least 100 branch points) against the
 brute-force sweep of 100 values of the same range (4 s each, exact backend, 2
 workers). Each in a fresh Python process (imports not counted; the two workers'
 start-up is), best of three interleaved repeats. Target: continuation at least 5
-times faster. Per branch point about half the time is building the drive's affine maps
-(``simulation._dae.System``, CasADi), the rest Newton and the checking re-run; the ratio
-moves with the load of the shared machine (3.8 to 8.8 measured on 2 cores at a load
-average of 2 to 9).
+times faster. A branch point costs ~2 ms in one process; timing the parts of one
+continuation (2-core machine, December 2026) gave ~40 % building the drive's affine
+maps and their closed forms (``simulation._dae.System`` and
+``simulation._exact.ModeFlow``, new at every parameter value), ~30 % the shooting
+residuals and Newton, ~12 % the checking re-run. In the fresh process the first use of
+the compiled kernels (~0.13 s, Numba's registries and cache) is part of the
+continuation's time, as the workers' start-up is part of the sweep's.
 """
 
 from __future__ import annotations
