@@ -85,6 +85,21 @@ def test_the_stribeck_orbit_and_the_brute_force_run(stribeck):
     np.testing.assert_allclose(sorted(orbit.poincare)[::2], [p.min(), p.max()], rtol=1e-5)
 
 
+def test_newton_on_idas_pieces_stops_at_their_noise_floor(stribeck, monkeypatch):
+    # IDAS pieces at rtol 1e-12 leave ~1e-11 of noise in the residual, above the 1e-12 tolerance: once
+    # the full Newton step no longer lowers a residual below 1e3 x tol, Newton is done. A line search
+    # there only drew other noise: 19 residuals (16 of them at the floor) before, 4 now
+    model, shooter, orbit = stribeck
+    assert orbit.newton_iterations <= 3, orbit.message
+    chain, tail = _start_chain(shooter, model)
+    calls = []
+    residual = Shooter.residual
+    monkeypatch.setattr(Shooter, "residual", lambda self, *a, **k: calls.append(1) or residual(self, *a, **k))
+    solved, msg = shooter.solve(chain, shooter.scale(tail))
+    assert solved is not None and msg.startswith("converged"), msg
+    assert solved.newton_residual < 1e-9 and len(calls) <= 6
+
+
 def test_stribeck_multipliers_match_finite_differences_of_the_simulated_poincare_map(stribeck):
     # second method: central differences of the return map of IDAS runs of the hybrid driver (which
     # locates the switches itself), in the section coordinates

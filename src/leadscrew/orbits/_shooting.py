@@ -74,6 +74,9 @@ __all__: list[str] = []
 NEWTON_TOL = 1e-12
 #: Newton iterations at most
 MAX_NEWTON = 40
+#: a residual below this times the tolerance that the full Newton step does not lower is converged at
+#: the pieces' noise (IDAS pieces at rtol 1e-12 leave ~1e-11; a line search there only draws other noise)
+FLOOR = 1e3
 #: a multiplier of modulus below this (relative to 1) counts as collapsed by a stick phase
 ZERO_MULTIPLIER = 1e-9
 #: IDAS tolerances of the re-run that checks an orbit of the "idas" engine (relative; absolute on the
@@ -293,9 +296,13 @@ class Shooter:
                     if np.isfinite(norm_t) and (norm_t < norm or norm_t < tol):
                         improved = True
                         break
+                    if lam == 1.0 and norm < FLOOR * tol:
+                        # the full step does not lower a residual this small: it is at the noise of the
+                        # pieces (IDAS's ~1e-11), where shorter steps only draw other noise
+                        return chain, it, norm, "converged (no further decrease at rounding level)"
                 lam /= 2
             if not improved:
-                if norm < 1e3 * tol:
+                if norm < FLOOR * tol:
                     return chain, it, norm, "converged (no further decrease at rounding level)"
                 return chain, it, norm, f"Newton stalled (step {it}, residual {norm:.3g})"
             chain, r, J, norm = trial, r_t, J_t, norm_t
