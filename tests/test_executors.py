@@ -10,6 +10,7 @@ import json
 import math
 import multiprocessing
 import os
+import platform
 import signal
 import subprocess
 import sys
@@ -207,6 +208,34 @@ def test_local_workers_are_forked_from_a_preloaded_fork_server(tmp_path):
     # chain of the exact backend before forking (the point itself loads nothing)
     assert all(s["warm"] and s["chain_loaded"] for s in states)
     assert len({s["ppid"] for s in states}) == 1
+
+
+def _refault_pages(inputs: dict) -> dict:
+    """Minor page faults per round of 1, 4 and 16 MB arrays (each filled, then freed), after a first."""
+    import resource
+
+    import numpy as np
+
+    def round_() -> None:
+        for n in (2**17, 2**19, 2**21):
+            np.ones(n).sum()
+
+    round_()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(4):
+        round_()
+    return {"faults": (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 4}
+
+
+@pytest.mark.skipif("forkserver" not in multiprocessing.get_all_start_methods()
+                    or platform.libc_ver()[0] != "glibc", reason="glibc malloc settings of the fork server")
+def test_workers_reuse_the_memory_of_their_previous_point(tmp_path):
+    # a worker makes the same large allocations point after point (trace and result arrays); with
+    # glibc's defaults each is mapped anew and faulted in again (~320 faults a round here, fewer than
+    # its 5376 pages where the kernel gives huge pages), with the fork server's MALLOC_ENV it comes
+    # from the heap that the one before left (0 measured)
+    rec, = run_sweep(_refault_pages, _points([0]), SweepStore(tmp_path, SPEC), workers=2, progress=False)
+    assert rec.result["faults"] < 30, rec.result
 
 
 def test_forked_workers_simulate_exactly_as_this_process(tmp_path):

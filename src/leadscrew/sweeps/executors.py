@@ -195,8 +195,16 @@ class SerialExecutor(Executor):
 #: the simulator's compiled kernels). Only a matter of speed: a worker imports whatever its task needs.
 PRELOAD = ("leadscrew.sweeps._warm",)
 
-#: Held while the fork server starts (this process's PYTHONPATH is set for it meanwhile).
+#: Held while the fork server starts (this process's environment is set for it meanwhile).
 _SERVER_START = threading.Lock()
+
+#: glibc malloc settings of the fork server and so of its workers (other C libraries ignore them;
+#: a value the user set is kept). A worker makes the same large allocations point after point (a
+#: 4 s run's trace and result arrays, ~10 MB); by default glibc maps each one anew and returns it
+#: at its free, so that every point page-faults its memory in again: ~2300 faults and ~3 ms of a
+#: Fig. 7.10 point of ~11 ms. Allocations up to 32 MB (the largest threshold glibc accepts) come
+#: from the heap, whose top is given back only beyond 256 MB free; larger ones are still mapped.
+MALLOC_ENV = {"MALLOC_MMAP_THRESHOLD_": str(32 * 2**20), "MALLOC_TRIM_THRESHOLD_": str(256 * 2**20)}
 
 #: (read end, write end) of a pipe whose write end only this process holds (made at the first pool):
 #: the workers see its end of file when this process is gone, however it ended.
@@ -215,9 +223,10 @@ def _pool_context() -> multiprocessing.context.BaseContext:
 def start_fork_server() -> None:
     """Start the local pool's fork server now, in the background; nothing where there is none.
 
-    It takes ~1 s to preload (:data:`PRELOAD`), so a sweep starts it before its own
+    It takes ~0.5 s to preload (:data:`PRELOAD`), so a sweep starts it before its own
     preparation (checks, store, linear model), which then overlaps it. Later pools of
-    this process reuse it; it exits with the process.
+    this process reuse it; it exits with the process. It starts with the malloc
+    settings of :data:`MALLOC_ENV`.
     """
     if _pool_context().get_start_method() != "forkserver":
         return
@@ -226,16 +235,19 @@ def start_fork_server() -> None:
     # The server must import the parent's leadscrew, not the one of its default path: CPython
     # before 3.12.8 ignores the sys.path multiprocessing passes it (gh-117378), so it gets this
     # process's sys.path by PYTHONPATH while it starts (its workers take sys.path from the parent).
+    env = {**{k: v for k, v in MALLOC_ENV.items() if k not in os.environ},
+           "PYTHONPATH": os.pathsep.join(p or os.getcwd() for p in sys.path)}
     with _SERVER_START:
-        before = os.environ.get("PYTHONPATH")
-        os.environ["PYTHONPATH"] = os.pathsep.join(p or os.getcwd() for p in sys.path)
+        before = {k: os.environ.get(k) for k in env}
+        os.environ.update(env)
         try:
             forkserver.ensure_running()
         finally:
-            if before is None:
-                del os.environ["PYTHONPATH"]
-            else:
-                os.environ["PYTHONPATH"] = before
+            for k, v in before.items():
+                if v is None:
+                    del os.environ[k]
+                else:
+                    os.environ[k] = v
 
 
 def _alive_reader() -> Any:
