@@ -151,6 +151,27 @@ def test_period_two_orbit_of_the_fig_7_13_family():
     assert len(orbit.poincare) == 4 and len(set(np.round(orbit.poincare, 6))) == 4
 
 
+def test_a_shorter_orbit_traversed_k_times_is_not_reported_as_one_of_k_returns():
+    # c = 1e-5, cc = 100, kc = 1.02e6 (past the period doubling at 9.5e5): a 4 s start has not settled
+    # and lies near the unstable period-1 cycle, on which Newton with k = 2 (or 4) converges traversed
+    # 2 (or 4) times: its returns coincide, and the result says so instead of calling it a period-2
+    # orbit (with the period-1 orbit's multiplier squared); a 20 s start lands on the genuine cycle
+    model = get_model("threads", Drive(m=1.0, c=1e-5, cc=100.0, kc=1.02e6))
+    for k in (2, 4):
+        o = periodic_orbit(model, t_end=4.0, period_k=k)
+        assert not o.success
+        assert f"an orbit of 1 return(s) to the section traversed {k} times, not one of {k}" in o.message
+    one = periodic_orbit(model, t_end=4.0)
+    assert one.success and one.period_k == 1 and not one.stable
+    o = periodic_orbit(model, t_end=20.0, period_k=2)
+    assert o.success and o.stable and o.period_k == 2, o.message
+    top = sorted(p for p in o.poincare if p > 0)
+    assert len(top) == 2 and top[1] - top[0] > 5e-5  # two distinct maxima of y1 (0.064891, 0.064990)
+    assert o.period_s == pytest.approx(2 * one.period_s, rel=1e-3)
+    four = periodic_orbit(model, t_end=20.0, period_k=4)
+    assert not four.success and "an orbit of 2 return(s) to the section traversed 2 times" in four.message
+
+
 def test_a_start_that_decays_to_steady_sliding_is_reported(cli):
     model = get_model("threads", Drive(m=1.0, c=4e-4, cc=1e2, kc=1e5))
     orbit = periodic_orbit(model, t_end=1.0)

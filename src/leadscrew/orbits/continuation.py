@@ -71,6 +71,7 @@ from ..simulation import check_options, default_ic
 from ..simulation.flow import get_system
 from ._shooting import Chain, Shooter, Solved
 from .orbit import (
+    DISTINCT,
     MAX_PERIOD_K,
     PeriodicOrbit,
     _check_k,
@@ -99,8 +100,6 @@ H_MIN = 1e-3
 MAX_ARC_ITER = 10
 #: the arclength Newton has converged when its update of s (scaled by the range) is below this
 ARC_TOL = 1e-10
-#: the two halves of a period-2 orbit differ by more than this (relative) to count as distinct
-DISTINCT = 1e-6
 #: a period-2 branch followed back to its period doubling ends where its halves are this close
 SPLIT_END = 1e-3
 #: arclength steps (scaled units) from a period doubling along the period-2 direction tried in turn

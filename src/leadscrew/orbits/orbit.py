@@ -30,6 +30,9 @@ RETURN_TOL = 1e-3
 #: 6.3e-11 (threads, exact sliding law), 4.2e-8 (3-DOF: the re-run's absolute error ~1e-11 in the
 #: support's rate, whose scale is 2e-4 m/s; the pieces close the orbit to 1e-13 there).
 RESIDUAL_OK = {"exact": 1e-10, "idas": 1e-7}
+#: Distance (relative, per state) beyond which two returns of an orbit are distinct points: an orbit
+#: of k returns whose j-th return (j < k) is closer to its start is one of j returns, repeated.
+DISTINCT = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -323,6 +326,13 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
         else:
             orbit = finish(model, shooter, chain, k, scale, opts, where=where,
                            note=f" (start: return distance {d:.2g} after {k} crossings at t = {t[i1]:.6g} s)")
+            j = _repeats_after(shooter, orbit) if orbit.success else None
+            if j is not None:
+                orbit = replace(orbit, success=False, message=(
+                    f"Newton converged on an orbit of {j} return(s) to the section traversed {k // j} "
+                    f"times, not one of {k} returns{where} (period {orbit.period_s / (k // j):.6g} s): no "
+                    f"cycle of {k} returns from this start; one that has not settled yet takes a longer "
+                    "start (t_end)"))
         if orbit.success:
             return orbit
         first = first or orbit
@@ -331,6 +341,21 @@ def orbit_from_run(model: LeadScrewModel, shooter: Shooter, t, x, mode, switches
         first = replace(first, message=f"{first.message}; periods {others} (farther returns) did not "
                                        "converge either")
     return first
+
+
+def _repeats_after(shooter: Shooter, orbit: PeriodicOrbit) -> int | None:
+    """The fewest returns ``j < k`` (a divisor of the orbit's ``k``) after which its re-run is back at
+    its start (within :data:`DISTINCT`): the orbit is one of ``j`` returns traversed ``k / j`` times.
+    None for an orbit of ``k`` distinct returns."""
+    k = orbit.period_k
+    x = orbit.y[:, np.argsort(shooter.sys.model.state_order)]
+    idx = shooter.down_crossings(orbit.t, x, orbit.mode)
+    idx = idx[orbit.t[idx] > 0]
+    scale = np.maximum(np.abs(x).max(axis=0), 1e-300)
+    for j in range(1, k):
+        if k % j == 0 and idx.size >= j and float(np.max(np.abs(x[idx[j - 1]] - x[0]) / scale)) < DISTINCT:
+            return j
+    return None
 
 
 def _latest_chain(shooter: Shooter, t, x, mode, switches, start_mode, idx: NDArray,
