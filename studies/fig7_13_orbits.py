@@ -23,7 +23,10 @@ The continuation is pseudo-arclength: it passes the folds and follows the unstab
 cycle beyond them. The fourth panel is a family beyond the chapter with a genuine
 period doubling (m = 1, c = 1e-5, cc = 100; ``PD_FAMILY``): the continuation switches there
 to the period-2 branch (red) and follows it; underneath, brute-force runs of that family
-(exact backend, 4 s, 2 s discarded).
+(exact backend, ``PD_RUN``: 20 s, the last 2 s kept; in the chapter's 4 s runs the motion
+has not settled above kc = 1e6, where the scatter of their Poincare points is the
+transient, not another attractor: 20 s runs at kc = 1.01e6 and 1.02e6 settle on the
+period-2 orbit the continuation finds).
 """
 
 from __future__ import annotations
@@ -42,6 +45,8 @@ from leadscrew.sweeps import bifurcation
 #: A family with a period doubling on its stick-slip branch (m, c, cc) and its kc range [N/m]
 PD_FAMILY = dict(m=1.0, c=1e-5, cc=100.0)
 PD_RANGE = (8.5e5, 1.03e6)
+#: Its brute-force runs [s]: duration and discarded start
+PD_RUN = dict(t_end=20.0, discard=18.0)
 
 
 def _family(fig: str) -> dict:
@@ -66,7 +71,14 @@ def _runs(res, mask: np.ndarray) -> list[tuple[float, float]]:
 def _analyse(fig: str, fam: dict) -> dict:
     res, (lin_lo, lin_hi) = fam["res"], fam["linear"]
     v = res.values
-    stable = v[res.stable]
+    folds = [b for b in res.bifurcations if b["type"] == "fold"]
+    # a point at a located fold (1e-6 relative) has a multiplier within the location's accuracy of 1
+    # (it varies like the square root of the distance there): it bounds the stable and the unstable
+    # side, and counts as both
+    at_fold = np.array([any(abs(x - b["value"]) <= 1e-5 * abs(b["value"]) for b in folds) for x in v],
+                       dtype=bool)
+    is_stable, is_unstable = res.stable | at_fold, ~res.stable | at_fold
+    stable = v[is_stable]
     ends = (float(v.min()), float(v.max()))
     how = {}
     for side, value in (("lower", ends[0]), ("upper", ends[1])):
@@ -85,7 +97,6 @@ def _analyse(fig: str, fam: dict) -> dict:
     npo = np.array([len(p) for p in res.poincare])
     four = v[npo >= 4]
     flips = [b for b in res.bifurcations if b["type"] == "period-doubling"]
-    folds = [b for b in res.bifurcations if b["type"] == "fold"]
     real = np.concatenate([m[(np.abs(m.imag) < 1e-12) & (np.abs(m) > 1e-9)].real for m in res.multipliers])
     # the period where the number of section values changes (a doubled period would jump by 2)
     order = np.argsort(v)
@@ -97,7 +108,7 @@ def _analyse(fig: str, fam: dict) -> dict:
         "branch_kc": ends, "branch_ends": how, "points": int(v.size),
         "stable_kc": (float(stable.min()), float(stable.max())) if stable.size else None,
         "all_stable": bool(res.stable.all()),
-        "unstable_kc": _runs(res, ~res.stable),
+        "unstable_kc": _runs(res, is_unstable),
         "folds_passed_kc": [float(b["value"]) for b in folds],
         "coexistence_kc": coexist,
         "four_poincare_values_kc": (float(four.min()), float(four.max())) if four.size else None,
@@ -115,7 +126,7 @@ def _period_doubling_family(axes, out_dir: Path, n: int) -> dict:
     """The family with a period doubling: continuation with the switch to period 2, brute force under it."""
     model = get_model("threads", Drive(**PD_FAMILY))
     res = continuation(model, "kc", *PD_RANGE, log=True, min_points=60)
-    brute = bifurcation(model, "kc", np.geomspace(*PD_RANGE, n), t_end=4.0, discard=2.0,
+    brute = bifurcation(model, "kc", np.geomspace(*PD_RANGE, n), **PD_RUN,
                         out_dir=out_dir / "fig7_13_orbits_pd_points", options={"backend": "exact"},
                         timeout_s=120.0)
     res.plot(ax=axes, brute=brute)
@@ -126,8 +137,8 @@ def _period_doubling_family(axes, out_dir: Path, n: int) -> dict:
     pad = 0.3 * (top.max() - top.min())
     axes[0].set_ylim(top.min() - pad, top.max() + pad)
     axes[0].set_ylabel("y1 at y1' = 0 [rad] (maxima)")
-    axes[0].set_title(f"beyond the chapter: c = {PD_FAMILY['c']:g}, cc = {PD_FAMILY['cc']:g} (period "
-                      "doubling, period-2 branch red)", fontsize="small")
+    axes[0].set_title(f"beyond the chapter: c = {PD_FAMILY['c']:g}, cc = {PD_FAMILY['cc']:g} (period-2 "
+                      f"branch red; grey: {PD_RUN['t_end']:g} s runs)", fontsize="small")
     pd = [b for b in res.bifurcations if b["type"] == "period-doubling"]
     two = res.branch == pd[0]["to_branch"] if pd and pd[0].get("branch_switched") else np.zeros(0, bool)
     ratio = float(res.period_s[two][np.argmin(res.values[two])] / pd[0]["period_s"]) if two.any() else None

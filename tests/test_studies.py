@@ -167,6 +167,13 @@ def test_fig7_13_orbits_continuation(tmp_path):
     assert r9["folds_passed_kc"] == [pytest.approx(6.6483e5, rel=1e-4)]
     (u0, u1), = r9["unstable_kc"]
     assert r9["linear_unstable_kc"][1] * (1 - 1e-6) < u0 < u1 <= r9["branch_kc"][1]
+    # the branch point at the fold (its multiplier 1 within the fold's location) bounds both sides: the
+    # unstable cycle, the stable orbits and the coexistence band all reach the fold, whichever side of 1
+    # its computed multiplier falls on
+    fold, = r9["folds_passed_kc"]
+    assert u1 == pytest.approx(fold, rel=1e-5) and r9["stable_kc"][1] == pytest.approx(fold, rel=1e-5)
+    (c0, c1), = r9["coexistence_kc"]
+    assert c0 == pytest.approx(r9["linear_unstable_kc"][1]) and c1 == pytest.approx(fold, rel=1e-5)
     # beyond the chapter: a period doubling switched to its stable period-2 branch
     pd = r["period_doubling_family"]
     assert pd["period_doubling_kc"] == [pytest.approx(950335.9, rel=1e-6)] and pd["branch_switched"]
