@@ -164,7 +164,7 @@ def test_the_normal_force_guard_gradient_with_mu_of_v():
 
 @pytest.mark.slow
 def test_continuation_of_the_stribeck_orbit_in_omega(stribeck):
-    # about 20 s: ~18 points, each a Newton on IDAS pieces and a checking re-run
+    # about 5 s: ~14 points, each a Newton on IDAS pieces and a checking re-run
     model, _, orbit = stribeck
     # mu_s left out: the stick law's holding limit is the drive's breakaway coefficient mu_s = mu(0)
     res = continuation(model, "Omega", 3.9, 4.1, min_points=10, max_points=30)

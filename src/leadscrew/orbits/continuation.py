@@ -390,8 +390,8 @@ def _param_derivative(br: _Branch, chain: Chain, s: float, scale: NDArray) -> ND
     """d residual / d s by a central difference with Shooters at p (1 +- FD_REL)."""
     p = br.inv(s)
     s_plus, s_minus = br.fwd(p * (1 + FD_REL)), br.fwd(p * (1 - FD_REL))
-    r_plus = br.shooter(br.model(s_plus)).residual(chain, scale)[0]
-    r_minus = br.shooter(br.model(s_minus)).residual(chain, scale)[0]
+    r_plus = br.shooter(br.model(s_plus)).residual(chain, scale, jacobian=False)[0]
+    r_minus = br.shooter(br.model(s_minus)).residual(chain, scale, jacobian=False)[0]
     return (r_plus - r_minus) / (s_plus - s_minus)
 
 
@@ -414,7 +414,7 @@ def _point(br: _Branch, s: float, orbit: PeriodicOrbit, solved: Solved, shooter:
     back = [(prev.s, prev.shooter)] + prev.back[:1] if prev is not None else []
     Rs = None
     if not exact:
-        nodes = [(s, r)] + [(sb, sh.residual(chain, sc[:n2])[0]) for sb, sh in back]
+        nodes = [(s, r)] + [(sb, sh.residual(chain, sc[:n2], jacobian=False)[0]) for sb, sh in back]
         Rs = _nodes_derivative(nodes, abs(br.fwd(br.inv(s) * (1 + SECANT_MIN)) - s))
     if Rs is None:
         Rs = _param_derivative(br, chain, s, sc[:n2])
