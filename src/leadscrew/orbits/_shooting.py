@@ -74,9 +74,11 @@ __all__: list[str] = []
 NEWTON_TOL = 1e-12
 #: Newton iterations at most
 MAX_NEWTON = 40
-#: a residual below this times the tolerance that the full Newton step does not lower is converged at
-#: the pieces' noise (IDAS pieces at rtol 1e-12 leave ~1e-11; a line search there only draws other noise)
+#: a residual below this times the tolerance that the full Newton step does not lower (below) is converged
+#: at the pieces' noise (IDAS pieces at rtol 1e-12 leave ~1e-11; more steps there only draw other noise)
 FLOOR = 1e3
+#: ... or lowers it by less than this factor (a Newton step near the solution squares the error)
+NOISE_DROP = 0.5
 #: a multiplier of modulus below this (relative to 1) counts as collapsed by a stick phase
 ZERO_MULTIPLIER = 1e-9
 #: IDAS tolerances of the re-run that checks an orbit of the "idas" engine (relative; absolute on the
@@ -293,13 +295,18 @@ class Shooter:
                 if np.all(trial.tau > 0):
                     r_t, J_t, _ = self.residual(trial, scale)
                     norm_t = float(np.abs(r_t).max())
-                    if np.isfinite(norm_t) and (norm_t < norm or norm_t < tol):
+                    if norm_t < tol:
                         improved = True
                         break
-                    if lam == 1.0 and norm < FLOOR * tol:
-                        # the full step does not lower a residual this small: it is at the noise of the
-                        # pieces (IDAS's ~1e-11), where shorter steps only draw other noise
+                    if lam == 1.0 and norm < FLOOR * tol and not norm_t < NOISE_DROP * norm:
+                        # the full step no longer converges on a residual this small: it is at the noise
+                        # of the pieces (IDAS's ~1e-11), where further or shorter steps only draw other noise
+                        if norm_t < norm:
+                            chain, norm = trial, norm_t
                         return chain, it, norm, "converged (no further decrease at rounding level)"
+                    if norm_t < norm:
+                        improved = True
+                        break
                 lam /= 2
             if not improved:
                 if norm < FLOOR * tol:
