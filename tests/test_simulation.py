@@ -140,8 +140,9 @@ def test_hybrid_is_the_limit_of_the_regularized_law(fig710):
 
 
 def test_results_converge_as_tolerances_tighten(fig710):
-    # Observed (IDAS): error in y1(0.1 s) and in the time of the last switch ~ C rtol^p with p ~ 0.8 - 1
-    ref = simulate(fig710, t_end=0.1, rtol=1e-11, atol=1e-13, backend="idas")
+    # Observed (IDAS): error in y1(0.1 s) and in the time of the last switch ~ C rtol^p with p ~ 0.8 - 1,
+    # against the exact backend's closed form (the same hybrid run without integration error)
+    ref = simulate(fig710, t_end=0.1, backend="exact")
     rtols = np.array([1e-5, 1e-6, 1e-7, 1e-8])
     errs = []
     for rtol in rtols:
@@ -149,11 +150,12 @@ def test_results_converge_as_tolerances_tighten(fig710):
         assert len(r.events) == len(ref.events)
         errs.append(abs(r.y[-1, 0] - ref.y[-1, 0]) + abs(r.events[-1].time - ref.events[-1].time))
     errs = np.array(errs)
-    # observed: 3.3e-6, 2.4e-7, 1.9e-8, 1.4e-8; below 1e-7 the error of y1 at the end, carried
-    # through 14 switches, no longer shrinks steadily: decreasing overall, never growing by 2x
-    assert errs[-1] < 1e-2 * errs[0] and np.all(errs[1:] < 2 * errs[:-1])
+    # observed: 3.3e-6, 2.4e-7 .. 3.2e-7, 6.9e-9 .. 1.8e-8, 1.7e-8 (two machines and dependency sets):
+    # each decade down to 1e-7 gains at least 5x; at 1e-8 the error, carried through 14 switches,
+    # stays at that ~2e-8 floor (it grew 2.4x from 1e-7 on one machine, 1.0x on another)
+    assert np.all(errs[1:3] < errs[:2] / 5) and errs[3] < 5e-8 and errs[-1] < 1e-2 * errs[0]
     order = np.polyfit(np.log10(rtols), np.log10(errs), 1)[0]
-    assert 0.5 < order < 1.5  # observed 0.82
+    assert 0.5 < order < 1.5  # observed 0.81 .. 0.84
 
 
 def test_fig7_10_is_a_stick_slip_limit_cycle_above_the_upper_eigenfrequency(fig710):
