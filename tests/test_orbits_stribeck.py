@@ -87,8 +87,8 @@ def test_the_stribeck_orbit_and_the_brute_force_run(stribeck):
 
 def test_newton_on_idas_pieces_stops_at_their_noise_floor(stribeck, monkeypatch):
     # IDAS pieces at rtol 1e-12 leave ~1e-11 of noise in the residual, above the 1e-12 tolerance: once
-    # the full Newton step no longer lowers a residual below 1e3 x tol, Newton is done. A line search
-    # there only drew other noise: 19 residuals (16 of them at the floor) before, 4 now
+    # the full Newton step no longer halves a residual below 1e3 x tol, Newton is done. A line search
+    # there only drew other noise: 19 residuals (16 of them at the floor) before, 4 now (measured)
     model, shooter, orbit = stribeck
     assert orbit.newton_iterations <= 3, orbit.message
     chain, tail = _start_chain(shooter, model)

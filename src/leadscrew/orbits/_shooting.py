@@ -74,10 +74,10 @@ __all__: list[str] = []
 NEWTON_TOL = 1e-12
 #: Newton iterations at most
 MAX_NEWTON = 40
-#: a residual below this times the tolerance that the full Newton step does not lower (below) is converged
-#: at the pieces' noise (IDAS pieces at rtol 1e-12 leave ~1e-11; more steps there only draw other noise)
+#: Newton has converged at the pieces' noise when its residual is below FLOOR x the tolerance and the
+#: full step no longer lowers it by the factor NOISE_DROP (near a solution a Newton step squares the
+#: error): IDAS pieces at rtol 1e-12 leave ~1e-11 of noise, where more steps only draw other noise
 FLOOR = 1e3
-#: ... or lowers it by less than this factor (a Newton step near the solution squares the error)
 NOISE_DROP = 0.5
 #: a multiplier of modulus below this (relative to 1) counts as collapsed by a stick phase
 ZERO_MULTIPLIER = 1e-9
@@ -299,8 +299,7 @@ class Shooter:
                         improved = True
                         break
                     if lam == 1.0 and norm < FLOOR * tol and not norm_t < NOISE_DROP * norm:
-                        # the full step no longer converges on a residual this small: it is at the noise
-                        # of the pieces (IDAS's ~1e-11), where further or shorter steps only draw other noise
+                        # at the pieces' noise (FLOOR, NOISE_DROP): keep the better of the two and stop
                         if norm_t < norm:
                             chain, norm = trial, norm_t
                         return chain, it, norm, "converged (no further decrease at rounding level)"
